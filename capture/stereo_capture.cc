@@ -1,0 +1,304 @@
+#include "capture/stereo_capture.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+#include "core/errors.h"
+
+namespace facerig {
+namespace {
+
+cv::Mat ToCvMat(const Eigen::MatrixXd& m) {
+  cv::Mat out(static_cast<int>(m.rows()), static_cast<int>(m.cols()), CV_64F);
+  for (int r = 0; r < out.rows; ++r)
+    for (int c = 0; c < out.cols; ++c) out.at<double>(r, c) = m(r, c);
+  return out;
+}
+
+cv::Mat ToGray(const cv::Mat& image) {
+  cv::Mat gray;
+  if (image.channels() == 3) {
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  } else {
+    gray = image;
+  }
+  return gray;
+}
+
+cv::Ptr<cv::StereoSGBM> MakeMatcher(int min_disp, int num_disp, const StereoCaptureOptions& o) {
+  const int bs = o.block_size;
+  auto sgbm = cv::StereoSGBM::create(min_disp, num_disp, bs, 8 * bs * bs, 32 * bs * bs,
+                                     o.disp12_max_diff, 0, o.uniqueness_ratio, o.speckle_window,
+                                     o.speckle_range, cv::StereoSGBM::MODE_SGBM_3WAY);
+  return sgbm;
+}
+
+// Gauss-Newton refinement of the disparity of every valid pixel: minimises the sum of squared
+// differences of zero-mean windows of left(x, y) and right(x - d, y) over d.
+void RefineDisparity(const cv::Mat& left, const cv::Mat& right, int window, cv::Mat* disparity) {
+  cv::Mat lf, rf, gx;
+  left.convertTo(lf, CV_32F);
+  right.convertTo(rf, CV_32F);
+  cv::Sobel(rf, gx, CV_32F, 1, 0, 1, 0.5);  // central difference
+  const int h = lf.rows, w = lf.cols, r = window / 2;
+  cv::parallel_for_(cv::Range(r, h - r), [&](const cv::Range& range) {
+    std::vector<float> lw(window * window), rv(window * window), gv(window * window);
+    for (int y = range.start; y < range.end; ++y) {
+      float* drow = disparity->ptr<float>(y);
+      for (int x = r; x < w - r; ++x) {
+        float d = drow[x];
+        if (!(d > 0) || !std::isfinite(d)) continue;
+        const float d0 = d;
+        double lmean = 0;
+        for (int j = -r, k = 0; j <= r; ++j) {
+          const float* lr = lf.ptr<float>(y + j);
+          for (int i = -r; i <= r; ++i, ++k) {
+            lw[k] = lr[x + i];
+            lmean += lw[k];
+          }
+        }
+        lmean /= window * window;
+        bool ok = true;
+        for (int iter = 0; iter < 4 && ok; ++iter) {
+          const float xs0 = static_cast<float>(x) - d;
+          const int xi = static_cast<int>(std::floor(xs0));
+          const float a = xs0 - xi;
+          if (xi - r < 0 || xi + r + 1 >= w) {
+            ok = false;
+            break;
+          }
+          double rmean = 0, gmean = 0;
+          for (int j = -r, k = 0; j <= r; ++j) {
+            const float* rr = rf.ptr<float>(y + j);
+            const float* gr = gx.ptr<float>(y + j);
+            for (int i = -r; i <= r; ++i, ++k) {
+              const int xx = xi + i;
+              rv[k] = (1 - a) * rr[xx] + a * rr[xx + 1];
+              gv[k] = (1 - a) * gr[xx] + a * gr[xx + 1];
+              rmean += rv[k];
+              gmean += gv[k];
+            }
+          }
+          rmean /= window * window;
+          gmean /= window * window;
+          double num = 0, den = 0;
+          for (int k = 0; k < window * window; ++k) {
+            const double res = (lw[k] - lmean) - (rv[k] - rmean);
+            const double g = gv[k] - gmean;  // d(res)/dd = +g
+            num += res * g;
+            den += g * g;
+          }
+          if (den < 1e-6) {
+            ok = false;
+            break;
+          }
+          const double step = -num / den;
+          d += static_cast<float>(std::clamp(step, -0.5, 0.5));
+          if (std::abs(step) < 1e-3) break;
+        }
+        if (ok && std::abs(d - d0) <= 1.0f) drow[x] = d;
+      }
+    }
+  });
+}
+
+}  // namespace
+
+bool StereoCaptureOptions::Check() const {
+  return min_depth_mm > 0 && max_depth_mm > min_depth_mm && coarse_factor >= 1 &&
+         block_size >= 1 && block_size <= 11 && block_size % 2 == 1 && uniqueness_ratio >= 0 &&
+         uniqueness_ratio <= 100 && disp12_max_diff >= 0 && speckle_window >= 0 &&
+         speckle_range >= 0 && refine_window >= 3 && refine_window % 2 == 1 && min_texture >= 0 &&
+         mesh.Check();
+}
+
+cv::Mat ReadImageOrThrow(const std::string& path) {
+  if (!std::filesystem::exists(path)) {
+    throw IoError("image not found, " + path + "; check the capture folder");
+  }
+  cv::Mat image = cv::imread(path, cv::IMREAD_COLOR);
+  if (image.empty()) {
+    throw IoError("image cannot be decoded, " + path + "; write it as PNG");
+  }
+  return image;
+}
+
+StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in,
+                                 const PinholeCamera& left_cam, const PinholeCamera& right_cam,
+                                 const StereoCaptureOptions& options) {
+  if (!options.Check()) {
+    throw InvalidInput("stereo options are out of range, ComputeStereoPoints; see "
+                       "StereoCaptureOptions for the valid ranges");
+  }
+  left_cam.Validate("stereo left camera");
+  right_cam.Validate("stereo right camera");
+  if (left_in.empty() || right_in.empty()) {
+    throw InvalidInput("stereo image is empty, ComputeStereoPoints; pass two images");
+  }
+  if (left_in.size() != right_in.size()) {
+    throw InvalidInput("stereo images differ in size (" + std::to_string(left_in.cols) + "x" +
+                       std::to_string(left_in.rows) + " vs " + std::to_string(right_in.cols) +
+                       "x" + std::to_string(right_in.rows) +
+                       "), ComputeStereoPoints; capture both cameras at the same size");
+  }
+  if (left_in.cols != left_cam.width || left_in.rows != left_cam.height ||
+      right_in.cols != right_cam.width || right_in.rows != right_cam.height) {
+    throw InvalidInput("stereo image size " + std::to_string(left_in.cols) + "x" +
+                       std::to_string(left_in.rows) + " differs from the calibration's " +
+                       std::to_string(left_cam.width) + "x" + std::to_string(left_cam.height) +
+                       ", ComputeStereoPoints; use the images the calibration belongs to");
+  }
+  const Eigen::Isometry3d right_from_left =
+      right_cam.cam_from_world * left_cam.cam_from_world.inverse();
+  const cv::Size size(left_cam.width, left_cam.height);
+  cv::Mat R1, R2, P1, P2, Q;
+  cv::stereoRectify(ToCvMat(left_cam.K), ToCvMat(left_cam.dist), ToCvMat(right_cam.K),
+                    ToCvMat(right_cam.dist), size, ToCvMat(right_from_left.linear()),
+                    ToCvMat(right_from_left.translation()), R1, R2, P1, P2, Q,
+                    cv::CALIB_ZERO_DISPARITY, 0.0);
+  if (std::abs(P2.at<double>(1, 3)) > std::abs(P2.at<double>(0, 3))) {
+    throw InvalidInput("stereo baseline is vertical, ComputeStereoPoints; use a pair side by "
+                       "side (horizontal baseline)");
+  }
+  if (P2.at<double>(0, 3) > 0) {
+    // The second camera is on the left: swap roles so disparities are positive.
+    return ComputeStereoPoints(right_in, left_in, right_cam, left_cam, options);
+  }
+  cv::Mat m1x, m1y, m2x, m2y;
+  cv::initUndistortRectifyMap(ToCvMat(left_cam.K), ToCvMat(left_cam.dist), R1, P1, size, CV_32FC1,
+                              m1x, m1y);
+  cv::initUndistortRectifyMap(ToCvMat(right_cam.K), ToCvMat(right_cam.dist), R2, P2, size,
+                              CV_32FC1, m2x, m2y);
+  cv::Mat left_rect, right_rect;
+  cv::remap(left_in, left_rect, m1x, m1y, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+  cv::remap(right_in, right_rect, m2x, m2y, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+  const cv::Mat lg = ToGray(left_rect), rg = ToGray(right_rect);
+
+  const double f = P1.at<double>(0, 0);
+  const double baseline = -P2.at<double>(0, 3) / f;  // mm, > 0
+  // Disparity of a point at depth z is f * baseline / z (zero-disparity rectification).
+  int min_disp = static_cast<int>(std::floor(f * baseline / options.max_depth_mm));
+  int max_disp = static_cast<int>(std::ceil(f * baseline / options.min_depth_mm));
+  max_disp = std::min(max_disp, size.width - 1);
+  if (options.coarse_factor > 1) {
+    const int s = options.coarse_factor;
+    cv::Mat lc, rc, dc;
+    cv::resize(lg, lc, cv::Size(), 1.0 / s, 1.0 / s, cv::INTER_AREA);
+    cv::resize(rg, rc, cv::Size(), 1.0 / s, 1.0 / s, cv::INTER_AREA);
+    const int cmin = min_disp / s;
+    const int cnum = ((max_disp / s - cmin + 1 + 15) / 16) * 16;
+    StereoCaptureOptions coarse = options;
+    coarse.block_size = 5;
+    MakeMatcher(cmin, cnum, coarse)->compute(lc, rc, dc);
+    std::vector<float> values;
+    for (int y = 0; y < dc.rows; ++y) {
+      const short* row = dc.ptr<short>(y);
+      for (int x = 0; x < dc.cols; ++x)
+        if (row[x] > cmin * 16) values.push_back(row[x] / 16.0f);
+    }
+    if (values.size() > 50) {
+      std::sort(values.begin(), values.end());
+      const float lo = values[values.size() / 100];
+      const float hi = values[values.size() - 1 - values.size() / 100];
+      min_disp = std::max(min_disp, static_cast<int>(std::floor(lo * s)) - 2 * s - 4);
+      max_disp = std::min(max_disp, static_cast<int>(std::ceil(hi * s)) + 2 * s + 4);
+    }
+  }
+  const int num_disp = std::max(16, ((max_disp - min_disp + 1 + 15) / 16) * 16);
+  cv::Mat disp16;
+  MakeMatcher(min_disp, num_disp, options)->compute(lg, rg, disp16);
+  cv::Mat disparity;
+  disp16.convertTo(disparity, CV_32F, 1.0 / 16.0);
+  // Drop unmatched pixels, and textureless ones (background, saturated areas).
+  cv::Mat mean, sq;
+  cv::Mat lgf;
+  lg.convertTo(lgf, CV_32F);
+  cv::boxFilter(lgf, mean, CV_32F, cv::Size(3, 3));
+  cv::boxFilter(lgf.mul(lgf), sq, CV_32F, cv::Size(3, 3));
+  const float invalid = std::numeric_limits<float>::quiet_NaN();
+  for (int y = 0; y < disparity.rows; ++y) {
+    float* d = disparity.ptr<float>(y);
+    const short* d16 = disp16.ptr<short>(y);
+    const float* m = mean.ptr<float>(y);
+    const float* q = sq.ptr<float>(y);
+    for (int x = 0; x < disparity.cols; ++x) {
+      const float var = q[x] - m[x] * m[x];
+      if (d16[x] <= min_disp * 16 || d16[x] >= (min_disp + num_disp) * 16 ||
+          var < options.min_texture * options.min_texture) {
+        d[x] = invalid;
+      }
+    }
+  }
+  if (options.subpixel_refine) RefineDisparity(lg, rg, options.refine_window, &disparity);
+
+  // Reproject: rectified-left camera frame -> left camera frame (R1^T) -> world.
+  Eigen::Matrix3d r1;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r1(i, j) = R1.at<double>(i, j);
+  const Eigen::Isometry3d world_from_left = left_cam.cam_from_world.inverse();
+  const Eigen::Matrix3d rot = world_from_left.linear() * r1.transpose();
+  const Eigen::Vector3d trans = world_from_left.translation();
+  const double cx = P1.at<double>(0, 2), cy = P1.at<double>(1, 2);
+  StereoPoints out;
+  out.points.create(size, CV_64FC3);
+  out.colors = left_rect.channels() == 3 ? left_rect : cv::Mat();
+  if (out.colors.empty()) cv::cvtColor(left_rect, out.colors, cv::COLOR_GRAY2BGR);
+  out.viewpoint = left_cam.center();
+  out.focal_px = f;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  int valid = 0;
+  for (int y = 0; y < size.height; ++y) {
+    const float* d = disparity.ptr<float>(y);
+    cv::Vec3d* p = out.points.ptr<cv::Vec3d>(y);
+    for (int x = 0; x < size.width; ++x) {
+      if (!(d[x] > 0)) {
+        p[x] = cv::Vec3d(nan, nan, nan);
+        continue;
+      }
+      const double z = f * baseline / d[x];
+      const Eigen::Vector3d pr((x - cx) * z / f, (y - cy) * z / f, z);
+      const Eigen::Vector3d pw = rot * pr + trans;
+      p[x] = cv::Vec3d(pw.x(), pw.y(), pw.z());
+      ++valid;
+    }
+  }
+  out.num_valid = valid;
+  if (valid == 0) {
+    throw InvalidInput("stereo disparity is empty (no pixel matched), ComputeStereoPoints; check "
+                       "that the images overlap, are textured, and match the calibration");
+  }
+  return out;
+}
+
+Mesh ReconstructStereo(const cv::Mat& left, const cv::Mat& right, const StereoCalibration& calib,
+                       const StereoCaptureOptions& options) {
+  const StereoPoints sp = ComputeStereoPoints(left, right, calib.left, calib.right, options);
+  OrganizedMeshOptions mo = options.mesh;
+  mo.pixel_angle = 1.0 / sp.focal_px;
+  Mesh mesh = MeshOrganizedPoints(sp.points, sp.colors, sp.viewpoint, mo);
+  if (mesh.num_faces() == 0) {
+    throw InvalidInput("stereo reconstruction has no surface, ReconstructStereo; check that the "
+                       "images see a textured surface in the depth range");
+  }
+  return mesh;
+}
+
+Mesh CaptureStereo(const std::string& dir, const StereoCaptureOptions& options) {
+  const std::filesystem::path d(dir);
+  if (!std::filesystem::is_directory(d)) {
+    throw IoError("stereo capture folder not found, " + dir +
+                  "; pass a folder with left.png, right.png and calibration.yml");
+  }
+  const StereoCalibration calib = ReadStereoCalibrationYaml((d / "calibration.yml").string());
+  const cv::Mat left = ReadImageOrThrow((d / "left.png").string());
+  const cv::Mat right = ReadImageOrThrow((d / "right.png").string());
+  return ReconstructStereo(left, right, calib, options);
+}
+
+}  // namespace facerig

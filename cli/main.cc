@@ -1,0 +1,55 @@
+// facerig: from a face capture to an animatable rig, and retargeting onto other faces.
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "cli/cli_common.h"
+#include "cli/commands.h"
+
+namespace facerig {
+
+const std::vector<CommandEntry>& Commands() {
+  static const std::vector<CommandEntry> commands = {
+      {"synth", "write built-in synthetic faces, landmarks and camera captures", RunSynth},
+      {"info", "print a JSON summary of a mesh or facerig file", RunInfo},
+      {"demo", "run every stage on the built-in synthetic faces", RunDemo},
+  };
+  return commands;
+}
+
+}  // namespace facerig
+
+namespace {
+
+void PrintUsage(std::FILE* out) {
+  std::fprintf(out,
+               "facerig %s: face capture to animatable rig, and expression retargeting\n\n"
+               "Usage: facerig <command> [options]   (facerig <command> --help for details)\n\n"
+               "Commands:\n",
+               FACERIG_VERSION);
+  for (const auto& c : facerig::Commands()) std::fprintf(out, "  %-12s %s\n", c.name, c.summary);
+  std::fprintf(out, "\nLengths are millimetres. Exit codes: 0 ok, 1 bad input or failure, 2 bad usage.\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    PrintUsage(stderr);
+    return facerig::kExitUsage;
+  }
+  const std::string cmd = argv[1];
+  if (cmd == "--help" || cmd == "-h" || cmd == "help") {
+    PrintUsage(stdout);
+    return facerig::kExitOk;
+  }
+  if (cmd == "--version" || cmd == "-V") {
+    std::printf("facerig %s\n", FACERIG_VERSION);
+    return facerig::kExitOk;
+  }
+  for (const auto& c : facerig::Commands()) {
+    if (cmd == c.name) return c.run(argc - 1, argv + 1);
+  }
+  std::fprintf(stderr, "facerig: error: unknown command '%s'; see 'facerig --help'\n", cmd.c_str());
+  return facerig::kExitUsage;
+}

@@ -1,0 +1,51 @@
+// Mesh file readers and writers: PLY (ASCII, binary little/big endian; vertex colour,
+// normals, per-face texcoords), OBJ (+MTL + texture; quads and n-gons fan-triangulated;
+// UV seams kept on corners), STL (ASCII and binary), OFF.
+//
+// Readers keep vertex count and order exactly as in the file. Every malformed input
+// (truncated file, bad header, NaN/Inf, index out of range, zero vertices, unknown
+// format) throws InvalidInput naming the file and line; a missing file throws IoError.
+// Writers write to a temporary file beside the target and rename it.
+#pragma once
+
+#include <string>
+
+#include "core/mesh.h"
+
+namespace facerig {
+
+enum class MeshFormat { kAuto, kPly, kObj, kStl, kOff };
+
+struct ReadMeshOptions {
+  /// Load the OBJ's MTL texture image (map_Kd) when present.
+  bool load_texture = true;
+  /// Scale applied to positions after reading (e.g. 10 for a file in cm).
+  double scale = 1.0;
+  /// Refuse files larger than this many bytes (guards against loading a 2 GB file blindly).
+  long long max_bytes = 1LL << 30;
+  bool Check() const;
+};
+
+/// Reads a mesh; the format comes from the extension unless given.
+Mesh ReadMesh(const std::string& path, const ReadMeshOptions& options = {},
+              MeshFormat format = MeshFormat::kAuto);
+
+struct WriteMeshOptions {
+  /// PLY: binary little endian (default) or ASCII.
+  bool binary = true;
+  /// Write vertex colours when the mesh has them.
+  bool colors = true;
+  /// Write vertex normals when the mesh has them.
+  bool normals = false;
+  bool Check() const { return true; }
+};
+
+/// Writes atomically (temporary file + rename). OBJ writes an MTL and the texture PNG
+/// beside it when the mesh has a texture.
+void WriteMesh(const std::string& path, const Mesh& mesh, const WriteMeshOptions& options = {},
+               MeshFormat format = MeshFormat::kAuto);
+
+/// Format from a path's extension (.ply/.obj/.stl/.off, case-insensitive); kAuto if unknown.
+MeshFormat FormatFromPath(const std::string& path);
+
+}  // namespace facerig

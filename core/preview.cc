@@ -1,0 +1,83 @@
+#include "core/preview.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "core/errors.h"
+#include "core/render.h"
+
+namespace facerig {
+
+bool PreviewOptions::Check() const {
+  return width > 0 && height > 0 && width <= 16384 && height <= 16384 && fov_deg > 1 &&
+         fov_deg < 170 && fill > 0 && fill <= 1 && view_direction.allFinite() &&
+         view_direction.norm() > 0 && up.allFinite() &&
+         view_direction.normalized().cross(up).norm() > 1e-6;
+}
+
+PinholeCamera FramingCamera(const Mesh& mesh, const PreviewOptions& options) {
+  if (!options.Check()) throw InvalidInput("invalid preview options; check size, fov and view");
+  const auto [lo, hi] = BoundingBox(mesh);
+  const Eigen::Vector3d center = 0.5 * (lo + hi);
+  const double radius = std::max(0.5 * (hi - lo).norm(), 1e-6);
+  const double half_fov = 0.5 * options.fov_deg * M_PI / 180.0;
+  const double focal = 0.5 * options.height / std::tan(half_fov);
+  // Distance at which the bounding sphere fills `fill` of the shorter image side.
+  const double half_side = 0.5 * std::min(options.width, options.height) * options.fill;
+  const double distance = radius * std::sqrt(1.0 + (focal / half_side) * (focal / half_side));
+  PinholeCamera cam = PinholeCamera::FromFocal(options.width, options.height, focal);
+  const Eigen::Vector3d eye = center + distance * options.view_direction.normalized();
+  cam.cam_from_world = LookAt(eye, center, options.up);
+  return cam;
+}
+
+cv::Mat RenderPreview(const Mesh& mesh, const PreviewOptions& options,
+                      const PinholeCamera* camera) {
+  const PinholeCamera cam = camera ? *camera : FramingCamera(mesh, options);
+  RenderOptions ro;
+  ro.background = cv::Vec3b(40, 40, 40);
+  ro.ambient = 0.35;
+  ro.diffuse = 0.65;
+  if (options.grey) {
+    Mesh grey = mesh;
+    grey.C.resize(0, 3);
+    grey.texture = cv::Mat();
+    return Render(grey, cam, ro).color;
+  }
+  return Render(mesh, cam, ro).color;
+}
+
+cv::Mat SideBySide(const std::vector<cv::Mat>& images, const std::vector<std::string>& captions) {
+  if (images.empty()) throw InvalidInput("SideBySide needs at least one image");
+  const int h = images.front().rows;
+  std::vector<cv::Mat> parts;
+  for (size_t i = 0; i < images.size(); ++i) {
+    cv::Mat img;
+    const double s = static_cast<double>(h) / images[i].rows;
+    cv::resize(images[i], img, cv::Size(std::max(1, static_cast<int>(images[i].cols * s)), h));
+    if (img.channels() == 1) cv::cvtColor(img, img, cv::COLOR_GRAY2BGR);
+    if (i < captions.size() && !captions[i].empty()) {
+      cv::putText(img, captions[i], cv::Point(10, 28), cv::FONT_HERSHEY_SIMPLEX, 0.8,
+                  cv::Scalar(255, 255, 255), 2, cv::LINE_AA);
+    }
+    parts.push_back(img);
+  }
+  cv::Mat out;
+  cv::hconcat(parts, out);
+  return out;
+}
+
+void DrawMarker(cv::Mat& image, const Eigen::Vector2d& pixel, const cv::Scalar& color,
+                const std::string& label, int radius) {
+  const cv::Point p(static_cast<int>(std::lround(pixel.x())),
+                    static_cast<int>(std::lround(pixel.y())));
+  cv::circle(image, p, radius + 1, cv::Scalar(0, 0, 0), cv::FILLED, cv::LINE_AA);
+  cv::circle(image, p, radius, color, cv::FILLED, cv::LINE_AA);
+  if (!label.empty()) {
+    cv::putText(image, label, p + cv::Point(radius + 2, -radius - 2), cv::FONT_HERSHEY_SIMPLEX,
+                0.35, color, 1, cv::LINE_AA);
+  }
+}
+
+}  // namespace facerig

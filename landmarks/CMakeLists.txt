@@ -1,0 +1,14 @@
+find_package(dlib REQUIRED)
+facerig_add_library(NAME landmarks
+  SOURCES
+    features_io.cc
+    sample_features.cc
+    face_frame.cc
+    curvature.cc
+    detect_fiducials.cc
+    colour_cues.cc
+    dlib_landmarks.cc
+    landmarks_io.cc
+    preview.cc
+  DEPS
+    facerig::core nlohmann_json::nlohmann_json dlib::dlib)

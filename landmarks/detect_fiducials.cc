@@ -1,0 +1,585 @@
+#include "landmarks/detect_fiducials.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <optional>
+#include <queue>
+
+#include "core/errors.h"
+#include "core/landmark_names.h"
+#include "core/topology.h"
+#include "landmarks/colour_cues.h"
+#include "landmarks/curvature.h"
+
+namespace facerig {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// Points of the section of the mesh (head-frame vertices H) by the plane H(:, axis) = value,
+// sampled every `step` mm along each triangle's crossing segment.
+std::vector<Eigen::Vector3d> PlaneSection(const RowMatrixX3d& H, const RowMatrixX3i& F, int axis,
+                                          double value, double step, const Eigen::Vector3d& lo,
+                                          const Eigen::Vector3d& hi) {
+  std::vector<Eigen::Vector3d> out;
+  for (int f = 0; f < F.rows(); ++f) {
+    double h[3];
+    Eigen::Vector3d p[3];
+    bool in_box = false;
+    for (int k = 0; k < 3; ++k) {
+      p[k] = H.row(F(f, k)).transpose();
+      h[k] = p[k][axis] - value;
+      if ((p[k].array() >= lo.array()).all() && (p[k].array() <= hi.array()).all()) in_box = true;
+    }
+    if (!in_box) continue;
+    Eigen::Vector3d e[2];
+    int ne = 0;
+    for (int k = 0; k < 3 && ne < 2; ++k) {
+      const int a = k, b = (k + 1) % 3;
+      const bool sa = h[a] >= 0, sb = h[b] >= 0;
+      if (sa == sb) continue;
+      const double t = h[a] / (h[a] - h[b]);
+      e[ne++] = p[a] + t * (p[b] - p[a]);
+    }
+    if (ne < 2) continue;
+    const double len = (e[1] - e[0]).norm();
+    const int n = std::max(1, static_cast<int>(std::ceil(len / step)));
+    for (int i = 0; i <= n; ++i) out.push_back(e[0] + (e[1] - e[0]) * (double(i) / n));
+  }
+  return out;
+}
+
+// Front envelope of section points: for bins of the `param` coordinate, the point with the
+// largest `depth` coordinate.
+struct Envelope {
+  double start = 0, bin = 0.5;
+  std::vector<double> z;
+  std::vector<Eigen::Vector3d> p;
+  int size() const { return static_cast<int>(z.size()); }
+  double param(int i) const { return start + (i + 0.5) * bin; }
+  int index(double t) const { return static_cast<int>(std::floor((t - start) / bin)); }
+  double at(double t) const {
+    const int i = index(t);
+    return (i >= 0 && i < size()) ? z[i] : kNaN;
+  }
+};
+
+Envelope MakeEnvelope(const std::vector<Eigen::Vector3d>& pts, int param, int depth, double lo,
+                      double hi, double bin) {
+  Envelope e;
+  e.start = lo;
+  e.bin = bin;
+  const int n = static_cast<int>(std::ceil((hi - lo) / bin));
+  e.z.assign(n, kNaN);
+  e.p.assign(n, Eigen::Vector3d::Constant(kNaN));
+  for (const auto& q : pts) {
+    const int i = e.index(q[param]);
+    if (i < 0 || i >= n) continue;
+    if (std::isnan(e.z[i]) || q[depth] > e.z[i]) {
+      e.z[i] = q[depth];
+      e.p[i] = q;
+    }
+  }
+  return e;
+}
+
+// Concavity D_w(t) = z(t) - (z(t - w) + z(t + w)) / 2 (negative in a groove).
+double Concavity(const Envelope& e, double t, double w) {
+  const double a = e.at(t), b = e.at(t - w), c = e.at(t + w);
+  if (std::isnan(a) || std::isnan(b) || std::isnan(c)) return kNaN;
+  return a - 0.5 * (b + c);
+}
+
+// Argmin / argmax over envelope parameters in [lo, hi] of a function; NaN skipped.
+template <class Fn>
+std::optional<double> ArgBest(const Envelope& e, double lo, double hi, bool maximum, Fn fn) {
+  std::optional<double> best_t;
+  double best = maximum ? -std::numeric_limits<double>::infinity()
+                        : std::numeric_limits<double>::infinity();
+  for (int i = std::max(0, e.index(lo)); i < e.size() && e.param(i) <= hi; ++i) {
+    const double t = e.param(i);
+    if (t < lo) continue;
+    const double v = fn(t);
+    if (std::isnan(v)) continue;
+    if (maximum ? v > best : v < best) {
+      best = v;
+      best_t = t;
+    }
+  }
+  return best_t;
+}
+
+struct Candidate {
+  Eigen::Vector3d head = Eigen::Vector3d::Zero();  // head frame, mm
+  double confidence = 0.0;
+  std::string cue;
+};
+
+std::vector<std::vector<int>> VertexNeighbors(const Mesh& mesh) {
+  std::vector<std::vector<int>> nb(mesh.num_vertices());
+  for (int f = 0; f < mesh.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = mesh.F(f, k), b = mesh.F(f, (k + 1) % 3);
+      nb[a].push_back(b);
+      nb[b].push_back(a);
+    }
+  for (auto& v : nb) {
+    std::sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end()), v.end());
+  }
+  return nb;
+}
+
+class FiducialFinder {
+ public:
+  FiducialFinder(const Mesh& mesh, const FaceFrame& frame, const DetectLandmarksOptions& opt,
+                 std::vector<std::string>* notes)
+      : mesh_(mesh), frame_(frame), opt_(opt), notes_(notes) {
+    H_ = ToHeadFrame(mesh, frame);
+    grid_ = std::make_unique<PointGrid>(H_, 3.0);
+  }
+
+  std::map<std::string, Candidate> Run() {
+    Profile();
+    Loops();
+    MouthFromLoopOrProfile();
+    Alare();
+    Eyes();
+    Checks();
+    return found_;
+  }
+
+  const RowMatrixX3d& head() const { return H_; }
+  const PointGrid& grid() const { return *grid_; }
+
+ private:
+  void Note(const std::string& s) {
+    if (notes_) notes_->push_back(s);
+  }
+  void Set(std::string_view name, const Eigen::Vector3d& head, double conf,
+           const std::string& cue) {
+    found_[std::string(name)] = Candidate{head, conf, cue};
+  }
+  bool Has(std::string_view name) const { return found_.count(std::string(name)) > 0; }
+  Eigen::Vector3d Get(std::string_view name) const { return found_.at(std::string(name)).head; }
+
+  Envelope MidProfile(double x) {
+    const Eigen::Vector3d lo(-40, -160, -120), hi(40, 160, 60);
+    const auto pts = PlaneSection(H_, mesh_.F, 0, x, 0.25, lo, hi);
+    return MakeEnvelope(pts, 1, 2, -150.0, 150.0, 0.5);
+  }
+
+  void Profile() {
+    prof_ = MidProfile(0.0);
+    // Pronasale: the most protruding vertex near the frame origin.
+    std::vector<int> nb;
+    grid_->Radius(Eigen::Vector3d::Zero(), 20.0, &nb);
+    int best = -1;
+    for (int i : nb) {
+      if (std::abs(H_(i, 0)) > 5.0) continue;
+      if (best < 0 || H_(i, 2) > H_(best, 2)) best = i;
+    }
+    if (best < 0) {
+      Note("pronasale: no vertex near the nose tip estimate");
+      return;
+    }
+    Eigen::Vector3d prn = H_.row(best).transpose();
+    Set(kPronasale, prn, 0.9, "curvature");
+    const double yp = prn.y();
+    // Subnasale: the concave corner under the nose.
+    auto sn = ArgBest(prof_, yp - 30.0, yp - 3.0, false,
+                      [&](double t) { return Concavity(prof_, t, 4.0); });
+    if (sn && Concavity(prof_, *sn, 4.0) < -0.8) {
+      Set(kSubnasale, prof_.p[prof_.index(*sn)], 0.8, "curvature");
+    } else {
+      Note("subnasale: no concave corner under the nose");
+    }
+    // Nasion: the deepest point between the nose tip and the glabella.
+    auto gl = ArgBest(prof_, yp + 35.0, yp + 95.0, true, [&](double t) { return prof_.at(t); });
+    const double top = gl ? *gl : yp + 70.0;
+    auto na = ArgBest(prof_, yp + 15.0, top, false, [&](double t) { return prof_.at(t); });
+    if (na && prof_.at(*na) < prn.z() - 8.0) {
+      Set(kNasion, prof_.p[prof_.index(*na)], 0.8, "curvature");
+    } else {
+      Note("nasion: no depression between nose and brow");
+    }
+  }
+
+  void Loops() {
+    const auto loops = BoundaryLoops(mesh_);
+    for (const auto& loop : loops) {
+      if (loop.size() < 6) continue;
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e30), hi = -lo;
+      for (int v : loop) {
+        const Eigen::Vector3d p = H_.row(v).transpose();
+        c += p;
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+      }
+      c /= loop.size();
+      const Eigen::Vector3d ext = hi - lo;
+      if (ext.x() > 120.0 || ext.y() > 80.0) continue;  // the outer border, not a feature
+      LoopInfo info{loop, c, lo, hi};
+      const double y_sn = Has(kSubnasale) ? Get(kSubnasale).y() : -15.0;
+      if (std::abs(c.x()) < 15.0 && c.y() < y_sn - 3.0 && c.y() > y_sn - 50.0 &&
+          ext.x() > 20.0 && ext.x() < 90.0) {
+        if (!mouth_loop_ || std::abs(c.x()) < std::abs(mouth_loop_->c.x())) mouth_loop_ = info;
+      } else if (std::abs(c.x()) > 12.0 && std::abs(c.x()) < 60.0 && c.y() > -5.0 &&
+                 c.y() < 60.0 && ext.x() > 12.0 && ext.x() < 50.0 && ext.y() < 30.0) {
+        auto& slot = c.x() > 0 ? eye_loop_l_ : eye_loop_r_;
+        if (!slot || ext.x() > slot->hi.x() - slot->lo.x()) slot = info;
+      }
+    }
+  }
+
+  struct LoopInfo {
+    std::vector<int> loop;
+    Eigen::Vector3d c, lo, hi;
+  };
+
+  void MouthFromLoopOrProfile() {
+    if (!Has(kPronasale)) return;
+    const double y_sn = Has(kSubnasale) ? Get(kSubnasale).y() : Get(kPronasale).y() - 18.0;
+    double y_st_up = kNaN, y_st_low = kNaN;
+    if (mouth_loop_) {
+      const auto& L = mouth_loop_->loop;
+      int il = -1, ir = -1, up = -1, low = -1;
+      for (int v : L) {
+        const Eigen::Vector3d p = H_.row(v).transpose();
+        if (il < 0 || p.x() > H_(il, 0)) il = v;
+        if (ir < 0 || p.x() < H_(ir, 0)) ir = v;
+      }
+      // Midline crossings of the loop: the highest and the lowest point near x = 0.
+      for (int v : L) {
+        if (std::abs(H_(v, 0)) > 3.0) continue;
+        if (up < 0 || H_(v, 1) > H_(up, 1)) up = v;
+        if (low < 0 || H_(v, 1) < H_(low, 1)) low = v;
+      }
+      Set(kCheilionL, H_.row(il).transpose(), 0.85, "boundary");
+      Set(kCheilionR, H_.row(ir).transpose(), 0.85, "boundary");
+      if (up >= 0) {
+        // The exact midline point on the upper side: interpolate along the loop.
+        Set(kStomion, MidlineOnLoop(L, up), 0.85, "boundary");
+        y_st_up = Get(kStomion).y();
+        y_st_low = H_(low, 1);
+      }
+    }
+    // Labrale superius: most protruding point of the upper lip.
+    const double ls_lo = std::isnan(y_st_up) ? y_sn - 26.0 : y_st_up;
+    auto ls = ArgBest(prof_, ls_lo, y_sn - 3.0, true, [&](double t) { return prof_.at(t); });
+    if (ls) Set(kLabraleSuperius, prof_.p[prof_.index(*ls)], 0.75, "curvature");
+    if (std::isnan(y_st_up) && ls) {
+      // Closed mouth without a slit: the lip contact is the deepest groove below ls.
+      auto st = ArgBest(prof_, *ls - 14.0, *ls - 1.5, false,
+                        [&](double t) { return Concavity(prof_, t, 2.5); });
+      if (st && Concavity(prof_, *st, 2.5) < -0.4) {
+        Set(kStomion, prof_.p[prof_.index(*st)], 0.6, "curvature");
+        y_st_up = y_st_low = *st;
+      }
+    }
+    if (std::isnan(y_st_low)) {
+      Note("stomion: no mouth slit or lip groove");
+      return;
+    }
+    auto li = ArgBest(prof_, y_st_low - 20.0, y_st_low - 0.5, true,
+                      [&](double t) { return prof_.at(t); });
+    if (!li) return;
+    Set(kLabraleInferius, prof_.p[prof_.index(*li)], 0.75, "curvature");
+    // Pogonion: most protruding chin point below the mentolabial sulcus.
+    auto sulcus = ArgBest(prof_, *li - 25.0, *li - 3.0, false,
+                          [&](double t) { return Concavity(prof_, t, 6.0); });
+    const double top = sulcus ? *sulcus : *li - 12.0;
+    auto pg = ArgBest(prof_, top - 35.0, top, true, [&](double t) { return prof_.at(t); });
+    if (pg && pg > top - 34.0) {
+      Set(kPogonion, prof_.p[prof_.index(*pg)], 0.7, "curvature");
+    } else {
+      Note("pogonion: no chin protrusion below the lower lip");
+    }
+  }
+
+  Eigen::Vector3d MidlineOnLoop(const std::vector<int>& L, int near) {
+    const int n = static_cast<int>(L.size());
+    int k = static_cast<int>(std::find(L.begin(), L.end(), near) - L.begin());
+    for (int d : {0, -1}) {
+      const int a = L[(k + d + n) % n], b = L[(k + d + 1 + n) % n];
+      const double xa = H_(a, 0), xb = H_(b, 0);
+      if ((xa <= 0 && xb >= 0) || (xa >= 0 && xb <= 0)) {
+        const double t = std::abs(xb - xa) < 1e-12 ? 0.0 : -xa / (xb - xa);
+        return (1 - t) * H_.row(a).transpose() + t * H_.row(b).transpose();
+      }
+    }
+    return H_.row(near).transpose();
+  }
+
+  void Alare() {
+    if (!Has(kPronasale) || !Has(kSubnasale)) return;
+    const double y0 = Get(kSubnasale).y(), y1 = Get(kPronasale).y();
+    for (int side : {1, -1}) {
+      Eigen::Vector3d best = Eigen::Vector3d::Constant(kNaN);
+      for (double y = y0 - 2.0; y <= y1 + 2.0; y += 0.5) {
+        const Eigen::Vector3d lo(-45, y - 1, -80), hi(45, y + 1, 40);
+        const auto pts = PlaneSection(H_, mesh_.F, 1, y, 0.2, lo, hi);
+        const Envelope e = MakeEnvelope(pts, 0, 2, -45.0, 45.0, 0.4);
+        const double a = side > 0 ? 6.0 : -32.0, b = side > 0 ? 32.0 : -6.0;
+        auto g = ArgBest(e, a, b, false, [&](double t) { return Concavity(e, t, 3.0); });
+        if (!g || Concavity(e, *g, 3.0) > -0.6) continue;
+        const Eigen::Vector3d p = e.p[e.index(*g)];
+        if (std::isnan(best.x()) || std::abs(p.x()) > std::abs(best.x())) best = p;
+      }
+      if (std::isnan(best.x())) {
+        Note(std::string("alare: no alar groove on the ") + (side > 0 ? "left" : "right"));
+        continue;
+      }
+      Set(side > 0 ? kAlareL : kAlareR, best, 0.7, "curvature");
+    }
+  }
+
+  void Eyes() {
+    if (!Has(kPronasale)) return;
+    const double y_ref = Has(kNasion) ? Get(kNasion).y() : Get(kPronasale).y() + 35.0;
+    for (int side : {1, -1}) {
+      const auto& loop = side > 0 ? eye_loop_l_ : eye_loop_r_;
+      std::string_view en = side > 0 ? kEndocanthionL : kEndocanthionR;
+      std::string_view ex = side > 0 ? kExocanthionL : kExocanthionR;
+      if (loop) {
+        int in = -1, out = -1;
+        for (int v : loop->loop) {
+          const double ax = side * H_(v, 0);
+          if (in < 0 || ax < side * H_(in, 0)) in = v;
+          if (out < 0 || ax > side * H_(out, 0)) out = v;
+        }
+        Set(en, H_.row(in).transpose(), 0.85, "boundary");
+        Set(ex, H_.row(out).transpose(), 0.85, "boundary");
+        continue;
+      }
+      EyeFromCreases(side, y_ref, en, ex);
+    }
+  }
+
+  // The palpebral fissure as the largest connected set of concave crease vertices in the
+  // orbit region; its medial / lateral ends are the eye corners.
+  void EyeFromCreases(int side, double y_ref, std::string_view en, std::string_view ex) {
+    std::vector<int> region;
+    const double zt = Has(kPronasale) ? Get(kPronasale).z() : 0.0;
+    for (int i = 0; i < H_.rows(); ++i) {
+      const double ax = side * H_(i, 0), y = H_(i, 1), z = H_(i, 2);
+      if (ax > 6.0 && ax < 75.0 && y > y_ref - 35.0 && y < y_ref + 12.0 && z > zt - 75.0)
+        region.push_back(i);
+    }
+    if (region.empty()) return;
+    CurvatureOptions co;
+    co.radius_mm = opt_.curvature_radius_mm;
+    co.mm_per_unit = frame_.mm_per_unit;
+    const Curvature cv = ComputeCurvature(mesh_, co, &region);
+    if (nb_.empty()) nb_ = VertexNeighbors(mesh_);
+    std::vector<char> crease(mesh_.num_vertices(), 0);
+    for (int i : region) {
+      // A valley or pit: strongly concave across (k2 < 0 and dominant).
+      if (!std::isnan(cv.k2[i]) && cv.k2[i] < -0.12 && cv.shape_index[i] < -0.25) crease[i] = 1;
+    }
+    std::vector<int> comp(mesh_.num_vertices(), -1);
+    int best_comp = -1;
+    double best_score = 0.0;
+    std::vector<std::vector<int>> comps;
+    for (int s : region) {
+      if (!crease[s] || comp[s] >= 0) continue;
+      std::vector<int> members;
+      std::queue<int> q;
+      q.push(s);
+      comp[s] = static_cast<int>(comps.size());
+      while (!q.empty()) {
+        const int v = q.front();
+        q.pop();
+        members.push_back(v);
+        for (int w : nb_[v])
+          if (crease[w] && comp[w] < 0) {
+            comp[w] = comp[s];
+            q.push(w);
+          }
+      }
+      double xmin = 1e30, xmax = -1e30;
+      for (int v : members) {
+        xmin = std::min(xmin, side * H_(v, 0));
+        xmax = std::max(xmax, side * H_(v, 0));
+      }
+      const double extent = xmax - xmin;
+      // The fissure spans 20..45 mm laterally, its centre 20..50 mm from the midline.
+      const double cx = 0.5 * (xmin + xmax);
+      if (extent > 15.0 && extent < 55.0 && cx > 15.0 && cx < 55.0 && extent > best_score) {
+        best_score = extent;
+        best_comp = static_cast<int>(comps.size());
+      }
+      comps.push_back(std::move(members));
+    }
+    if (best_comp < 0) {
+      Note(std::string("eye corners: no palpebral fissure crease on the ") +
+           (side > 0 ? "left" : "right"));
+      return;
+    }
+    int in = -1, out = -1;
+    for (int v : comps[best_comp]) {
+      if (in < 0 || side * H_(v, 0) < side * H_(in, 0)) in = v;
+      if (out < 0 || side * H_(v, 0) > side * H_(out, 0)) out = v;
+    }
+    Set(en, H_.row(in).transpose(), 0.7, "curvature");
+    Set(ex, H_.row(out).transpose(), 0.7, "curvature");
+  }
+
+  // Anthropometric plausibility (Farkas-range-based, with generous margins); a failing
+  // pair is removed so that the next cue (dlib) can fill it.
+  void Checks() {
+    auto drop = [&](std::string_view n, const std::string& why) {
+      if (Has(n)) {
+        found_.erase(std::string(n));
+        Note(std::string(n) + ": rejected (" + why + ")");
+      }
+    };
+    auto pair_check = [&](std::string_view l, std::string_view r, double min_w, double max_w,
+                          const char* what) {
+      if (!Has(l) || !Has(r)) return;
+      const Eigen::Vector3d a = Get(l), b = Get(r);
+      const double w = a.x() - b.x();
+      const double asym = std::abs(a.x() + b.x());
+      const double dy = std::abs(a.y() - b.y());
+      if (w < min_w || w > max_w || asym > 0.25 * w + 2.0 || dy > 0.2 * w + 3.0) {
+        drop(l, what);
+        drop(r, what);
+      }
+    };
+    pair_check(kAlareL, kAlareR, 20.0, 52.0, "alar width or symmetry");
+    pair_check(kEndocanthionL, kEndocanthionR, 18.0, 48.0, "intercanthal width or symmetry");
+    pair_check(kExocanthionL, kExocanthionR, 65.0, 125.0, "biocular width or symmetry");
+    pair_check(kCheilionL, kCheilionR, 30.0, 75.0, "mouth width or symmetry");
+    if (Has(kNasion) && Has(kSubnasale)) {
+      const double len = Get(kNasion).y() - Get(kSubnasale).y();
+      if (len < 30.0 || len > 75.0) {
+        drop(kNasion, "nose length");
+        drop(kSubnasale, "nose length");
+      }
+    }
+  }
+
+  const Mesh& mesh_;
+  const FaceFrame& frame_;
+  const DetectLandmarksOptions& opt_;
+  std::vector<std::string>* notes_;
+  RowMatrixX3d H_;
+  std::unique_ptr<PointGrid> grid_;
+  Envelope prof_;
+  std::optional<LoopInfo> mouth_loop_, eye_loop_l_, eye_loop_r_;
+  std::vector<std::vector<int>> nb_;
+  std::map<std::string, Candidate> found_;
+};
+
+// Multi-PIE / dlib indices of the fiducials that have a counterpart (-1: none).
+int DlibIndexOf(std::string_view name) {
+  if (name == kPronasale) return 30;
+  if (name == kSubnasale) return 33;
+  if (name == kEndocanthionR) return 39;  // subject's right eye is image-left: 36..41
+  if (name == kExocanthionR) return 36;
+  if (name == kEndocanthionL) return 42;
+  if (name == kExocanthionL) return 45;
+  if (name == kCheilionR) return 48;
+  if (name == kCheilionL) return 54;
+  if (name == kLabraleSuperius) return 51;
+  if (name == kLabraleInferius) return 57;
+  if (name == kStomion) return 62;
+  return -1;
+}
+
+}  // namespace
+
+bool DetectLandmarksOptions::Check() const {
+  return mm_per_unit >= 0.0 && std::isfinite(mm_per_unit) && curvature_radius_mm > 0.0 &&
+         curvature_radius_mm <= 20.0 && frame.Check() && (!use_dlib || dlib.Check());
+}
+
+std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOptions& options,
+                                      DetectLandmarksReport* report) {
+  if (!options.Check()) {
+    throw InvalidInput(
+        "invalid landmark options, DetectLandmarks; see DetectLandmarksOptions for the ranges");
+  }
+  ValidateMesh(mesh, "landmarks input mesh");
+  DetectLandmarksReport local;
+  DetectLandmarksReport& rep = report ? *report : local;
+  FaceFrameOptions fo = options.frame;
+  if (options.mm_per_unit > 0.0) fo.mm_per_unit = options.mm_per_unit;
+  rep.frame = EstimateFaceFrame(mesh, fo);
+  const FaceFrame& frame = rep.frame;
+
+  FiducialFinder finder(mesh, frame, options, &rep.notes);
+  std::map<std::string, Candidate> cands = finder.Run();
+  const RowMatrixX3d& H = finder.head();
+
+  if (options.use_colour && (mesh.has_colors() || mesh.has_texture())) {
+    // Lip colour bounds the mouth corners where the geometry found none.
+    if (!cands.count(std::string(kCheilionL)) || !cands.count(std::string(kCheilionR))) {
+      const auto corners = MouthCornersFromColour(mesh, H);
+      if (corners) {
+        cands[std::string(kCheilionL)] = Candidate{corners->first, 0.6, "colour"};
+        cands[std::string(kCheilionR)] = Candidate{corners->second, 0.6, "colour"};
+      }
+    }
+  }
+
+  if (options.use_dlib) {
+    rep.dlib = DetectDlib68(mesh, frame, options.dlib);
+    if (rep.dlib.found()) {
+      for (std::string_view name : kLandmarkNames) {
+        const int k = DlibIndexOf(name);
+        if (k < 0 || rep.dlib.vertex[k] < 0) continue;
+        const Eigen::Vector3d hp = frame.ToHead(rep.dlib.points[k]);
+        auto it = cands.find(std::string(name));
+        if (it == cands.end()) {
+          cands[std::string(name)] = Candidate{hp, 0.5, "dlib"};
+          rep.notes.push_back(std::string(name) + ": from dlib (no geometric cue)");
+        } else if ((it->second.head - hp).norm() > 12.0) {
+          // Far apart: the geometric cue likely locked onto another feature.
+          rep.notes.push_back(std::string(name) + ": geometric and dlib cues disagree by " +
+                              std::to_string((it->second.head - hp).norm()) + " mm");
+          it->second.confidence *= 0.6;
+        }
+      }
+    }
+  }
+
+  std::vector<Landmark> out;
+  for (std::string_view name : kLandmarkNames) {
+    Landmark lm;
+    lm.name = std::string(name);
+    auto it = cands.find(lm.name);
+    if (it != cands.end()) {
+      const Eigen::Vector3d p_mesh = frame.FromHead(it->second.head);
+      double d;
+      const int v = finder.grid().Nearest(it->second.head, 20.0, &d);
+      if (v >= 0) {
+        lm.vertex = v;
+        lm.position = p_mesh * frame.mm_per_unit;
+        lm.confidence = it->second.confidence;
+        lm.cue = it->second.cue;
+      }
+    }
+    out.push_back(lm);
+  }
+  if (options.use_dlib && options.output_dlib68 && rep.dlib.found()) {
+    for (int k = 0; k < 68; ++k) {
+      if (rep.dlib.vertex[k] < 0) continue;
+      Landmark lm;
+      char buf[16];
+      std::snprintf(buf, sizeof(buf), "dlib68_%02d", k);
+      lm.name = buf;
+      lm.vertex = rep.dlib.vertex[k];
+      lm.position = rep.dlib.points[k] * frame.mm_per_unit;
+      lm.confidence = std::clamp(1.0 - rep.dlib.spread_mm[k] / 10.0, 0.05, 0.9);
+      lm.cue = "dlib";
+      out.push_back(lm);
+    }
+  }
+  return out;
+}
+
+}  // namespace facerig

@@ -1,0 +1,77 @@
+// Automatic fiducial landmarks (the 15 names of core/landmark_names.h, and optionally the 68
+// dlib points) on a face mesh in any pose and unit. No manual input.
+//
+// Cues, in the head frame of landmarks/face_frame.h:
+//  - "curvature": the mid-sagittal profile (plane section of the mesh) gives pronasale (most
+//    protruding), subnasale (the concave corner under the nose), labrale superius/inferius
+//    (most protruding lip points), nasion (deepest point between nose and brow) and pogonion
+//    (most protruding chin point); horizontal sections give alare (the lateral end of the
+//    alar-facial groove); concave creases (quadric curvature, landmarks/curvature.h) give the
+//    palpebral fissures, whose medial/lateral ends are the eye corners;
+//  - "boundary": where the mouth or the eyes are holes or slits in the mesh, their boundary
+//    loops give stomion, cheilion and the eye corners directly;
+//  - "colour": the red lips (CIELAB a*, landmarks/colour_cues.h) bound the mouth corners when
+//    the geometry has no slit;
+//  - "dlib": the 68-point shape predictor on rendered views, back-projected
+//    (landmarks/dlib_landmarks.h); used for a fiducial where the geometric cue failed or
+//    disagrees with the anthropometric checks, and reported as dlib68_00..67.
+// Anthropometric checks (Farkas ranges with generous margins; left/right symmetry about the
+// mid-sagittal plane) reject a candidate; the next cue is then tried; a fiducial with no
+// acceptable candidate is reported missing (vertex -1), never guessed.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "core/mesh.h"
+#include "landmarks/dlib_landmarks.h"
+#include "landmarks/face_frame.h"
+
+namespace facerig {
+
+struct Landmark {
+  std::string name;
+  /// Index into the input mesh's vertices (the vertex nearest to `position`); -1 = missing.
+  int vertex = -1;
+  /// Position in the input mesh's frame, scaled to millimetres (mesh units * mm_per_unit).
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  /// 0..1 (0 for a missing landmark).
+  double confidence = 0.0;
+  /// "curvature", "boundary", "colour", "dlib", "symmetry" or "missing".
+  std::string cue = "missing";
+  bool found() const { return vertex >= 0; }
+};
+
+struct DetectLandmarksOptions {
+  /// Length of one mesh unit in mm; 0 = estimate (landmarks/face_frame.h).
+  double mm_per_unit = 0.0;
+  /// Quadric-fit radius for the crease and cap curvature (mm), (0, 20].
+  double curvature_radius_mm = 2.5;
+  /// Use vertex colour / texture (lip redness) where the mesh has it.
+  bool use_colour = true;
+  /// Run the dlib image cue (renders + 68-point predictor).
+  bool use_dlib = true;
+  /// Append dlib68_00..67 to the output (needs use_dlib).
+  bool output_dlib68 = true;
+  DlibLandmarksOptions dlib;
+  FaceFrameOptions frame;
+  bool Check() const;
+};
+
+struct DetectLandmarksReport {
+  FaceFrame frame;
+  /// The dlib result (empty points if not run or no face found).
+  Dlib68Result dlib;
+  /// Human-readable notes on failed checks and fallbacks.
+  std::vector<std::string> notes;
+};
+
+/// Detects the 15 fiducials (always returned, in kLandmarkNames order; missing ones have
+/// vertex -1) followed, when options.output_dlib68 and dlib found a face, by dlib68_00..67
+/// (only the points that back-projected onto the face). Throws InvalidInput on bad options or
+/// a mesh that is not a face (EstimateFaceFrame).
+std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOptions& options = {},
+                                      DetectLandmarksReport* report = nullptr);
+
+}  // namespace facerig

@@ -1,0 +1,335 @@
+#include "landmarks/face_frame.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "core/errors.h"
+#include "landmarks/curvature.h"
+
+namespace facerig {
+namespace {
+
+// Deterministic evenly spread subsample of vertex indices (only vertices used by a face).
+std::vector<int> SampleVertices(const Mesh& mesh, int count) {
+  std::vector<char> used(mesh.num_vertices(), 0);
+  for (int f = 0; f < mesh.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) used[mesh.F(f, k)] = 1;
+  std::vector<int> ids;
+  for (int i = 0; i < mesh.num_vertices(); ++i)
+    if (used[i]) ids.push_back(i);
+  if (static_cast<int>(ids.size()) <= count) return ids;
+  std::vector<int> out;
+  out.reserve(count);
+  const double step = static_cast<double>(ids.size()) / count;
+  for (int k = 0; k < count; ++k) out.push_back(ids[static_cast<size_t>(k * step)]);
+  return out;
+}
+
+void Perpendiculars(const Eigen::Vector3d& f, Eigen::Vector3d* a, Eigen::Vector3d* b) {
+  *a = (std::abs(f.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY()).cross(f);
+  a->normalize();
+  *b = f.cross(*a);
+}
+
+// Ring protrusion of the most protruding sample along f (see header). Returns the score (mm)
+// and the tip index into `pts`.
+double RingProtrusion(const RowMatrixX3d& pts, const Eigen::Vector3d& f, int* tip_out) {
+  const int n = static_cast<int>(pts.rows());
+  int tip = 0;
+  double best = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < n; ++i) {
+    const double d = pts.row(i).dot(f);
+    if (d > best) {
+      best = d;
+      tip = i;
+    }
+  }
+  *tip_out = tip;
+  Eigen::Vector3d a, b;
+  Perpendiculars(f, &a, &b);
+  const Eigen::Vector3d t = pts.row(tip).transpose();
+  constexpr int kSectors = 12;
+  double sector_min[kSectors];
+  for (double& s : sector_min) s = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d d = pts.row(i).transpose() - t;
+    const double z = d.dot(f);
+    const double x = d.dot(a), y = d.dot(b);
+    const double l2 = x * x + y * y;
+    if (l2 < 22.0 * 22.0 || l2 > 32.0 * 32.0) continue;
+    int k = static_cast<int>(std::floor((std::atan2(y, x) + M_PI) / (2 * M_PI) * kSectors));
+    k = std::clamp(k, 0, kSectors - 1);
+    sector_min[k] = std::min(sector_min[k], -z);
+  }
+  std::vector<double> v(sector_min, sector_min + kSectors);
+  for (double& x : v)
+    if (!std::isfinite(x)) x = 0.0;  // nothing there: not a protrusion on that side
+  std::sort(v.begin(), v.end());
+  return v[2];  // demand a fall on (nearly) every side
+}
+
+struct Plane {
+  Eigen::Vector3d p, n;
+};
+
+Eigen::Vector3d Reflect(const Eigen::Vector3d& q, const Plane& pl) {
+  return q - 2.0 * (q - pl.p).dot(pl.n) * pl.n;
+}
+
+// Mean (capped) distance from the reflected region to the surface samples.
+double MirrorScore(const RowMatrixX3d& pts, const std::vector<int>& region, const PointGrid& grid,
+                   const Plane& pl, double cap) {
+  double sum = 0.0;
+  for (int i : region) {
+    double d;
+    grid.Nearest(Reflect(pts.row(i).transpose(), pl), cap, &d);
+    sum += std::min(d, cap);
+  }
+  return region.empty() ? cap : sum / region.size();
+}
+
+}  // namespace
+
+bool FaceFrameOptions::Check() const {
+  return mm_per_unit >= 0.0 && std::isfinite(mm_per_unit) && num_directions >= 50 &&
+         num_samples >= 500;
+}
+
+Eigen::Vector3d FaceFrame::ToHead(const Eigen::Vector3d& p) const {
+  const Eigen::Vector3d d = (p - origin) * mm_per_unit;
+  return Eigen::Vector3d(d.dot(left), d.dot(up), d.dot(forward));
+}
+
+Eigen::Vector3d FaceFrame::FromHead(const Eigen::Vector3d& h) const {
+  return origin + (h.x() * left + h.y() * up + h.z() * forward) / mm_per_unit;
+}
+
+Eigen::Vector3d FaceFrame::DirFromHead(const Eigen::Vector3d& d) const {
+  return (d.x() * left + d.y() * up + d.z() * forward).normalized();
+}
+
+RowMatrixX3d ToHeadFrame(const Mesh& mesh, const FaceFrame& frame) {
+  RowMatrixX3d H(mesh.num_vertices(), 3);
+  for (int i = 0; i < mesh.num_vertices(); ++i)
+    H.row(i) = frame.ToHead(mesh.V.row(i).transpose()).transpose();
+  return H;
+}
+
+double EstimateMmPerUnit(const Mesh& mesh) {
+  if (mesh.num_vertices() == 0) {
+    throw InvalidInput("mesh has no vertices, EstimateMmPerUnit; pass a face mesh");
+  }
+  const auto [lo, hi] = BoundingBox(mesh);
+  const double diag = (hi - lo).norm();
+  if (!(diag > 0.0)) {
+    throw InvalidInput("mesh has zero extent, EstimateMmPerUnit; pass a face mesh");
+  }
+  return std::pow(10.0, std::round(std::log10(250.0 / diag)));
+}
+
+FaceFrame EstimateFaceFrame(const Mesh& mesh, const FaceFrameOptions& options) {
+  if (!options.Check()) {
+    throw InvalidInput(
+        "invalid face frame options, EstimateFaceFrame; mm_per_unit >= 0, num_directions >= "
+        "50, num_samples >= 500");
+  }
+  if (mesh.num_faces() == 0) {
+    throw InvalidInput("mesh has no faces, EstimateFaceFrame; pass a triangle face mesh");
+  }
+  FaceFrame frame;
+  frame.mm_per_unit = options.mm_per_unit > 0.0 ? options.mm_per_unit : EstimateMmPerUnit(mesh);
+  const double s = frame.mm_per_unit;
+  // Everything below in mm, in the mesh's axes.
+  const RowMatrixX3d P = mesh.V * s;
+  const std::vector<int> sample_ids = SampleVertices(mesh, options.num_samples);
+  RowMatrixX3d S(sample_ids.size(), 3);
+  for (size_t i = 0; i < sample_ids.size(); ++i) S.row(i) = P.row(sample_ids[i]);
+
+  // (2) forward by ring protrusion over a Fibonacci sphere.
+  double best_score = -1.0;
+  Eigen::Vector3d f = Eigen::Vector3d::UnitZ();
+  const int nd = options.num_directions;
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  for (int k = 0; k < nd; ++k) {
+    const double z = 1.0 - 2.0 * (k + 0.5) / nd;
+    const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+    const Eigen::Vector3d d(r * std::cos(golden * k), r * std::sin(golden * k), z);
+    int tip;
+    const double sc = RingProtrusion(S, d, &tip);
+    if (sc > best_score) {
+      best_score = sc;
+      f = d;
+    }
+  }
+  // Local refinement of the direction (finer steps around the best).
+  for (double step : {0.08, 0.04, 0.02}) {
+    bool improved = true;
+    while (improved) {
+      improved = false;
+      Eigen::Vector3d a, b;
+      Perpendiculars(f, &a, &b);
+      for (const Eigen::Vector3d& e : {a, Eigen::Vector3d(-a), b, Eigen::Vector3d(-b)}) {
+        const Eigen::Vector3d d = (f + step * e).normalized();
+        int tip;
+        const double sc = RingProtrusion(S, d, &tip);
+        if (sc > best_score + 1e-9) {
+          best_score = sc;
+          f = d;
+          improved = true;
+        }
+      }
+    }
+  }
+  if (best_score < 4.0) {
+    throw InvalidInput("no nose-like protrusion found (ring fall " + std::to_string(best_score) +
+                       " mm), EstimateFaceFrame; pass a face scan, or check --units");
+  }
+  frame.protrusion_mm = best_score;
+  int tip_sample;
+  RingProtrusion(S, f, &tip_sample);
+  Eigen::Vector3d tip = S.row(tip_sample).transpose();
+
+  // (3) symmetry plane: region = front of the face around the tip.
+  PointGrid grid(P, 2.0);
+  auto face_region = [&](const Eigen::Vector3d& t, const Eigen::Vector3d& fw) {
+    std::vector<int> region;
+    for (int i = 0; i < S.rows(); ++i) {
+      const Eigen::Vector3d d = S.row(i).transpose() - t;
+      if (d.norm() < 85.0 && d.dot(fw) > -45.0) region.push_back(i);
+    }
+    return region;
+  };
+  std::vector<int> region = face_region(tip, f);
+  Eigen::Vector3d a, b;
+  Perpendiculars(f, &a, &b);
+  Plane best_plane{tip, a};
+  double best_mirror = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 36; ++k) {
+    const double th = M_PI * k / 36.0;
+    const Plane pl{tip, std::cos(th) * a + std::sin(th) * b};
+    const double sc = MirrorScore(S, region, grid, pl, 10.0);
+    if (sc < best_mirror) {
+      best_mirror = sc;
+      best_plane = pl;
+    }
+  }
+  // Refine: midpoints of mirror pairs lie on the plane.
+  Plane pl = best_plane;
+  for (int it = 0; it < 15; ++it) {
+    std::vector<Eigen::Vector3d> mids;
+    std::vector<double> dists;
+    for (int i : region) {
+      const Eigen::Vector3d q = S.row(i).transpose();
+      double d;
+      const int m = grid.Nearest(Reflect(q, pl), 8.0, &d);
+      if (m < 0) continue;
+      mids.push_back(0.5 * (q + P.row(m).transpose()));
+      dists.push_back(d);
+    }
+    if (mids.size() < 50) break;
+    std::vector<double> sorted = dists;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double cut = std::max(1.0, 2.5 * sorted[sorted.size() / 2]);
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    int cnt = 0;
+    for (size_t i = 0; i < mids.size(); ++i)
+      if (dists[i] <= cut) c += mids[i], ++cnt;
+    c /= cnt;
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (size_t i = 0; i < mids.size(); ++i)
+      if (dists[i] <= cut) cov += (mids[i] - c) * (mids[i] - c).transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+    Eigen::Vector3d n = es.eigenvectors().col(0);
+    if (n.dot(pl.n) < 0) n = -n;
+    const double change = (n - pl.n).norm() + std::abs((c - pl.p).dot(n));
+    pl = Plane{c, n};
+    if (change < 1e-4) break;
+  }
+  frame.symmetry_rms_mm = MirrorScore(S, region, grid, pl, 10.0);
+  // Forward into the plane; tip onto the plane's most protruding point.
+  const Eigen::Vector3d n = pl.n;
+  f = (f - f.dot(n) * n).normalized();
+  auto snap_tip = [&](const Eigen::Vector3d& fw) {
+    std::vector<int> nb;
+    grid.Radius(tip, 30.0, &nb);
+    double best = -std::numeric_limits<double>::infinity();
+    Eigen::Vector3d t = tip;
+    for (int i : nb) {
+      const Eigen::Vector3d q = P.row(i).transpose();
+      if (std::abs((q - pl.p).dot(n)) > 4.0) continue;
+      if (q.dot(fw) > best) best = q.dot(fw), t = q;
+    }
+    return t;
+  };
+  tip = snap_tip(f);
+
+  // (4) up sign from the concave corner below the nose (the subnasale).
+  Eigen::Vector3d u0 = f.cross(n);
+  auto profile_depth = [&](const Eigen::Vector3d& up_dir, double h) {
+    // Max depth along f of surface points near the plane at height h (+-0.75 mm).
+    std::vector<int> nb;
+    const Eigen::Vector3d c = tip + h * up_dir;
+    grid.Radius(c, 45.0, &nb);
+    double best = -std::numeric_limits<double>::infinity();
+    for (int i : nb) {
+      const Eigen::Vector3d d = P.row(i).transpose() - tip;
+      if (std::abs((P.row(i).transpose() - pl.p).dot(n)) > 2.5) continue;
+      if (std::abs(d.dot(up_dir) - h) > 1.0) continue;
+      best = std::max(best, d.dot(f));
+    }
+    return best;
+  };
+  auto corner = [&](double sign) {
+    double most = 0.0;
+    for (double h = 6.0; h <= 28.0; h += 1.0) {
+      const double z0 = profile_depth(sign * u0, h);
+      const double zm = profile_depth(sign * u0, h - 5.0);
+      const double zp = profile_depth(sign * u0, h + 5.0);
+      if (!std::isfinite(z0) || !std::isfinite(zm) || !std::isfinite(zp)) continue;
+      most = std::min(most, z0 - 0.5 * (zm + zp));
+    }
+    return most;
+  };
+  const double c_plus = corner(1.0), c_minus = corner(-1.0);
+  Eigen::Vector3d up = c_plus < c_minus ? Eigen::Vector3d(-u0) : u0;
+
+  // (5) pitch: least-squares plane of the face around (not on) the nose, for two rounds.
+  for (int it = 0; it < 2; ++it) {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    std::vector<Eigen::Vector3d> pts;
+    for (int i = 0; i < S.rows(); ++i) {
+      const Eigen::Vector3d d = S.row(i).transpose() - tip;
+      const double x = d.dot(n), y = d.dot(up), z = d.dot(f);
+      if (std::abs(x) > 55.0 || y > 70.0 || y < -75.0 || z < -50.0) continue;
+      if (std::sqrt(x * x + y * y) < 28.0) continue;
+      pts.push_back(d);
+      c += d;
+    }
+    if (pts.size() < 30) break;
+    c /= pts.size();
+    // Only the pitch is fitted: the plane z = alpha * y + beta in the sagittal (up, f) plane.
+    double syy = 0, syz = 0;
+    for (const auto& d : pts) {
+      const double y = (d - c).dot(up), z = (d - c).dot(f);
+      syy += y * y;
+      syz += y * z;
+    }
+    const double alpha = syz / syy;  // dz/dy of the face plane
+    // Face plane normal in (up, f): (-alpha, 1) normalized.
+    const Eigen::Vector3d fn = (f - alpha * up).normalized();
+    f = fn;
+    up = n.cross(f).dot(up) > 0 ? n.cross(f) : Eigen::Vector3d(-n.cross(f));
+    up.normalize();
+    tip = snap_tip(f);
+  }
+  frame.forward = f;
+  frame.up = up;
+  frame.left = up.cross(f).normalized();
+  frame.origin = tip / s;
+  return frame;
+}
+
+}  // namespace facerig

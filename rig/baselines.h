@@ -1,0 +1,46 @@
+// Baseline weightings, all in the rig's form (sparse #V by #F weights, eq. 6) so that every
+// method is judged the same way.
+//   nearest      each vertex follows its geodesically nearest feature (Voronoi cell)
+//   barycentric  linear interpolation in the segment: the barycentrics of eq. (3)
+//   rbf          thin-plate RBF of displacements, phi(r) = r^2 log r + affine term, Euclidean r
+//                (as in expression cloning); weights are dense, pruned to |w| >= prune * max
+//   biharmonic   displacements minimising the discrete biharmonic energy d^T L M^-1 L d with
+//                the features as constraints (cotangent Laplacian L, lumped mass M, Eigen
+//                sparse Cholesky); dense, pruned the same way
+#pragma once
+
+#include <Eigen/SparseCore>
+#include <vector>
+
+#include "core/mesh.h"
+#include "rig/fit_bezier.h"
+#include "rig/weight_matrix.h"
+
+namespace facerig {
+
+/// #V by #V cotangent stiffness matrix K (positive semi-definite: K = -L, rows sum to zero);
+/// cotangents are clamped to [-1e3, 1e3] against needle triangles.
+Eigen::SparseMatrix<double> CotangentStiffness(const Mesh& mesh);
+
+/// #V lumped (barycentric) vertex areas (mm^2), floored at 1e-12 of the mean.
+Eigen::VectorXd LumpedMass(const Mesh& mesh);
+
+/// `vertex_cell` #V feature index of each vertex (-1: none -> empty row).
+WeightMatrix NearestWeights(const std::vector<int>& vertex_cell, int num_features);
+
+/// Linear barycentric weights from the parameterisation (eq. 3).
+WeightMatrix BarycentricWeights(const std::vector<VertexParameter>& params,
+                                const RowMatrixX3i& triangles, int num_features);
+
+/// Thin-plate RBF weights of the vertices flagged in `rows` (#V, empty = all). Throws
+/// SolverError when the interpolation system is singular (e.g. all features coplanar and
+/// collinear).
+WeightMatrix RbfWeights(const Mesh& mesh, const RowMatrixX3d& feature_positions,
+                        const std::vector<bool>& rows, double prune);
+
+/// Biharmonic weights (order 2) or triharmonic (order 3). Vertices of components without a
+/// feature get empty rows. Throws SolverError when the factorisation fails.
+WeightMatrix HarmonicWeights(const Mesh& mesh, const std::vector<int>& feature_vertices,
+                             int order, double prune);
+
+}  // namespace facerig

@@ -1,0 +1,43 @@
+// Fitting a rig from a neutral mesh and its features (stage `fit`): segmentation (given or
+// computed), then the weights of the chosen method. No expression data is used.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/mesh.h"
+#include "landmarks/features_io.h"
+#include "rig/fit_bezier.h"
+#include "rig/rig.h"
+#include "rig/segment.h"
+
+namespace facerig {
+
+/// Method names accepted by FitOptions::method.
+std::vector<std::string> FitMethods();
+/// The default method (see docs/method.md for why it is not plain "bezier2").
+extern const char kDefaultFitMethod[];
+
+struct FitOptions {
+  /// One of FitMethods().
+  std::string method = kDefaultFitMethod;
+  /// Bézier fit (bezier2 / bezier3 / bezier2-smooth; the degree follows the method).
+  BezierFitOptions bezier;
+  /// Used when no segmentation is given.
+  SegmentOptions segment;
+  /// rbf / biharmonic: weights below prune * (largest weight of the vertex) are dropped and
+  /// the row renormalised to sum to one.
+  double prune = 1e-3;
+  /// bezier2-smooth: strength (dimensionless, >= 0) of the smoothing of the Bézier weights by
+  /// the biharmonic operator (see docs/method.md).
+  double smooth = 1.0;
+  bool Check() const;
+};
+
+/// Fits a rig. `segmentation` may be null (then SegmentMesh(mesh, features, options.segment)).
+/// The rig's rest mesh is `mesh`. Feature vertices get exactly their own feature.
+/// Throws InvalidInput on bad options or features, SolverError when a solver fails.
+Rig FitRig(const Mesh& mesh, const Features& features, const Segmentation* segmentation,
+           const FitOptions& options = {});
+
+}  // namespace facerig

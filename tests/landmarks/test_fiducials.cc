@@ -1,0 +1,476 @@
+// Tests of the automatic fiducials: curvature, face frame, the landmark file, the preview, and
+// accuracy on synthetic faces (fixtures/synthface.h) and on ICT-FaceKit (real data).
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <sstream>
+
+#include "core/errors.h"
+#include "core/landmark_names.h"
+#include "core/mesh_io.h"
+#include "fixtures/synthface.h"
+#include "landmarks/colour_cues.h"
+#include "landmarks/curvature.h"
+#include "landmarks/detect_fiducials.h"
+#include "landmarks/dlib_landmarks.h"
+#include "landmarks/face_frame.h"
+#include "landmarks/landmarks_io.h"
+#include "landmarks/preview.h"
+
+namespace facerig {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string TmpDir() {
+  const std::string d = std::string(FACERIG_TEST_TMP) + "/landmarks";
+  fs::create_directories(d);
+  return d;
+}
+
+Mesh Sphere(double radius, int n_theta, int n_phi) {
+  Mesh m;
+  m.V.resize(n_theta * n_phi + 2, 3);
+  m.V.row(0) << 0, 0, radius;
+  m.V.row(1) << 0, 0, -radius;
+  for (int i = 0; i < n_theta; ++i)
+    for (int j = 0; j < n_phi; ++j) {
+      const double th = M_PI * (i + 1) / (n_theta + 1), ph = 2 * M_PI * j / n_phi;
+      m.V.row(2 + i * n_phi + j) << radius * std::sin(th) * std::cos(ph),
+          radius * std::sin(th) * std::sin(ph), radius * std::cos(th);
+    }
+  std::vector<Eigen::Vector3i> f;
+  auto id = [&](int i, int j) { return 2 + i * n_phi + (j % n_phi); };
+  for (int j = 0; j < n_phi; ++j) {
+    f.emplace_back(0, id(0, j), id(0, j + 1));
+    f.emplace_back(1, id(n_theta - 1, j + 1), id(n_theta - 1, j));
+  }
+  for (int i = 0; i + 1 < n_theta; ++i)
+    for (int j = 0; j < n_phi; ++j) {
+      f.emplace_back(id(i, j), id(i + 1, j), id(i + 1, j + 1));
+      f.emplace_back(id(i, j), id(i + 1, j + 1), id(i, j + 1));
+    }
+  m.F.resize(f.size(), 3);
+  for (size_t k = 0; k < f.size(); ++k) m.F.row(k) = f[k].transpose();
+  // Orientation: make normals point outward.
+  UpdateNormals(m);
+  if (m.N.row(0).dot(m.V.row(0)) < 0) {
+    m.F.col(1).swap(m.F.col(2));
+    UpdateNormals(m);
+  }
+  return m;
+}
+
+TEST(Landmarks, DefaultsAreValid) {
+  EXPECT_TRUE(CurvatureOptions().Check());
+  EXPECT_TRUE(FaceFrameOptions().Check());
+  EXPECT_TRUE(DlibLandmarksOptions().Check());
+  EXPECT_TRUE(DetectLandmarksOptions().Check());
+  EXPECT_TRUE(LandmarkPreviewOptions().Check());
+  CurvatureOptions c;
+  c.radius_mm = -1;
+  EXPECT_FALSE(c.Check());
+  DlibLandmarksOptions d;
+  d.image_size = 10;
+  EXPECT_FALSE(d.Check());
+  DetectLandmarksOptions o;
+  o.curvature_radius_mm = 0;
+  EXPECT_FALSE(o.Check());
+  EXPECT_THROW(DetectLandmarks(Sphere(80, 30, 60), o), InvalidInput);
+}
+
+TEST(Curvature, SphereIsACapOfCurvatureOneOverR) {
+  const Mesh m = Sphere(20.0, 60, 120);
+  CurvatureOptions o;
+  o.radius_mm = 4.0;
+  const Curvature c = ComputeCurvature(m, o);
+  double max_err = 0.0, min_si = 1.0;
+  for (int i = 0; i < m.num_vertices(); ++i) {
+    max_err = std::max({max_err, std::abs(c.k1[i] - 0.05), std::abs(c.k2[i] - 0.05)});
+    min_si = std::min(min_si, c.shape_index[i]);
+  }
+  EXPECT_LT(max_err, 0.05 * 0.05);  // 5 % of 1/R
+  EXPECT_GT(min_si, 0.95);
+  // Flipped orientation: a cup.
+  Mesh inv = m;
+  inv.F.col(1).swap(inv.F.col(2));
+  inv.N.resize(0, 3);
+  const Curvature ci = ComputeCurvature(inv, o);
+  EXPECT_NEAR(ci.shape_index[10], -1.0, 0.05);
+  // Units: the same sphere in cm gives the same curvature in 1/mm.
+  Mesh cm = m;
+  cm.V /= 10.0;
+  o.mm_per_unit = 10.0;
+  const Curvature cc = ComputeCurvature(cm, o);
+  EXPECT_NEAR(cc.k1[100], c.k1[100], 1e-9);
+  EXPECT_THROW(ComputeCurvature(Mesh(), CurvatureOptions()), InvalidInput);
+}
+
+TEST(Curvature, CylinderIsARidge) {
+  // Open cylinder of radius 10 mm along z.
+  Mesh m;
+  const int na = 120, nz = 60;
+  m.V.resize(na * nz, 3);
+  for (int k = 0; k < nz; ++k)
+    for (int a = 0; a < na; ++a)
+      m.V.row(k * na + a) << 10 * std::cos(2 * M_PI * a / na), 10 * std::sin(2 * M_PI * a / na),
+          k * 0.5;
+  std::vector<Eigen::Vector3i> f;
+  for (int k = 0; k + 1 < nz; ++k)
+    for (int a = 0; a < na; ++a) {
+      const int i = k * na + a, j = k * na + (a + 1) % na;
+      f.emplace_back(i, j, j + na);
+      f.emplace_back(i, j + na, i + na);
+    }
+  m.F.resize(f.size(), 3);
+  for (size_t i = 0; i < f.size(); ++i) m.F.row(i) = f[i].transpose();
+  UpdateNormals(m);
+  const int v = (nz / 2) * na + 7;
+  if (m.N.row(v).dot(Eigen::Vector3d(m.V(v, 0), m.V(v, 1), 0)) < 0) {
+    m.F.col(1).swap(m.F.col(2));
+    UpdateNormals(m);
+  }
+  CurvatureOptions o;
+  o.radius_mm = 3.0;
+  const std::vector<int> subset = {v};
+  const Curvature c = ComputeCurvature(m, o, &subset);
+  EXPECT_NEAR(c.k1[v], 0.1, 0.005);
+  EXPECT_NEAR(c.k2[v], 0.0, 0.005);
+  EXPECT_NEAR(c.shape_index[v], 0.5, 0.03);
+  EXPECT_TRUE(std::isnan(c.k1[0]));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Synthetic faces.
+
+struct Pose {
+  Eigen::Matrix3d R;
+  Eigen::Vector3d t;
+  double mm_per_unit;
+};
+
+Pose RandomPose(std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::Vector3d axis(u(rng), u(rng), u(rng));
+  axis.normalize();
+  const double angle = M_PI * u(rng);
+  const double units[] = {1.0, 10.0, 100.0, 1000.0};
+  Pose p;
+  p.R = Eigen::AngleAxisd(angle, axis).toRotationMatrix();
+  p.mm_per_unit = units[std::uniform_int_distribution<int>(0, 3)(rng)];
+  p.t = Eigen::Vector3d(u(rng), u(rng), u(rng)) * 300.0;  // mm
+  return p;
+}
+
+// mesh_units = (R * p_mm + t) / mm_per_unit
+Mesh ApplyPose(const Mesh& m, const Pose& p, double noise_mm, std::mt19937& rng) {
+  Mesh out = m;
+  std::normal_distribution<double> n(0.0, noise_mm);
+  for (int i = 0; i < m.num_vertices(); ++i) {
+    Eigen::Vector3d q = m.V.row(i).transpose();
+    if (noise_mm > 0) q += Eigen::Vector3d(n(rng), n(rng), n(rng));
+    out.V.row(i) = ((p.R * q + p.t) / p.mm_per_unit).transpose();
+  }
+  if (m.has_normals()) out.N = (m.N * p.R.transpose()).eval();
+  if (noise_mm > 0) UpdateNormals(out);
+  return out;
+}
+
+// Removes the faces around a few random points away from the fiducials ("a few holes").
+Mesh PunchHoles(const Mesh& m, const std::vector<GroundTruthLandmark>& gt, int count,
+                std::mt19937& rng) {
+  std::vector<bool> keep(m.num_faces(), true);
+  std::uniform_int_distribution<int> pick(0, m.num_vertices() - 1);
+  int made = 0;
+  for (int attempt = 0; attempt < 1000 && made < count; ++attempt) {
+    const Eigen::Vector3d c = m.V.row(pick(rng)).transpose();
+    bool near = false;
+    for (const auto& g : gt) near |= (g.position - c).norm() < 25.0;
+    if (near) continue;
+    for (int f = 0; f < m.num_faces(); ++f)
+      if ((m.V.row(m.F(f, 0)).transpose() - c).norm() < 2.5) keep[f] = false;
+    ++made;
+  }
+  std::vector<int> old_from_new;
+  Mesh out = SubMesh(m, keep, &old_from_new);
+  // Keep the vertex order: SubMesh drops unused vertices; re-add them as the original list so
+  // that ground-truth vertex indices stay valid.
+  Mesh full = m;
+  full.F.resize(out.num_faces(), 3);
+  for (int f = 0; f < out.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) full.F(f, k) = old_from_new[out.F(f, k)];
+  full.N.resize(0, 3);
+  UpdateNormals(full);
+  return full;
+}
+
+struct ErrorTable {
+  std::map<std::string, std::vector<double>> err;
+  std::map<std::string, int> missing;
+  void Add(const std::string& name, double e) { err[name].push_back(e); }
+  void Print(const std::string& title) const {
+    std::printf("\n%s\n%-18s %5s %7s %7s %7s %5s\n", title.c_str(), "landmark", "n", "mean",
+                "p95", "max", "miss");
+    double all = 0;
+    int n = 0;
+    for (const auto& [name, v] : err) {
+      std::vector<double> s = v;
+      std::sort(s.begin(), s.end());
+      double m = 0;
+      for (double x : s) m += x;
+      all += m;
+      n += s.size();
+      m /= s.size();
+      const double p95 = s[std::min(s.size() - 1, static_cast<size_t>(0.95 * s.size()))];
+      const auto it = missing.find(name);
+      std::printf("%-18s %5zu %7.2f %7.2f %7.2f %5d\n", name.c_str(), s.size(), m, p95, s.back(),
+                  it == missing.end() ? 0 : it->second);
+    }
+    for (const auto& [name, c] : missing)
+      if (!err.count(name)) std::printf("%-18s %5d %7s %7s %7s %5d\n", name.c_str(), 0, "-", "-", "-", c);
+    std::printf("%-18s %5d %7.2f\n", "all", n, n ? all / n : 0.0);
+  }
+  double Mean(const std::string& name) const {
+    const auto& v = err.at(name);
+    double m = 0;
+    for (double x : v) m += x;
+    return m / v.size();
+  }
+  double Max(const std::string& name) const {
+    return *std::max_element(err.at(name).begin(), err.at(name).end());
+  }
+};
+
+TEST(FaceFrame, RecoversPoseAndUnitsOfSyntheticFaces) {
+  std::mt19937 rng(7);
+  SynthFaceOptions so;
+  so.resolution = 20000;
+  so.texture_size = 0;
+  for (int id = 0; id < NumBuiltinIdentities(); ++id) {
+    const SynthFace face = GenerateSynthFace(BuiltinIdentity(id), {}, so);
+    for (int trial = 0; trial < 2; ++trial) {
+      const Pose p = RandomPose(rng);
+      const Mesh m = ApplyPose(face.mesh, p, 0.1, rng);
+      const FaceFrame fr = EstimateFaceFrame(m);
+      EXPECT_DOUBLE_EQ(fr.mm_per_unit, p.mm_per_unit);
+      const double fwd = std::acos(std::clamp(fr.forward.dot(p.R.col(2)), -1.0, 1.0)) * 180 / M_PI;
+      const double up = std::acos(std::clamp(fr.up.dot(p.R.col(1)), -1.0, 1.0)) * 180 / M_PI;
+      EXPECT_LT(fwd, 8.0) << "identity " << id;
+      EXPECT_LT(up, 8.0) << "identity " << id;
+      std::printf("identity %d trial %d: forward error %.2f deg, up error %.2f deg\n", id, trial,
+                  fwd, up);
+    }
+  }
+}
+
+ErrorTable RunSynth(bool use_dlib, int resolution, const std::vector<int>& identities,
+                    bool all_expressions, int seed) {
+  std::mt19937 rng(seed);
+  ErrorTable table;
+  SynthFaceOptions so;
+  so.resolution = resolution;
+  so.texture_size = 512;
+  std::vector<ExpressionWeights> exprs = {{}};
+  if (all_expressions)
+    for (const auto& e : ExpressionNames()) exprs.push_back({{e, 1.0}});
+  DetectLandmarksOptions opt;
+  opt.use_dlib = use_dlib;
+  opt.output_dlib68 = false;
+  for (int id : identities) {
+    for (const auto& w : exprs) {
+      const SynthFace face = GenerateSynthFace(BuiltinIdentity(id), w, so);
+      const Pose p = RandomPose(rng);
+      Mesh m = PunchHoles(face.mesh, face.landmarks, 3, rng);
+      m = ApplyPose(m, p, 0.1, rng);
+      const auto lms = DetectLandmarks(m, opt);
+      for (size_t k = 0; k < face.landmarks.size(); ++k) {
+        const auto& g = face.landmarks[k];
+        const Landmark& lm = lms[k];
+        ASSERT_EQ(lm.name, g.name);
+        if (!lm.found()) {
+          table.missing[g.name]++;
+          continue;
+        }
+        // Back to the head frame (mm).
+        const Eigen::Vector3d q = p.R.transpose() * (lm.position - p.t);
+        const double e = (q - g.position).norm();
+        table.Add(g.name, e);
+        if (e > 2.0 && std::getenv("FACERIG_LM_VERBOSE"))
+          std::printf("  id %d expr %s: %s error %.2f mm (cue %s)\n", id,
+                      w.empty() ? "neutral" : w.begin()->first.c_str(), g.name.c_str(), e,
+                      lm.cue.c_str());
+      }
+    }
+  }
+  return table;
+}
+
+TEST(Fiducials, SyntheticFacesGeometry) {
+  std::vector<int> ids;
+  for (int i = 0; i < NumBuiltinIdentities(); ++i) ids.push_back(i);
+  const ErrorTable t = RunSynth(false, 20000, ids, true, 11);
+  t.Print("Synthetic faces (every identity x neutral + every expression, random pose/units, "
+          "0.1 mm noise, holes), geometry + colour cues");
+  for (std::string_view name : kLandmarkNames) {
+    const std::string n(name);
+    EXPECT_EQ(t.missing.count(n), 0u) << n;
+    if (!t.err.count(n)) continue;
+    EXPECT_LE(t.Mean(n), 1.5) << n;
+    EXPECT_LE(t.Max(n), 2.5) << n;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// ICT-FaceKit.
+
+struct Ict {
+  Mesh neutral;  // face + head (vertices 0..11247), mm
+  std::vector<int> lm68;
+  std::map<std::string, RowMatrixX3d> deltas;  // expression deltas (mm)
+  std::vector<RowMatrixX3d> id_modes;          // identity deltas (mm)
+};
+
+const std::string kIctDir = std::string(FACERIG_SHARED_DATA) + "/ict-facekit";
+
+Mesh IctSubset(const Mesh& full) {
+  std::vector<bool> keep(full.num_faces(), false);
+  for (int f = 0; f < full.num_faces(); ++f)
+    keep[f] = full.F.row(f).maxCoeff() < 11248;
+  Mesh m;
+  m.V = full.V.topRows(11248);
+  int n = 0;
+  for (bool k : keep) n += k;
+  m.F.resize(n, 3);
+  int j = 0;
+  for (int f = 0; f < full.num_faces(); ++f)
+    if (keep[f]) m.F.row(j++) = full.F.row(f);
+  UpdateNormals(m);
+  return m;
+}
+
+const Ict* LoadIct(bool identities) {
+  static std::unique_ptr<Ict> ict;
+  static bool have_ids = false;
+  if (!fs::exists(kIctDir + "/generic_neutral_mesh.obj")) return nullptr;
+  ReadMeshOptions ro;
+  ro.load_texture = false;
+  ro.scale = 10.0;  // cm -> mm
+  if (!ict) {
+    ict = std::make_unique<Ict>();
+    const Mesh full = ReadMesh(kIctDir + "/generic_neutral_mesh.obj", ro);
+    ict->neutral = IctSubset(full);
+    std::ifstream in(kIctDir + "/landmarks_multipie68_vertex_indices.txt");
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      std::istringstream ss(line);
+      int v;
+      while (ss >> v) ict->lm68.push_back(v);
+      break;
+    }
+    const std::string dir = std::string(FACERIG_TEST_TMP) + "/ict";
+    fs::create_directories(dir);
+    if (!fs::exists(dir + "/jawOpen.obj")) {
+      const std::string cmd = "tar xJf '" + kIctDir + "/expressions.tar.xz' -C '" + dir + "'";
+      if (std::system(cmd.c_str()) != 0) return nullptr;
+    }
+    for (const char* e : {"jawOpen", "mouthSmile_L", "mouthSmile_R", "mouthPucker",
+                          "browInnerUp_L", "eyeBlink_L", "eyeBlink_R", "mouthFunnel",
+                          "cheekPuff_L", "mouthLeft", "noseSneer_L", "mouthStretch_R"}) {
+      const Mesh m = ReadMesh(dir + "/" + e + ".obj", ro);
+      ict->deltas[e] = m.V.topRows(11248) - ict->neutral.V;
+    }
+  }
+  if (identities && !have_ids) {
+    const std::string dir = std::string(FACERIG_TEST_TMP) + "/ict";
+    if (!fs::exists(dir + "/identity000.obj")) {
+      const std::string cmd = "tar xJf '" + kIctDir + "/identities.tar.xz' -C '" + dir + "'";
+      if (std::system(cmd.c_str()) != 0) return nullptr;
+    }
+    for (int i = 0; i < 30; ++i) {
+      char name[64];
+      std::snprintf(name, sizeof(name), "/identity%03d.obj", i);
+      const Mesh m = ReadMesh(dir + name, ro);
+      ict->id_modes.push_back(m.V.topRows(11248) - ict->neutral.V);
+    }
+    have_ids = true;
+  }
+  return ict.get();
+}
+
+// Multi-PIE counterparts of the fiducials (ICT's 68 markup).
+const std::map<std::string, int>& IctFiducials() {
+  static const std::map<std::string, int> m = {
+      {"pronasale", 30},      {"subnasale", 33},      {"exocanthion_r", 36},
+      {"endocanthion_r", 39}, {"endocanthion_l", 42}, {"exocanthion_l", 45},
+      {"cheilion_r", 48},     {"cheilion_l", 54},     {"labrale_superius", 51},
+      {"labrale_inferius", 57}};
+  return m;
+}
+
+void ScoreIct(const Mesh& m, const std::vector<int>& lm68, const std::vector<Landmark>& lms,
+              ErrorTable* fid, ErrorTable* d68) {
+  for (const auto& [name, k] : IctFiducials()) {
+    const Landmark* lm = nullptr;
+    for (const auto& l : lms)
+      if (l.name == name) lm = &l;
+    if (!lm || !lm->found()) {
+      fid->missing[name]++;
+      continue;
+    }
+    fid->Add(name, (lm->position - m.V.row(lm68[k]).transpose()).norm());
+  }
+  if (!d68) return;
+  for (int k = 17; k < 68; ++k) {
+    char buf[16];
+    std::snprintf(buf, sizeof(buf), "dlib68_%02d", k);
+    const Landmark* lm = nullptr;
+    for (const auto& l : lms)
+      if (l.name == buf) lm = &l;
+    if (!lm) {
+      d68->missing[buf]++;
+      continue;
+    }
+    d68->Add(buf, (lm->position - m.V.row(lm68[k]).transpose()).norm());
+  }
+}
+
+TEST(Fiducials, IctFaceKit) {
+  const Ict* ict = LoadIct(true);
+  if (!ict) GTEST_SKIP() << "ICT-FaceKit not found in " << kIctDir;
+  std::vector<std::pair<std::string, Mesh>> faces;
+  faces.emplace_back("neutral", ict->neutral);
+  for (const auto& [name, d] : ict->deltas) {
+    Mesh m = ict->neutral;
+    m.V += d;
+    UpdateNormals(m);
+    faces.emplace_back(name, m);
+  }
+  std::mt19937 rng(3);
+  std::normal_distribution<double> nd(0.0, 1.0);
+  for (int i = 0; i < 6; ++i) {
+    Mesh m = ict->neutral;
+    for (const auto& mode : ict->id_modes) m.V += nd(rng) * mode;
+    UpdateNormals(m);
+    faces.emplace_back("identity" + std::to_string(i), m);
+  }
+  ErrorTable fid, d68;
+  DetectLandmarksOptions opt;
+  for (const auto& [name, m] : faces) {
+    const auto lms = DetectLandmarks(m, opt);
+    ScoreIct(m, ict->lm68, lms, &fid, &d68);
+  }
+  fid.Print("ICT-FaceKit fiducials vs Multi-PIE vertices (neutral, 12 expressions, 6 identities)");
+  d68.Print("ICT-FaceKit dlib68 points 17..67");
+}
+
+}  // namespace
+}  // namespace facerig
