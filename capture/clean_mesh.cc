@@ -1,5 +1,6 @@
 #include "capture/clean_mesh.h"
 
+#include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <numeric>
@@ -59,7 +60,14 @@ CleanReport CleanMesh(Mesh& mesh, const CleanOptions& options) {
   const bool had_normals = mesh.has_normals();
 
   CleanReport report;
+  auto tick = std::chrono::steady_clock::now();
+  auto lap = [&](const char* step) {
+    const auto now = std::chrono::steady_clock::now();
+    report.step_seconds.push_back({step, std::chrono::duration<double>(now - tick).count()});
+    tick = now;
+  };
   report.before = ComputeTopologyStats(mesh);
+  lap("input_stats");
   report.vertices_before = mesh.num_vertices();
   report.faces_before = mesh.num_faces();
   const int nv0 = mesh.num_vertices();
@@ -80,6 +88,7 @@ CleanReport CleanMesh(Mesh& mesh, const CleanOptions& options) {
   report.duplicate_faces_removed = deg.duplicate_faces_removed;
   report.vertices_merged = deg.vertices_merged;
   RequireFaces(mesh, report, "removing degenerate faces");
+  lap("degenerate");
 
   std::vector<int> split_from;
   const NonManifoldResult nm = FixNonManifold(mesh, &split_from);
@@ -90,6 +99,22 @@ CleanReport CleanMesh(Mesh& mesh, const CleanOptions& options) {
   report.vertices_split = nm.vertices_added;
   report.faces_flipped = nm.faces_flipped;
   RequireFaces(mesh, report, "fixing non-manifold edges");
+  lap("nonmanifold");
+
+  RemoveComponentsOptions comp_options;
+  comp_options.min_component_fraction = options.min_component_fraction;
+  comp_options.keep = options.keep_component;
+  auto remove_components = [&]() {
+    const RemoveComponentsResult comp = RemoveComponents(mesh, comp_options);
+    if (report.components_before == 0) report.components_before = comp.components;
+    report.islands_removed += comp.islands_removed;
+    report.island_faces_removed += comp.island_faces_removed;
+    report.large_components_removed += comp.large_components_removed;
+    report.large_component_faces_removed += comp.large_component_faces_removed;
+  };
+  // Islands go before the border is looked at (their rims would look like spikes).
+  remove_components();
+  lap("components");
 
   TrimBordersOptions trim_options;
   trim_options.border_width_mm = options.border_trim_width_mm;
@@ -100,23 +125,16 @@ CleanReport CleanMesh(Mesh& mesh, const CleanOptions& options) {
   report.border_spikes_trimmed = trim.spikes;
   report.spike_faces_removed = trim.spike_faces_removed;
   RequireFaces(mesh, report, "trimming the border");
+  lap("trim_borders");
   if (trim.border_faces_removed + trim.spike_faces_removed > 0) {
     // Removing faces can pinch the border into bow-ties.
     split_from.clear();
     report.nonmanifold_vertices_fixed +=
         SplitNonManifoldVertices(mesh, &split_from, &report.vertices_split);
     append_split(split_from);
+    // ... and cut pieces off: they are islands too.
+    remove_components();
   }
-
-  RemoveComponentsOptions comp_options;
-  comp_options.min_component_fraction = options.min_component_fraction;
-  comp_options.keep = options.keep_component;
-  const RemoveComponentsResult comp = RemoveComponents(mesh, comp_options);
-  report.components_before = comp.components;
-  report.islands_removed = comp.islands_removed;
-  report.island_faces_removed = comp.island_faces_removed;
-  report.large_components_removed = comp.large_components_removed;
-  report.large_component_faces_removed = comp.large_component_faces_removed;
 
   if (options.fill_holes) {
     FillHolesOptions fill_options;
@@ -133,12 +151,14 @@ CleanReport CleanMesh(Mesh& mesh, const CleanOptions& options) {
     source.resize(mesh.num_vertices(), -1);
     primary.resize(mesh.num_vertices(), 1);
   }
+  lap("fill_holes");
 
   DenoiseOptions denoise_options;
   denoise_options.iterations = options.denoise_iterations;
   const DenoiseResult denoise = Denoise(mesh, denoise_options);
   report.denoise_iterations = denoise.iterations;
   report.denoise_mean_displacement_mm = denoise.mean_displacement_mm;
+  lap("denoise");
 
   // Compact (order-preserving), then decimate; compose the index maps.
   const int before_compact = mesh.num_vertices();
@@ -153,6 +173,7 @@ CleanReport CleanMesh(Mesh& mesh, const CleanOptions& options) {
     for (int& m : map)
       if (m >= 0) m = dec_map[m];
   }
+  lap("compact_decimate");
   std::vector<int> final_source(mesh.num_vertices(), -1);
   std::vector<char> final_primary(mesh.num_vertices(), 1);
   for (int v = 0; v < static_cast<int>(map.size()); ++v) {
@@ -186,6 +207,7 @@ CleanReport CleanMesh(Mesh& mesh, const CleanOptions& options) {
   report.vertices_after = mesh.num_vertices();
   report.faces_after = mesh.num_faces();
   report.after = ComputeTopologyStats(mesh);
+  lap("final_stats");
   return report;
 }
 

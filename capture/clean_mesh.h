@@ -16,6 +16,8 @@
 #pragma once
 
 #include <nlohmann/json_fwd.hpp>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "capture/fill_holes.h"
@@ -115,6 +117,8 @@ struct CleanReport {
   std::vector<int> new_from_old;
   /// Indices (cleaned mesh) of the vertices created by hole filling.
   std::vector<int> filled_vertices;
+  /// Wall time of each step (name, seconds), for benchmarks; not part of ToJson.
+  std::vector<std::pair<std::string, double>> step_seconds;
 };
 
 /// Cleans `mesh` in place. Throws InvalidInput on invalid options, an empty mesh, a mesh

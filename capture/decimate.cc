@@ -1,6 +1,6 @@
 #include "capture/decimate.h"
 
-#include <OpenMesh/Tools/Decimater/DecimaterT.hh>
+#include <OpenMesh/Tools/Decimater/McDecimaterT.hh>
 #include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
 #include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
 #include <cmath>
@@ -33,7 +33,9 @@ DecimateResult Decimate(Mesh& mesh, const DecimateOptions& options,
   if (options.keep_boundary)
     for (auto vh : tri.vertices())
       if (tri.is_boundary(vh)) tri.status(vh).set_locked(true);
-  using Decimater = OpenMesh::Decimater::DecimaterT<TriMesh>;
+  // Multiple-choice decimation (Wu and Kobbelt 2002): the best of a few random candidate
+  // collapses each step; several times faster than a global heap at nearly the same quality.
+  using Decimater = OpenMesh::Decimater::McDecimaterT<TriMesh>;
   using ModQuadric = OpenMesh::Decimater::ModQuadricT<TriMesh>::Handle;
   using ModNormalFlipping = OpenMesh::Decimater::ModNormalFlippingT<TriMesh>::Handle;
   Decimater decimater(tri);
@@ -46,6 +48,7 @@ DecimateResult Decimate(Mesh& mesh, const DecimateOptions& options,
   if (!decimater.initialize()) {
     throw SolverError("OpenMesh decimater failed to initialise, decimation; report this mesh");
   }
+  decimater.set_samples(8);
   decimater.decimate_to(static_cast<size_t>(options.target_vertices));
 
   // Rebuild without garbage_collection() so surviving vertices keep their order.

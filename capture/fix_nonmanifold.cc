@@ -5,7 +5,6 @@
 #include <cstdint>
 #include <numeric>
 #include <unordered_map>
-#include <unordered_set>
 
 #include "capture/mesh_edit.h"
 
@@ -99,15 +98,18 @@ DegenerateFacesResult RemoveDegenerateFaces(Mesh& mesh, double min_area_mm2,
     if (!merged_any) break;
   }
 
-  std::unordered_set<std::string> seen;
-  seen.reserve(static_cast<size_t>(mesh.num_faces()) * 2);
-  std::vector<bool> remove(mesh.num_faces(), false);
+  // Duplicates: sort faces by their sorted vertex triple; equal triples are adjacent, the
+  // earliest face (lowest index) of each run is kept.
+  std::vector<std::pair<std::array<int, 3>, int>> keys(mesh.num_faces());
   for (int f = 0; f < mesh.num_faces(); ++f) {
     std::array<int, 3> t{mesh.F(f, 0), mesh.F(f, 1), mesh.F(f, 2)};
     std::sort(t.begin(), t.end());
-    const std::string key(reinterpret_cast<const char*>(t.data()), sizeof(t));
-    if (!seen.insert(key).second) remove[f] = true;
+    keys[f] = {t, f};
   }
+  std::sort(keys.begin(), keys.end());
+  std::vector<bool> remove(mesh.num_faces(), false);
+  for (size_t i = 1; i < keys.size(); ++i)
+    if (keys[i].first == keys[i - 1].first) remove[keys[i].second] = true;
   result.duplicate_faces_removed = RemoveFaces(mesh, remove);
 
   if (merged_into) {

@@ -6,6 +6,7 @@
 // old -> new index map falls out at the end.
 #pragma once
 
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <vector>
 

@@ -114,7 +114,7 @@ bool StereoCaptureOptions::Check() const {
   return min_depth_mm > 0 && max_depth_mm > min_depth_mm && coarse_factor >= 1 &&
          block_size >= 1 && block_size <= 11 && block_size % 2 == 1 && uniqueness_ratio >= 0 &&
          uniqueness_ratio <= 100 && disp12_max_diff >= 0 && speckle_window >= 0 &&
-         speckle_range >= 0 && refine_window >= 3 && refine_window % 2 == 1 && min_texture >= 0 &&
+         speckle_range >= 0 && edge_erosion >= 0 && max_disparity_step > 0 && refine_window >= 3 && refine_window % 2 == 1 && min_texture >= 0 &&
          mesh.Check();
 }
 
@@ -219,8 +219,8 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
   cv::Mat mean, sq;
   cv::Mat lgf;
   lg.convertTo(lgf, CV_32F);
-  cv::boxFilter(lgf, mean, CV_32F, cv::Size(3, 3));
-  cv::boxFilter(lgf.mul(lgf), sq, CV_32F, cv::Size(3, 3));
+  cv::boxFilter(lgf, mean, CV_32F, cv::Size(5, 5));
+  cv::boxFilter(lgf.mul(lgf), sq, CV_32F, cv::Size(5, 5));
   const float invalid = std::numeric_limits<float>::quiet_NaN();
   for (int y = 0; y < disparity.rows; ++y) {
     float* d = disparity.ptr<float>(y);
@@ -234,6 +234,31 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
         d[x] = invalid;
       }
     }
+  }
+  // Flying pixels: drop `edge_erosion` pixels on each side of a disparity jump or hole, where
+  // matching windows straddle two surfaces.
+  if (options.edge_erosion > 0) {
+    cv::Mat bad(disparity.size(), CV_8U, cv::Scalar(0));
+    for (int y = 0; y < disparity.rows; ++y) {
+      for (int x = 0; x < disparity.cols; ++x) {
+        const float d = disparity.at<float>(y, x);
+        if (!(d > 0)) {
+          bad.at<uchar>(y, x) = 255;
+          continue;
+        }
+        if (x + 1 < disparity.cols) {
+          const float e = disparity.at<float>(y, x + 1);
+          if (e > 0 && std::abs(e - d) > options.max_disparity_step) bad.at<uchar>(y, x) = 255;
+        }
+        if (y + 1 < disparity.rows) {
+          const float e = disparity.at<float>(y + 1, x);
+          if (e > 0 && std::abs(e - d) > options.max_disparity_step) bad.at<uchar>(y, x) = 255;
+        }
+      }
+    }
+    const int k = 2 * options.edge_erosion + 1;
+    cv::dilate(bad, bad, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k)));
+    disparity.setTo(invalid, bad);
   }
   if (options.subpixel_refine) RefineDisparity(lg, rg, options.refine_window, &disparity);
 

@@ -28,15 +28,19 @@ struct StereoCaptureOptions {
   int disp12_max_diff = 1;
   /// Speckle filter: regions under this many pixels whose disparity varies by more than
   /// speckle_range pixels are removed (0 = off).
-  int speckle_window = 100;
+  int speckle_window = 400;
   int speckle_range = 2;
   /// Refine each disparity to sub-pixel precision by a Gauss-Newton (Lucas-Kanade) fit of a
   /// window of `refine_window` pixels (odd, >= 3); off when false.
   bool subpixel_refine = true;
   int refine_window = 9;
-  /// Pixels whose local intensity standard deviation (3x3 box, 8-bit levels) is below this are
+  /// Pixels whose local intensity standard deviation (5x5 box, 8-bit levels) is below this are
   /// dropped as unreliable (no texture, e.g. the background). >= 0.
-  double min_texture = 2.0;
+  double min_texture = 3.0;
+  /// Pixels within `edge_erosion` pixels (>= 0) of a hole or of a disparity step larger than
+  /// `max_disparity_step` pixels (> 0) are dropped (flying pixels at silhouettes).
+  int edge_erosion = 2;
+  double max_disparity_step = 1.5;
   /// Grid meshing; its pixel_angle is set from the rectified focal length.
   OrganizedMeshOptions mesh;
   bool Check() const;

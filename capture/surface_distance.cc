@@ -47,7 +47,7 @@ MeshDistanceQuery::MeshDistanceQuery(const Mesh& mesh, double max_distance_mm)
     mean_edge += (mesh.V.row(mesh.F(f, 0)) - mesh.V.row(mesh.F(f, 1))).norm();
   }
   mean_edge /= mesh.num_faces();
-  cell_ = std::max(2.0 * mean_edge, 0.5);
+  cell_ = std::max(1.5 * mean_edge, 0.3);
   const Eigen::Vector3d extent = box.second - box.first;
   for (;;) {
     dims_ = ((extent / cell_).array().floor().cast<int>() + 1).matrix();
@@ -140,6 +140,33 @@ double MeshDistanceQuery::Distance(const Eigen::Vector3d& p, int* face,
   return best_face >= 0 ? std::sqrt(best2) : max_distance_;
 }
 
+bool MeshDistanceQuery::AnyWithin(const Eigen::Vector3d& p, double radius) const {
+  const Eigen::Vector3i lo = ((p.array() - radius - origin_.array()) / cell_)
+                                 .floor()
+                                 .cast<int>()
+                                 .max(0)
+                                 .min(dims_.array() - 1);
+  const Eigen::Vector3i hi = ((p.array() + radius - origin_.array()) / cell_)
+                                 .floor()
+                                 .cast<int>()
+                                 .max(0)
+                                 .min(dims_.array() - 1);
+  const double r2 = radius * radius;
+  for (int z = lo.z(); z <= hi.z(); ++z)
+    for (int y = lo.y(); y <= hi.y(); ++y)
+      for (int x = lo.x(); x <= hi.x(); ++x) {
+        const long long c = (static_cast<long long>(z) * dims_.y() + y) * dims_.x() + x;
+        for (int i = cell_start_[c]; i < cell_start_[c + 1]; ++i) {
+          const int f = cell_faces_[i];
+          const Eigen::Vector3d q = ClosestPointOnTriangle(
+              p, mesh_.V.row(mesh_.F(f, 0)).transpose(), mesh_.V.row(mesh_.F(f, 1)).transpose(),
+              mesh_.V.row(mesh_.F(f, 2)).transpose());
+          if ((q - p).squaredNorm() <= r2) return true;
+        }
+      }
+  return false;
+}
+
 bool SurfaceDistanceOptions::Check() const {
   return coverage_threshold_mm > 0 && max_distance_mm > coverage_threshold_mm &&
          sample_spacing_mm > 0 && std::isfinite(max_distance_mm);
@@ -198,7 +225,7 @@ SurfaceDistanceReport MeasureSurfaceDistance(const Mesh& reconstruction, const M
   }
 
   // Coverage: area samples of the truth region -> reconstruction.
-  const MeshDistanceQuery to_recon(reconstruction, 2.0 * options.coverage_threshold_mm);
+  const MeshDistanceQuery to_recon(reconstruction, options.coverage_threshold_mm);
   std::vector<int> region_faces;
   for (int f = 0; f < truth.num_faces(); ++f)
     if (in_region(f)) region_faces.push_back(f);
@@ -229,7 +256,7 @@ SurfaceDistanceReport MeasureSurfaceDistance(const Mesh& reconstruction, const M
             }
             const Eigen::Vector3d p = a + s * (b - a) + t * (c - a);
             ++total;
-            if (to_recon.Distance(p) <= options.coverage_threshold_mm) ++hits;
+            if (to_recon.AnyWithin(p, options.coverage_threshold_mm)) ++hits;
           }
         }
       }

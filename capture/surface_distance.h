@@ -20,6 +20,8 @@ class MeshDistanceQuery {
   /// Distance (mm) from `point` to the nearest face; `face` receives its index or -1.
   double Distance(const Eigen::Vector3d& point, int* face = nullptr,
                   Eigen::Vector3d* closest = nullptr) const;
+  /// True if some face lies within `radius` (mm) of `point`; stops at the first one found.
+  bool AnyWithin(const Eigen::Vector3d& point, double radius) const;
 
  private:
   const Mesh& mesh_;
@@ -41,7 +43,7 @@ struct SurfaceDistanceOptions {
   /// Distances are searched up to this (mm) and clamped to it. > coverage_threshold_mm.
   double max_distance_mm = 20.0;
   /// Ground-truth faces are sampled with about this spacing for coverage (mm). > 0.
-  double sample_spacing_mm = 0.5;
+  double sample_spacing_mm = 1.0;
   bool Check() const;
 };
 

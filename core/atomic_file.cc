@@ -42,8 +42,8 @@ void RemoveQuietly(const std::string& path) {
 
 }  // namespace
 
-void WriteFileAtomically(const std::string& path,
-                         const std::function<void(std::ostream&)>& write, bool binary) {
+void WriteFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write,
+                         bool binary) {
   if (path.empty()) throw IoError("cannot write a file with an empty name; give an output path");
   const std::string parent = ParentOf(path);
   std::error_code ec;

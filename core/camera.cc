@@ -49,8 +49,7 @@ cv::FileStorage OpenYamlForWriting() {
 }
 
 void WriteCameraKeys(cv::FileStorage& fs, const PinholeCamera& cam, const std::string& k_key,
-                     const std::string& d_key, const std::string& r_key,
-                     const std::string& t_key) {
+                     const std::string& d_key, const std::string& r_key, const std::string& t_key) {
   fs << k_key << ToCv(cam.K);
   fs << d_key << ToCv(cam.dist.transpose());
   fs << r_key << ToCv(cam.cam_from_world.linear());
@@ -69,8 +68,8 @@ Distortion5d ReadDistortion(const cv::FileStorage& fs, const std::string& key,
     m = cv::Mat();
   }
   const int n = static_cast<int>(m.total());
-  if (m.empty() || (m.rows != 1 && m.cols != 1) || !(n == 4 || n == 5 || n == 8 || n == 12 ||
-                                                     n == 14))
+  if (m.empty() || (m.rows != 1 && m.cols != 1) ||
+      !(n == 4 || n == 5 || n == 8 || n == 12 || n == 14))
     throw InvalidInput("key '" + key + "' must be a 1x4 or 1x5 distortion vector, " + file +
                        "; write (k1 k2 p1 p2 k3)");
   m.convertTo(m, CV_64F);
@@ -248,8 +247,8 @@ Eigen::MatrixXd ReadYamlMatrix(const cv::FileStorage& fs, const std::string& key
                                int cols, const std::string& file) {
   cv::FileNode node = fs[key];
   if (node.empty())
-    throw InvalidInput("missing key '" + key + "', " + file + "; add the " +
-                       std::to_string(rows) + "x" + std::to_string(cols) + " matrix");
+    throw InvalidInput("missing key '" + key + "', " + file + "; add the " + std::to_string(rows) +
+                       "x" + std::to_string(cols) + " matrix");
   cv::Mat m;
   try {
     node >> m;
@@ -309,8 +308,7 @@ void WriteStereoCalibrationYaml(const std::string& path, const StereoCalibration
   calib.left.Validate("stereo left camera for " + path);
   calib.right.Validate("stereo right camera for " + path);
   if (calib.left.width != calib.right.width || calib.left.height != calib.right.height)
-    throw InvalidInput("stereo cameras differ in image size, " + path +
-                       "; use one size for both");
+    throw InvalidInput("stereo cameras differ in image size, " + path + "; use one size for both");
   cv::FileStorage fs = OpenYamlForWriting();
   fs << "image_width" << calib.left.width << "image_height" << calib.left.height;
   WriteCameraKeys(fs, calib.left, "K1", "D1", "R1w", "t1w");
@@ -344,8 +342,7 @@ void WriteStructuredLightCalibrationYaml(const std::string& path,
   const Eigen::Isometry3d c1_from_c0 =
       calib.cam1.cam_from_world * calib.cam0.cam_from_world.inverse();
   fs << "R" << ToCv(c1_from_c0.linear()) << "T" << ToCv(c1_from_c0.translation());
-  fs << "projector_width" << calib.projector.width << "projector_height"
-     << calib.projector.height;
+  fs << "projector_width" << calib.projector.width << "projector_height" << calib.projector.height;
   WriteCameraKeys(fs, calib.projector, "Kp", "Dp", "Rpw", "tpw");
   const Eigen::Isometry3d p_from_c0 =
       calib.projector.cam_from_world * calib.cam0.cam_from_world.inverse();
@@ -358,13 +355,12 @@ StructuredLightCalibration ReadStructuredLightCalibrationYaml(const std::string&
   StructuredLightCalibration c;
   c.cam0 = ReadCameraKeys(fs, path, "K1", "D1", "R1w", "t1w", "image_width", "image_height");
   c.cam1 = ReadCameraKeys(fs, path, "K2", "D2", "R2w", "t2w", "image_width", "image_height");
-  c.projector = ReadCameraKeys(fs, path, "Kp", "Dp", "Rpw", "tpw", "projector_width",
-                               "projector_height");
+  c.projector =
+      ReadCameraKeys(fs, path, "Kp", "Dp", "Rpw", "tpw", "projector_width", "projector_height");
   return c;
 }
 
-void WriteMultiviewCalibrationYaml(const std::string& path,
-                                   const std::vector<NamedCamera>& cams) {
+void WriteMultiviewCalibrationYaml(const std::string& path, const std::vector<NamedCamera>& cams) {
   if (cams.empty())
     throw InvalidInput("no cameras to write, " + path + "; pass at least one camera");
   for (const NamedCamera& c : cams) {
@@ -396,8 +392,8 @@ std::vector<NamedCamera> ReadMultiviewCalibrationYaml(const std::string& path) {
     if (name.empty() || !name.isString())
       throw InvalidInput("missing key 'name_" + s + "', " + path + "; add the image file name");
     cams[i].name = name.string();
-    cams[i].camera = ReadCameraKeys(fs, path, "K_" + s, "D_" + s, "R_" + s + "w",
-                                    "t_" + s + "w", "image_width", "image_height");
+    cams[i].camera = ReadCameraKeys(fs, path, "K_" + s, "D_" + s, "R_" + s + "w", "t_" + s + "w",
+                                    "image_width", "image_height");
   }
   return cams;
 }
@@ -453,8 +449,8 @@ std::map<int, PinholeCamera> ReadColmapCamerasText(const std::string& path) {
     auto need = [&](size_t n) {
       if (p.size() != n)
         throw InvalidInput("camera model " + model + " needs " + std::to_string(n) +
-                           " parameters, got " + std::to_string(p.size()) + ", " +
-                           At(path, no) + "; fix the line");
+                           " parameters, got " + std::to_string(p.size()) + ", " + At(path, no) +
+                           "; fix the line");
     };
     if (model == "SIMPLE_PINHOLE") {
       need(3);
@@ -477,8 +473,8 @@ std::map<int, PinholeCamera> ReadColmapCamerasText(const std::string& path) {
       fx = p[0], fy = p[1], cx = p[2], cy = p[3];
       for (int i = 0; i < 5; ++i) cam.dist(i) = p[4 + i];
       if (p[9] != 0 || p[10] != 0 || p[11] != 0)
-        throw InvalidInput("FULL_OPENCV with nonzero k4..k6 is not supported, " +
-                           At(path, no) + "; use k1 k2 p1 p2 k3 only");
+        throw InvalidInput("FULL_OPENCV with nonzero k4..k6 is not supported, " + At(path, no) +
+                           "; use k1 k2 p1 p2 k3 only");
     } else {
       throw InvalidInput("unsupported COLMAP camera model '" + model + "', " + At(path, no) +
                          "; use PINHOLE or OPENCV");
@@ -516,8 +512,8 @@ std::vector<ColmapImage> ReadColmapImagesText(const std::string& path) {
     const Eigen::Quaterniond q(qw, qx, qy, qz);
     const Eigen::Vector3d t(tx, ty, tz);
     if (!q.coeffs().allFinite() || !t.allFinite() || std::abs(q.norm() - 1.0) > 1e-3)
-      throw InvalidInput("image pose is not finite or the quaternion is not unit, " +
-                         At(path, no) + "; fix the line");
+      throw InvalidInput("image pose is not finite or the quaternion is not unit, " + At(path, no) +
+                         "; fix the line");
     im.cam_from_world = Eigen::Isometry3d::Identity();
     im.cam_from_world.linear() = q.normalized().toRotationMatrix();
     im.cam_from_world.translation() = t;

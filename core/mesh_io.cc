@@ -37,9 +37,7 @@ MeshFormat ResolveFormat(const std::string& path, MeshFormat format, const char*
 
 }  // namespace
 
-bool ReadMeshOptions::Check() const {
-  return std::isfinite(scale) && scale > 0.0 && max_bytes > 0;
-}
+bool ReadMeshOptions::Check() const { return std::isfinite(scale) && scale > 0.0 && max_bytes > 0; }
 
 MeshFormat FormatFromPath(const std::string& path) {
   const std::string ext = LowerExtension(path);

@@ -218,8 +218,10 @@ Mesh ReadObj(std::string_view data, const std::string& path, const ReadMeshOptio
       for (std::size_t k = 1; k + 1 < cv.size(); ++k) {
         tris.insert(tris.end(), {cv[0], cv[k], cv[k + 1]});
         tri_has_uv.push_back(face_uv);
-        if (face_uv) tri_uvs.insert(tri_uvs.end(), {ct[0], ct[k], ct[k + 1]});
-        else tri_uvs.insert(tri_uvs.end(), {-1, -1, -1});
+        if (face_uv)
+          tri_uvs.insert(tri_uvs.end(), {ct[0], ct[k], ct[k + 1]});
+        else
+          tri_uvs.insert(tri_uvs.end(), {-1, -1, -1});
       }
     } else if (key == "mtllib") {
       const std::string_view rest = tok.Rest();
@@ -242,8 +244,8 @@ Mesh ReadObj(std::string_view data, const std::string& path, const ReadMeshOptio
   }
   const long long nuv = static_cast<long long>(uvs.size() / 2);
   if (max_vt >= nuv) {
-    Fail("face refers to texture coordinate " + std::to_string(max_vt + 1) +
-             " but the file has " + std::to_string(nuv) + " vt lines",
+    Fail("face refers to texture coordinate " + std::to_string(max_vt + 1) + " but the file has " +
+             std::to_string(nuv) + " vt lines",
          AtLine(path, max_vt_line));
   }
 

@@ -48,15 +48,24 @@ std::size_t SizeOf(PType t) {
 bool IsFloat(PType t) { return t == PType::kFloat32 || t == PType::kFloat64; }
 
 bool ParseType(std::string_view s, PType* t) {
-  if (s == "char" || s == "int8") *t = PType::kInt8;
-  else if (s == "uchar" || s == "uint8") *t = PType::kUInt8;
-  else if (s == "short" || s == "int16") *t = PType::kInt16;
-  else if (s == "ushort" || s == "uint16") *t = PType::kUInt16;
-  else if (s == "int" || s == "int32") *t = PType::kInt32;
-  else if (s == "uint" || s == "uint32") *t = PType::kUInt32;
-  else if (s == "float" || s == "float32") *t = PType::kFloat32;
-  else if (s == "double" || s == "float64") *t = PType::kFloat64;
-  else return false;
+  if (s == "char" || s == "int8")
+    *t = PType::kInt8;
+  else if (s == "uchar" || s == "uint8")
+    *t = PType::kUInt8;
+  else if (s == "short" || s == "int16")
+    *t = PType::kInt16;
+  else if (s == "ushort" || s == "uint16")
+    *t = PType::kUInt16;
+  else if (s == "int" || s == "int32")
+    *t = PType::kInt32;
+  else if (s == "uint" || s == "uint32")
+    *t = PType::kUInt32;
+  else if (s == "float" || s == "float32")
+    *t = PType::kFloat32;
+  else if (s == "double" || s == "float64")
+    *t = PType::kFloat64;
+  else
+    return false;
   return true;
 }
 
@@ -162,6 +171,15 @@ class BinarySource {
   }
   static std::size_t MinBytes(PType t) { return SizeOf(t); }
   std::size_t Remaining() const { return static_cast<std::size_t>(end_ - p_); }
+  /// Offset of the first byte after the data that is not whitespace, or npos.
+  std::size_t TrailingData() const {
+    for (const unsigned char* q = p_; q < end_; ++q) {
+      if (!IsBlank(static_cast<char>(*q)) && *q != '\n' && *q != 0) {
+        return static_cast<std::size_t>(q - begin_);
+      }
+    }
+    return std::string::npos;
+  }
   std::string Here() const { return AtByte(path_, static_cast<std::size_t>(p_ - begin_)); }
   /// Where the value last read starts.
   std::string Last() const { return AtByte(path_, static_cast<std::size_t>(last_ - begin_)); }
@@ -204,6 +222,11 @@ class AsciiSource {
   std::size_t Remaining() const { return static_cast<std::size_t>(end_ - p_) + 1; }
   std::string Here() const { return AtLine(path_, line_); }
   std::string Last() const { return AtLine(path_, line_); }
+  /// Line of the first non-blank character after the data, or -1.
+  long TrailingLine() {
+    std::string_view tok;
+    return NextToken(&tok) ? line_ : -1;
+  }
 
  private:
   bool NextToken(std::string_view* tok) {
@@ -282,10 +305,14 @@ Header ParseHeader(std::string_view data, const std::string& path) {
       if (!tok.Next(&enc) || !tok.Next(&version)) {
         Fail("PLY format line needs an encoding and a version", AtLine(path, ln));
       }
-      if (enc == "ascii") h.encoding = Encoding::kAscii;
-      else if (enc == "binary_little_endian") h.encoding = Encoding::kLittle;
-      else if (enc == "binary_big_endian") h.encoding = Encoding::kBig;
-      else Fail("unknown PLY encoding '" + std::string(enc) + "'", AtLine(path, ln));
+      if (enc == "ascii")
+        h.encoding = Encoding::kAscii;
+      else if (enc == "binary_little_endian")
+        h.encoding = Encoding::kLittle;
+      else if (enc == "binary_big_endian")
+        h.encoding = Encoding::kBig;
+      else
+        Fail("unknown PLY encoding '" + std::string(enc) + "'", AtLine(path, ln));
       if (version != "1.0" && version != "1") {
         Fail("unsupported PLY version '" + std::string(version) + "'", AtLine(path, ln));
       }
@@ -325,8 +352,7 @@ Header ParseHeader(std::string_view data, const std::string& path) {
       }
       h.elements.back().props.push_back(std::move(p));
     } else {
-      Fail("unknown PLY header line '" + std::string(line.substr(0, 60)) + "'",
-           AtLine(path, ln));
+      Fail("unknown PLY header line '" + std::string(line.substr(0, 60)) + "'", AtLine(path, ln));
     }
   }
   if (!ended) {
@@ -344,17 +370,28 @@ void AssignRoles(Element& e) {
     for (Property& p : e.props) {
       if (p.is_list) continue;
       const std::string& n = p.name;
-      if (n == "x") p.role = kX;
-      else if (n == "y") p.role = kY;
-      else if (n == "z") p.role = kZ;
-      else if (n == "nx") p.role = kNX;
-      else if (n == "ny") p.role = kNY;
-      else if (n == "nz") p.role = kNZ;
-      else if (n == "red" || n == "r" || n == "diffuse_red") p.role = kRed;
-      else if (n == "green" || n == "g" || n == "diffuse_green") p.role = kGreen;
-      else if (n == "blue" || n == "b" || n == "diffuse_blue") p.role = kBlue;
-      else if (n == "u" || n == "s" || n == "texture_u" || n == "texture_s") p.role = kU;
-      else if (n == "v" || n == "t" || n == "texture_v" || n == "texture_t") p.role = kV;
+      if (n == "x")
+        p.role = kX;
+      else if (n == "y")
+        p.role = kY;
+      else if (n == "z")
+        p.role = kZ;
+      else if (n == "nx")
+        p.role = kNX;
+      else if (n == "ny")
+        p.role = kNY;
+      else if (n == "nz")
+        p.role = kNZ;
+      else if (n == "red" || n == "r" || n == "diffuse_red")
+        p.role = kRed;
+      else if (n == "green" || n == "g" || n == "diffuse_green")
+        p.role = kGreen;
+      else if (n == "blue" || n == "b" || n == "diffuse_blue")
+        p.role = kBlue;
+      else if (n == "u" || n == "s" || n == "texture_u" || n == "texture_s")
+        p.role = kU;
+      else if (n == "v" || n == "t" || n == "texture_v" || n == "texture_t")
+        p.role = kV;
     }
   } else if (e.name == "face") {
     for (Property& p : e.props) {
@@ -428,8 +465,8 @@ void ParseBody(Source& src, std::vector<Element>& elements, const std::string& p
     if (static_cast<unsigned long long>(e.count) > src.Remaining() / min_bytes) {
       Fail("PLY element '" + e.name + "' declares " + std::to_string(e.count) +
                " entries but only " + std::to_string(src.Remaining()) + " bytes of data remain",
-           AtLine(path, e.line), "the file is truncated or its header is wrong; " +
-                                     std::string(kFixFile));
+           AtLine(path, e.line),
+           "the file is truncated or its header is wrong; " + std::string(kFixFile));
     }
     auto truncated = [&](long long i) {
       Fail("file ends inside PLY element '" + e.name + "' (entry " + std::to_string(i) + " of " +
@@ -473,18 +510,41 @@ void ParseBody(Source& src, std::vector<Element>& elements, const std::string& p
           double v;
           if (!src.Read(p.type, &v)) truncated(i);
           switch (p.role) {
-            case kX: xyz[0] = v; break;
-            case kY: xyz[1] = v; break;
-            case kZ: xyz[2] = v; break;
-            case kNX: if (normals) mesh.N(i, 0) = v; break;
-            case kNY: if (normals) mesh.N(i, 1) = v; break;
-            case kNZ: if (normals) mesh.N(i, 2) = v; break;
-            case kRed: if (colors) mesh.C(i, 0) = ColorChannel(p.type, v); break;
-            case kGreen: if (colors) mesh.C(i, 1) = ColorChannel(p.type, v); break;
-            case kBlue: if (colors) mesh.C(i, 2) = ColorChannel(p.type, v); break;
-            case kU: if (vertex_uv) mesh.UV(i, 0) = v; break;
-            case kV: if (vertex_uv) mesh.UV(i, 1) = v; break;
-            default: break;
+            case kX:
+              xyz[0] = v;
+              break;
+            case kY:
+              xyz[1] = v;
+              break;
+            case kZ:
+              xyz[2] = v;
+              break;
+            case kNX:
+              if (normals) mesh.N(i, 0) = v;
+              break;
+            case kNY:
+              if (normals) mesh.N(i, 1) = v;
+              break;
+            case kNZ:
+              if (normals) mesh.N(i, 2) = v;
+              break;
+            case kRed:
+              if (colors) mesh.C(i, 0) = ColorChannel(p.type, v);
+              break;
+            case kGreen:
+              if (colors) mesh.C(i, 1) = ColorChannel(p.type, v);
+              break;
+            case kBlue:
+              if (colors) mesh.C(i, 2) = ColorChannel(p.type, v);
+              break;
+            case kU:
+              if (vertex_uv) mesh.UV(i, 0) = v;
+              break;
+            case kV:
+              if (vertex_uv) mesh.UV(i, 1) = v;
+              break;
+            default:
+              break;
           }
         }
         if (!std::isfinite(xyz[0]) || !std::isfinite(xyz[1]) || !std::isfinite(xyz[2])) {
@@ -560,8 +620,8 @@ void ParseBody(Source& src, std::vector<Element>& elements, const std::string& p
         if (face_has_tc) {
           if (tc.size() != 2 * poly.size()) {
             Fail("face " + std::to_string(i) + " has " + std::to_string(tc.size()) +
-                     " texcoord values, expected 2 per corner (" +
-                     std::to_string(2 * poly.size()) + ")",
+                     " texcoord values, expected 2 per corner (" + std::to_string(2 * poly.size()) +
+                     ")",
                  src.Here());
           }
           for (double v : tc) {
@@ -607,6 +667,19 @@ void ParseBody(Source& src, std::vector<Element>& elements, const std::string& p
   }
 
   if (!have_vertex) Fail("PLY file has no 'vertex' element", AtLine(path, 1));
+  if constexpr (std::is_same_v<Source, AsciiSource>) {
+    const long line = src.TrailingLine();
+    if (line > 0) {
+      Fail("data continues after the last element declared in the header", AtLine(path, line),
+           "the element counts in the header are wrong; " + std::string(kFixFile));
+    }
+  } else {
+    const std::size_t at = src.TrailingData();
+    if (at != std::string::npos) {
+      Fail("data continues after the last element declared in the header", AtByte(path, at),
+           "the element counts in the header are wrong; " + std::string(kFixFile));
+    }
+  }
   tris.Finish();
   const long long nt = mesh.F.rows();
   // Faces read before the vertex element: check their indices now.
@@ -634,8 +707,8 @@ void ParseBody(Source& src, std::vector<Element>& elements, const std::string& p
     mesh.FUV.resize(nt, 3);
     for (long long t = 0; t < nt; ++t) {
       for (int k = 0; k < 3; ++k) {
-        mesh.FUV(t, k) = tri_uv_start[t] < 0 ? static_cast<int>(num_uv)
-                                             : tri_uv_start[t] + tri_corner[t][k];
+        mesh.FUV(t, k) =
+            tri_uv_start[t] < 0 ? static_cast<int>(num_uv) : tri_uv_start[t] + tri_corner[t][k];
       }
     }
   } else if (vertex_uv) {

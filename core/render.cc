@@ -101,8 +101,7 @@ struct ProjectedMesh {
   std::vector<Box> boxes;  // their y extent
 };
 
-ProjectedMesh ProjectMesh(const Mesh& mesh, const PinholeCamera& cam, bool cull,
-                          double near_mm) {
+ProjectedMesh ProjectMesh(const Mesh& mesh, const PinholeCamera& cam, bool cull, double near_mm) {
   ProjectedMesh pm;
   const int W = cam.width, H = cam.height;
   const int nv = mesh.num_vertices(), nf = mesh.num_faces();
@@ -325,16 +324,36 @@ struct Shader {
 };
 
 // Blur, noise and conversion of a float BGR image (0..255) at camera resolution.
+std::uint64_t RowSeed(std::uint64_t seed, int row) {
+  // SplitMix64 of (seed, row): each row has its own stream, independent of the threading.
+  std::uint64_t z = seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(row) + 1;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return (z ^ (z >> 31)) | 1;  // cv::RNG treats 0 specially
+}
+
+// Adds seeded Gaussian noise to one row of float BGR (0..255) and converts it to 8-bit.
+void FinishRow(const cv::Vec3f* in, cv::Vec3b* out, int n, double sigma, std::uint64_t seed,
+               int row) {
+  if (sigma > 0) {
+    cv::RNG rng(RowSeed(seed, row));
+    for (int x = 0; x < n; ++x)
+      for (int ch = 0; ch < 3; ++ch)
+        out[x][ch] = cv::saturate_cast<uchar>(in[x][ch] + rng.gaussian(sigma));
+  } else {
+    for (int x = 0; x < n; ++x)
+      for (int ch = 0; ch < 3; ++ch) out[x][ch] = cv::saturate_cast<uchar>(in[x][ch]);
+  }
+}
+
+// Blur, noise and conversion of a float BGR image (0..255) at camera resolution.
 cv::Mat FinishColor(cv::Mat color_f, const RenderOptions& o, std::uint64_t seed) {
   if (o.blur_sigma > 0) cv::GaussianBlur(color_f, color_f, cv::Size(0, 0), o.blur_sigma);
-  if (o.noise_sigma > 0) {
-    cv::Mat noise(color_f.size(), CV_32FC3);
-    cv::RNG rng(seed);
-    rng.fill(noise, cv::RNG::NORMAL, cv::Scalar::all(0), cv::Scalar::all(o.noise_sigma));
-    color_f += noise;
-  }
-  cv::Mat out;
-  color_f.convertTo(out, CV_8UC3);  // rounds and saturates
+  cv::Mat out(color_f.size(), CV_8UC3);
+  ParallelRows(out.rows, NumThreads(o.num_threads), [&](int y0, int y1) {
+    for (int y = y0; y < y1; ++y)
+      FinishRow(color_f.ptr<cv::Vec3f>(y), out.ptr<cv::Vec3b>(y), out.cols, o.noise_sigma, seed, y);
+  });
   return out;
 }
 
@@ -509,8 +528,8 @@ ProjectorLitRenderer::ProjectorLitRenderer(const Mesh& mesh, const PinholeCamera
         float dmax = -1.f;
         for (int dy = 0; dy <= 1; ++dy)
           for (int dx = 0; dx <= 1; ++dx) {
-            const float d = pdepth.at<float>(std::clamp(uy + dy, 0, PH - 1),
-                                             std::clamp(ux + dx, 0, PW - 1));
+            const float d =
+                pdepth.at<float>(std::clamp(uy + dy, 0, PH - 1), std::clamp(ux + dx, 0, PW - 1));
             if (std::isfinite(d)) dmax = std::max(dmax, d);
           }
         if (dmax < 0 || static_cast<float>(pc.z()) > dmax + bias) continue;
@@ -532,50 +551,62 @@ cv::Mat ProjectorLitRenderer::Render(const cv::Mat& pattern, std::uint64_t frame
   if (pattern.empty() || pattern.cols != projector_.width || pattern.rows != projector_.height ||
       (pattern.type() != CV_8UC1 && pattern.type() != CV_8UC3))
     throw InvalidInput("projector pattern must be CV_8UC1 or CV_8UC3 of " +
-                       std::to_string(projector_.width) + "x" +
-                       std::to_string(projector_.height) + " pixels; resize the pattern");
+                       std::to_string(projector_.width) + "x" + std::to_string(projector_.height) +
+                       " pixels; resize the pattern");
   const RenderOptions& co = options_.camera;
   const int s = co.supersample;
-  cv::Mat pat3;
-  if (pattern.channels() == 1)
-    cv::cvtColor(pattern, pat3, cv::COLOR_GRAY2BGR);
+  const bool grey = pattern.channels() == 1;
+  // Without blur, rows go straight to 8 bits (no full-size float image per frame).
+  const bool direct = !(co.blur_sigma > 0);
+  cv::Mat color_f, color8;
+  if (direct)
+    color8.create(camera_.height, camera_.width, CV_8UC3);
   else
-    pat3 = pattern;
-  cv::Mat color_f(camera_.height, camera_.width, CV_32FC3);
+    color_f.create(camera_.height, camera_.width, CV_32FC3);
+  const std::uint64_t seed = co.noise_seed + frame;
   const float ambient = static_cast<float>(options_.ambient);
   const float gain = static_cast<float>(options_.gain / 255.0);
   const float inv_n = 1.0f / static_cast<float>(s * s);
   const int strip_out = std::max(1, 48 / s);
   ParallelRows(camera_.height, NumThreads(co.num_threads), [&](int y0, int y1) {
     cv::Mat sampled;
+    std::vector<cv::Vec3f> row_buffer(camera_.width);
     for (int ya = y0; ya < y1; ya += strip_out) {
       const int yb = std::min(y1, ya + strip_out);
       // Bilinear pattern lookup at every sample's projector coordinates.
-      cv::remap(pat3, sampled, proj_xy_.rowRange(ya * s, yb * s), cv::noArray(),
+      cv::remap(pattern, sampled, proj_xy_.rowRange(ya * s, yb * s), cv::noArray(),
                 cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0, 0, 0));
       for (int y = ya; y < yb; ++y) {
-        cv::Vec3f* out = color_f.ptr<cv::Vec3f>(y);
+        cv::Vec3f* out = direct ? row_buffer.data() : color_f.ptr<cv::Vec3f>(y);
         for (int x = 0; x < camera_.width; ++x) {
           cv::Vec3f acc(0, 0, 0);
           for (int sy = 0; sy < s; ++sy) {
             const int r = y * s + sy;
             const cv::Vec3f* a = albedo_.ptr<cv::Vec3f>(r);
             const float* c = cosine_.ptr<float>(r);
-            const cv::Vec3b* p = sampled.ptr<cv::Vec3b>(r - ya * s);
+            const uchar* p = sampled.ptr<uchar>(r - ya * s);
             for (int sx = x * s; sx < x * s + s; ++sx) {
               if (c[sx] < 0) {  // empty: background
                 acc += a[sx];
                 continue;
               }
               const float k = gain * c[sx];
-              for (int ch = 0; ch < 3; ++ch) acc[ch] += a[sx][ch] * (ambient + k * p[sx][ch]);
+              if (grey) {
+                acc += a[sx] * (ambient + k * p[sx]);
+              } else {
+                for (int ch = 0; ch < 3; ++ch)
+                  acc[ch] += a[sx][ch] * (ambient + k * p[3 * sx + ch]);
+              }
             }
           }
           out[x] = acc * inv_n;
         }
+        if (direct)
+          FinishRow(out, color8.ptr<cv::Vec3b>(y), camera_.width, co.noise_sigma, seed, y);
       }
     }
   });
+  if (direct) return color8;
   return FinishColor(color_f, co, co.noise_seed + frame);
 }
 

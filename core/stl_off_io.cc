@@ -92,8 +92,7 @@ bool StartsWithSolid(std::string_view data) {
 
 Mesh ReadBinaryStl(std::string_view data, const std::string& path) {
   if (data.size() < 84) {
-    Fail("binary STL is " + std::to_string(data.size()) +
-             " bytes, shorter than its 84-byte header",
+    Fail("binary STL is " + std::to_string(data.size()) + " bytes, shorter than its 84-byte header",
          AtByte(path, data.size()), "the file is truncated; " + std::string(kFixFile));
   }
   std::uint32_t n;
@@ -103,8 +102,7 @@ Mesh ReadBinaryStl(std::string_view data, const std::string& path) {
   if (need != data.size()) {
     Fail("binary STL declares " + std::to_string(n) + " triangles (" + std::to_string(need) +
              " bytes) but the file is " + std::to_string(data.size()) + " bytes",
-         AtByte(path, 80),
-         "the file is truncated or not an STL; " + std::string(kFixFile));
+         AtByte(path, 80), "the file is truncated or not an STL; " + std::string(kFixFile));
   }
   if (n == 0) Fail("binary STL has no triangles", AtByte(path, 80), "give a file with a mesh");
   VertexMerger merger;
@@ -207,9 +205,7 @@ bool NextContentLine(LineReader& lines, std::string_view* line) {
   return false;
 }
 
-bool LooksFloat(std::string_view t) {
-  return t.find_first_of(".eE") != std::string_view::npos;
-}
+bool LooksFloat(std::string_view t) { return t.find_first_of(".eE") != std::string_view::npos; }
 
 }  // namespace
 
@@ -257,8 +253,7 @@ Mesh ReadOff(std::string_view data, const std::string& path, const ReadMeshOptio
   for (;;) {
     while (got < 3 && count_tok.Next(&t)) {
       if (!ParseInt(t, &counts[got]) || counts[got] < 0) {
-        Fail("OFF counts must be non-negative integers, got '" + std::string(t.substr(0, 40)) +
-                 "'",
+        Fail("OFF counts must be non-negative integers, got '" + std::string(t.substr(0, 40)) + "'",
              AtLine(path, lines.line()));
       }
       ++got;
@@ -280,8 +275,8 @@ Mesh ReadOff(std::string_view data, const std::string& path, const ReadMeshOptio
              " faces, more than a " + std::to_string(bytes) + "-byte file can hold",
          AtLine(path, header_line), "the file is truncated or its header is wrong");
   }
-  if (nv == 0) Fail("OFF file has no vertices", AtLine(path, header_line),
-                    "give a file with a mesh");
+  if (nv == 0)
+    Fail("OFF file has no vertices", AtLine(path, header_line), "give a file with a mesh");
   Mesh mesh;
   mesh.V.resize(nv, 3);
   if (normal) mesh.N.resize(nv, 3);
@@ -291,8 +286,7 @@ Mesh ReadOff(std::string_view data, const std::string& path, const ReadMeshOptio
   std::vector<std::string_view> toks;
   for (long long i = 0; i < nv; ++i) {
     if (!NextContentLine(lines, &line)) {
-      Fail("OFF file ends after " + std::to_string(i) + " of " + std::to_string(nv) +
-               " vertices",
+      Fail("OFF file ends after " + std::to_string(i) + " of " + std::to_string(nv) + " vertices",
            AtLine(path, lines.line()), "the file is truncated; " + std::string(kFixFile));
     }
     const long ln = lines.line();
@@ -325,12 +319,14 @@ Mesh ReadOff(std::string_view data, const std::string& path, const ReadMeshOptio
     }
     // Colour: 3 or 4 values (alpha ignored); the texture coordinates, if any, are last.
     if (color) {
-      const bool as_float = LooksFloat(toks[at]) || LooksFloat(toks[at + 1]) ||
-                            LooksFloat(toks[at + 2]);
+      const bool as_float =
+          LooksFloat(toks[at]) || LooksFloat(toks[at + 1]) || LooksFloat(toks[at + 2]);
       for (int k = 0; k < 3; ++k) {
         const double v = vals[at + k];
         mesh.C(i, k) = as_float ? UnitToByte(v)
-                                : static_cast<std::uint8_t>(v <= 0 ? 0 : v >= 255 ? 255 : v);
+                                : static_cast<std::uint8_t>(v <= 0     ? 0
+                                                            : v >= 255 ? 255
+                                                                       : v);
       }
     }
     if (st) {

@@ -18,80 +18,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Points of the section of the mesh (head-frame vertices H) by the plane H(:, axis) = value,
-// sampled every `step` mm along each triangle's crossing segment.
-std::vector<Eigen::Vector3d> PlaneSection(const RowMatrixX3d& H, const RowMatrixX3i& F, int axis,
-                                          double value, double step, const Eigen::Vector3d& lo,
-                                          const Eigen::Vector3d& hi) {
-  std::vector<Eigen::Vector3d> out;
-  for (int f = 0; f < F.rows(); ++f) {
-    double h[3];
-    Eigen::Vector3d p[3];
-    bool in_box = false;
-    for (int k = 0; k < 3; ++k) {
-      p[k] = H.row(F(f, k)).transpose();
-      h[k] = p[k][axis] - value;
-      if ((p[k].array() >= lo.array()).all() && (p[k].array() <= hi.array()).all()) in_box = true;
-    }
-    if (!in_box) continue;
-    Eigen::Vector3d e[2];
-    int ne = 0;
-    for (int k = 0; k < 3 && ne < 2; ++k) {
-      const int a = k, b = (k + 1) % 3;
-      const bool sa = h[a] >= 0, sb = h[b] >= 0;
-      if (sa == sb) continue;
-      const double t = h[a] / (h[a] - h[b]);
-      e[ne++] = p[a] + t * (p[b] - p[a]);
-    }
-    if (ne < 2) continue;
-    const double len = (e[1] - e[0]).norm();
-    const int n = std::max(1, static_cast<int>(std::ceil(len / step)));
-    for (int i = 0; i <= n; ++i) out.push_back(e[0] + (e[1] - e[0]) * (double(i) / n));
-  }
-  return out;
-}
-
-// Front envelope of section points: for bins of the `param` coordinate, the point with the
-// largest `depth` coordinate.
-struct Envelope {
-  double start = 0, bin = 0.5;
-  std::vector<double> z;
-  std::vector<Eigen::Vector3d> p;
-  int size() const { return static_cast<int>(z.size()); }
-  double param(int i) const { return start + (i + 0.5) * bin; }
-  int index(double t) const { return static_cast<int>(std::floor((t - start) / bin)); }
-  double at(double t) const {
-    const int i = index(t);
-    return (i >= 0 && i < size()) ? z[i] : kNaN;
-  }
-};
-
-Envelope MakeEnvelope(const std::vector<Eigen::Vector3d>& pts, int param, int depth, double lo,
-                      double hi, double bin) {
-  Envelope e;
-  e.start = lo;
-  e.bin = bin;
-  const int n = static_cast<int>(std::ceil((hi - lo) / bin));
-  e.z.assign(n, kNaN);
-  e.p.assign(n, Eigen::Vector3d::Constant(kNaN));
-  for (const auto& q : pts) {
-    const int i = e.index(q[param]);
-    if (i < 0 || i >= n) continue;
-    if (std::isnan(e.z[i]) || q[depth] > e.z[i]) {
-      e.z[i] = q[depth];
-      e.p[i] = q;
-    }
-  }
-  return e;
-}
-
-// Concavity D_w(t) = z(t) - (z(t - w) + z(t + w)) / 2 (negative in a groove).
-double Concavity(const Envelope& e, double t, double w) {
-  const double a = e.at(t), b = e.at(t - w), c = e.at(t + w);
-  if (std::isnan(a) || std::isnan(b) || std::isnan(c)) return kNaN;
-  return a - 0.5 * (b + c);
-}
-
 // Argmin / argmax over envelope parameters in [lo, hi] of a function; NaN skipped.
 template <class Fn>
 std::optional<double> ArgBest(const Envelope& e, double lo, double hi, bool maximum, Fn fn) {
@@ -110,6 +36,7 @@ std::optional<double> ArgBest(const Envelope& e, double lo, double hi, bool maxi
   }
   return best_t;
 }
+
 
 struct Candidate {
   Eigen::Vector3d head = Eigen::Vector3d::Zero();  // head frame, mm

@@ -83,6 +83,8 @@ Dlib68Result DetectDlib68(const Mesh& mesh_in, const FaceFrame& frame,
     throw InvalidInput("mesh has no faces, DetectDlib68; pass a triangle face mesh");
   }
   const auto models = GetModels(options.model_path);
+  // The detector's operator() is not const (scratch buffers): one copy per call.
+  dlib::frontal_face_detector detector = models->detector;
   const double s = frame.mm_per_unit;
   // Work in millimetres (camera distances and the renderer's near plane are in mm).
   Mesh mesh;
@@ -159,7 +161,7 @@ Dlib68Result DetectDlib68(const Mesh& mesh_in, const FaceFrame& frame,
     cv::resize(r.color, small, cv::Size(), ds, ds, cv::INTER_AREA);
     dlib::cv_image<dlib::bgr_pixel> dimg_small(small);
     std::vector<dlib::rect_detection> dets;
-    models->detector(dimg_small, dets, 0.0);
+    detector(dimg_small, dets, 0.0);
     if (dets.empty()) continue;
     const auto best = std::max_element(dets.begin(), dets.end(),
                                        [](const dlib::rect_detection& a,

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 #include <vector>
+#include <cstdio>
+#include <cstdlib>
 
 #include "core/errors.h"
 #include "landmarks/curvature.h"
@@ -68,7 +70,10 @@ double RingProtrusion(const RowMatrixX3d& pts, const Eigen::Vector3d& f, int* ti
   for (double& x : v)
     if (!std::isfinite(x)) x = 0.0;  // nothing there: not a protrusion on that side
   std::sort(v.begin(), v.end());
-  return v[2];  // demand a fall on (nearly) every side
+  // Demand a fall on (nearly) every side, but a nose-sized one: the end of a tube (a neck
+  // cut, a scan's rim seen edge-on) falls far more than 45 mm on most sides.
+  if (v[8] > 45.0) return 0.0;
+  return v[2];
 }
 
 struct Plane {
@@ -92,6 +97,70 @@ double MirrorScore(const RowMatrixX3d& pts, const std::vector<int>& region, cons
 }
 
 }  // namespace
+
+// Points of the section of the mesh (head-frame vertices H) by the plane H(:, axis) = value,
+// sampled every `step` mm along each triangle's crossing segment.
+std::vector<Eigen::Vector3d> PlaneSection(const RowMatrixX3d& H, const RowMatrixX3i& F, int axis,
+                                          double value, double step, const Eigen::Vector3d& lo,
+                                          const Eigen::Vector3d& hi) {
+  std::vector<Eigen::Vector3d> out;
+  for (int f = 0; f < F.rows(); ++f) {
+    double h[3];
+    Eigen::Vector3d p[3];
+    bool in_box = false;
+    for (int k = 0; k < 3; ++k) {
+      p[k] = H.row(F(f, k)).transpose();
+      h[k] = p[k][axis] - value;
+      if ((p[k].array() >= lo.array()).all() && (p[k].array() <= hi.array()).all()) in_box = true;
+    }
+    if (!in_box) continue;
+    Eigen::Vector3d e[2];
+    int ne = 0;
+    for (int k = 0; k < 3 && ne < 2; ++k) {
+      const int a = k, b = (k + 1) % 3;
+      const bool sa = h[a] >= 0, sb = h[b] >= 0;
+      if (sa == sb) continue;
+      const double t = h[a] / (h[a] - h[b]);
+      e[ne++] = p[a] + t * (p[b] - p[a]);
+    }
+    if (ne < 2) continue;
+    const double len = (e[1] - e[0]).norm();
+    const int n = std::max(1, static_cast<int>(std::ceil(len / step)));
+    for (int i = 0; i <= n; ++i) out.push_back(e[0] + (e[1] - e[0]) * (double(i) / n));
+  }
+  return out;
+}
+
+double Envelope::at(double t) const {
+  const int i = index(t);
+  return (i >= 0 && i < size()) ? z[i] : std::numeric_limits<double>::quiet_NaN();
+}
+
+Envelope MakeEnvelope(const std::vector<Eigen::Vector3d>& pts, int param, int depth, double lo,
+                      double hi, double bin) {
+  Envelope e;
+  e.start = lo;
+  e.bin = bin;
+  const int n = static_cast<int>(std::ceil((hi - lo) / bin));
+  e.z.assign(n, std::numeric_limits<double>::quiet_NaN());
+  e.p.assign(n, Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()));
+  for (const auto& q : pts) {
+    const int i = e.index(q[param]);
+    if (i < 0 || i >= n) continue;
+    if (std::isnan(e.z[i]) || q[depth] > e.z[i]) {
+      e.z[i] = q[depth];
+      e.p[i] = q;
+    }
+  }
+  return e;
+}
+
+// Concavity D_w(t) = z(t) - (z(t - w) + z(t + w)) / 2 (negative in a groove).
+double Concavity(const Envelope& e, double t, double w) {
+  const double a = e.at(t), b = e.at(t - w), c = e.at(t + w);
+  if (std::isnan(a) || std::isnan(b) || std::isnan(c)) return std::numeric_limits<double>::quiet_NaN();
+  return a - 0.5 * (b + c);
+}
 
 bool FaceFrameOptions::Check() const {
   return mm_per_unit >= 0.0 && std::isfinite(mm_per_unit) && num_directions >= 50 &&
@@ -266,34 +335,30 @@ FaceFrame EstimateFaceFrame(const Mesh& mesh, const FaceFrameOptions& options) {
   };
   tip = snap_tip(f);
 
-  // (4) up sign from the concave corner below the nose (the subnasale).
-  Eigen::Vector3d u0 = f.cross(n);
-  auto profile_depth = [&](const Eigen::Vector3d& up_dir, double h) {
-    // Max depth along f of surface points near the plane at height h (+-0.75 mm).
-    std::vector<int> nb;
-    const Eigen::Vector3d c = tip + h * up_dir;
-    grid.Radius(c, 45.0, &nb);
-    double best = -std::numeric_limits<double>::infinity();
-    for (int i : nb) {
-      const Eigen::Vector3d d = P.row(i).transpose() - tip;
-      if (std::abs((P.row(i).transpose() - pl.p).dot(n)) > 2.5) continue;
-      if (std::abs(d.dot(up_dir) - h) > 1.0) continue;
-      best = std::max(best, d.dot(f));
+  // (4) up sign from the concave corner below the nose (the subnasale): on the mid-sagittal
+  // section's front envelope, the strongest groove within 28 mm of the tip is below it.
+  const Eigen::Vector3d u0 = f.cross(n);
+  auto corner_sides = [&](const Eigen::Vector3d& t, double* plus, double* minus) {
+    FaceFrame tmp;
+    tmp.mm_per_unit = 1.0;
+    tmp.origin = t;
+    tmp.forward = f;
+    tmp.up = u0;
+    tmp.left = u0.cross(f);
+    RowMatrixX3d H(P.rows(), 3);
+    for (int i = 0; i < P.rows(); ++i) H.row(i) = tmp.ToHead(P.row(i).transpose()).transpose();
+    const auto pts = PlaneSection(H, mesh.F, 0, 0.0, 0.25, Eigen::Vector3d(-30, -60, -60),
+                                  Eigen::Vector3d(30, 60, 40));
+    const Envelope e = MakeEnvelope(pts, 1, 2, -60.0, 60.0, 0.5);
+    *plus = *minus = 0.0;
+    for (double h = 5.0; h <= 28.0; h += 0.5) {
+      const double cp = Concavity(e, h, 4.0), cm = Concavity(e, -h, 4.0);
+      if (!std::isnan(cp)) *plus = std::min(*plus, cp);
+      if (!std::isnan(cm)) *minus = std::min(*minus, cm);
     }
-    return best;
   };
-  auto corner = [&](double sign) {
-    double most = 0.0;
-    for (double h = 6.0; h <= 28.0; h += 1.0) {
-      const double z0 = profile_depth(sign * u0, h);
-      const double zm = profile_depth(sign * u0, h - 5.0);
-      const double zp = profile_depth(sign * u0, h + 5.0);
-      if (!std::isfinite(z0) || !std::isfinite(zm) || !std::isfinite(zp)) continue;
-      most = std::min(most, z0 - 0.5 * (zm + zp));
-    }
-    return most;
-  };
-  const double c_plus = corner(1.0), c_minus = corner(-1.0);
+  double c_plus, c_minus;
+  corner_sides(tip, &c_plus, &c_minus);
   Eigen::Vector3d up = c_plus < c_minus ? Eigen::Vector3d(-u0) : u0;
 
   // (5) pitch: least-squares plane of the face around (not on) the nose, for two rounds.

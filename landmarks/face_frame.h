@@ -14,6 +14,8 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cmath>
+#include <vector>
 
 #include "core/mesh.h"
 
@@ -63,5 +65,32 @@ FaceFrame EstimateFaceFrame(const Mesh& mesh, const FaceFrameOptions& options = 
 
 /// Mesh vertices in the head frame (#V by 3, mm).
 RowMatrixX3d ToHeadFrame(const Mesh& mesh, const FaceFrame& frame);
+
+/// Points of the section of a mesh (vertices `H`, #V by 3, faces `F`) by the plane
+/// H(:, axis) = value, sampled every `step` along each crossing triangle's segment; only
+/// triangles with a vertex inside the box [lo, hi] are cut.
+std::vector<Eigen::Vector3d> PlaneSection(const RowMatrixX3d& H, const RowMatrixX3i& F, int axis,
+                                          double value, double step, const Eigen::Vector3d& lo,
+                                          const Eigen::Vector3d& hi);
+
+/// The front envelope of section points: over bins of coordinate `param`, the point with the
+/// largest coordinate `depth` (NaN where a bin is empty).
+struct Envelope {
+  double start = 0, bin = 0.5;
+  std::vector<double> z;
+  std::vector<Eigen::Vector3d> p;
+  int size() const { return static_cast<int>(z.size()); }
+  double param(int i) const { return start + (i + 0.5) * bin; }
+  int index(double t) const { return static_cast<int>(std::floor((t - start) / bin)); }
+  /// Depth at parameter t (NaN outside or empty).
+  double at(double t) const;
+};
+
+Envelope MakeEnvelope(const std::vector<Eigen::Vector3d>& pts, int param, int depth, double lo,
+                      double hi, double bin);
+
+/// Concavity D_w(t) = z(t) - (z(t - w) + z(t + w)) / 2 of an envelope (negative in a groove,
+/// NaN where a sample is missing).
+double Concavity(const Envelope& e, double t, double w);
 
 }  // namespace facerig

@@ -1,9 +1,11 @@
 #include "rig/baselines.h"
 
+#include <Eigen/Geometry>
 #include <Eigen/Dense>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "core/errors.h"
 
@@ -114,43 +116,49 @@ WeightMatrix RbfWeights(const Mesh& mesh, const RowMatrixX3d& X, const std::vect
   return PruneAndNormalize(WeightsFromTriplets(nv, nf, t), 0.0);
 }
 
-WeightMatrix HarmonicWeights(const Mesh& mesh, const std::vector<int>& features, int order,
-                             double prune) {
+namespace {
+
+// Weights minimising sum_f w_f^T Q w_f with w_f = 1 at feature f and 0 at the others: the
+// interpolant of any displacement field is then its Q-energy minimiser. Vertices of components
+// without a feature get empty rows.
+WeightMatrix SolveInterpolationWeights(const Mesh& mesh, const Eigen::SparseMatrix<double>& Qin,
+                                       const std::vector<int>& features, double prune) {
   const int nv = mesh.num_vertices();
   const int nf = static_cast<int>(features.size());
-  const Eigen::SparseMatrix<double> K = CotangentStiffness(mesh);
-  const Eigen::VectorXd m = LumpedMass(mesh);
-  Eigen::SparseMatrix<double> Q = K;
-  Eigen::VectorXd minv = m.cwiseInverse();
-  for (int o = 1; o < order; ++o) {
-    Eigen::SparseMatrix<double> t = minv.asDiagonal() * Q;
-    Q = (K * t).pruned();
-  }
-  Q = 0.5 * (Q + Eigen::SparseMatrix<double>(Q.transpose()));
-  // Partition into known (features) and unknown vertices; vertices unreachable from any
-  // feature (other components, isolated vertices) are left out.
+  const Eigen::SparseMatrix<double> Q = 0.5 * (Qin + Eigen::SparseMatrix<double>(Qin.transpose()));
   std::vector<int> fidx(nv, -1);
   for (int f = 0; f < nf; ++f) fidx[features[f]] = f;
+  // Vertices connected to some feature.
   std::vector<int> comp(nv, -1);
   {
     std::vector<std::vector<int>> adj(nv);
-    for (int f = 0; f < mesh.num_faces(); ++f)
-      for (int k = 0; k < 3; ++k) adj[mesh.F(f, k)].push_back(mesh.F(f, (k + 1) % 3)),
-                                  adj[mesh.F(f, (k + 1) % 3)].push_back(mesh.F(f, k));
+    for (int f = 0; f < mesh.num_faces(); ++f) {
+      for (int k = 0; k < 3; ++k) {
+        adj[mesh.F(f, k)].push_back(mesh.F(f, (k + 1) % 3));
+        adj[mesh.F(f, (k + 1) % 3)].push_back(mesh.F(f, k));
+      }
+    }
     std::vector<int> stack(features.begin(), features.end());
     for (int v : features) comp[v] = 0;
     while (!stack.empty()) {
       const int u = stack.back();
       stack.pop_back();
-      for (int w : adj[u])
-        if (comp[w] < 0) comp[w] = 0, stack.push_back(w);
+      for (int w : adj[u]) {
+        if (comp[w] < 0) {
+          comp[w] = 0;
+          stack.push_back(w);
+        }
+      }
     }
   }
   std::vector<int> uidx(nv, -1);
   std::vector<int> unknown;
-  for (int v = 0; v < nv; ++v)
-    if (fidx[v] < 0 && comp[v] == 0) uidx[v] = static_cast<int>(unknown.size()),
-                                     unknown.push_back(v);
+  for (int v = 0; v < nv; ++v) {
+    if (fidx[v] < 0 && comp[v] == 0) {
+      uidx[v] = static_cast<int>(unknown.size());
+      unknown.push_back(v);
+    }
+  }
   const int nu = static_cast<int>(unknown.size());
   std::vector<Eigen::Triplet<double>> tuu, tuk;
   for (int c = 0; c < Q.outerSize(); ++c) {
@@ -169,13 +177,13 @@ WeightMatrix HarmonicWeights(const Mesh& mesh, const std::vector<int>& features,
     Quk.setFromTriplets(tuk.begin(), tuk.end());
     Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> chol(Quu);
     if (chol.info() != Eigen::Success) {
-      throw SolverError("harmonic system factorisation failed, fit; check the mesh for "
+      throw SolverError("interpolation system factorisation failed, fit; check the mesh for "
                         "degenerate triangles or add features");
     }
     const Eigen::MatrixXd B = -Eigen::MatrixXd(Quk);
     const Eigen::MatrixXd W = chol.solve(B);  // nu by nf
     if (chol.info() != Eigen::Success || !W.allFinite()) {
-      throw SolverError("harmonic system solve failed, fit; check the mesh");
+      throw SolverError("interpolation system solve failed, fit; check the mesh");
     }
     for (int i = 0; i < nu; ++i) {
       const double big = W.row(i).cwiseAbs().maxCoeff();
@@ -185,6 +193,80 @@ WeightMatrix HarmonicWeights(const Mesh& mesh, const std::vector<int>& features,
     }
   }
   return PruneAndNormalize(WeightsFromTriplets(nv, nf, out), 0.0);
+}
+
+}  // namespace
+
+WeightMatrix HarmonicWeights(const Mesh& mesh, const std::vector<int>& features, int order,
+                             double prune) {
+  const Eigen::SparseMatrix<double> K = CotangentStiffness(mesh);
+  const Eigen::VectorXd minv = LumpedMass(mesh).cwiseInverse();
+  Eigen::SparseMatrix<double> Q = K;
+  for (int o = 1; o < order; ++o) {
+    Eigen::SparseMatrix<double> t = minv.asDiagonal() * Q;
+    Q = (K * t).pruned();
+  }
+  return SolveInterpolationWeights(mesh, Q, features, prune);
+}
+
+Eigen::SparseMatrix<double> HessianEnergy(const Mesh& mesh) {
+  const int nv = mesh.num_vertices();
+  const int nf = mesh.num_faces();
+  // Per-face gradient of the hat functions: grad phi_i = n x (x_k - x_j) / (2 A).
+  std::vector<Eigen::Triplet<double>> g[3];
+  Eigen::VectorXd area(nf);
+  for (int f = 0; f < nf; ++f) {
+    const Eigen::Vector3d x[3] = {mesh.V.row(mesh.F(f, 0)).transpose(),
+                                  mesh.V.row(mesh.F(f, 1)).transpose(),
+                                  mesh.V.row(mesh.F(f, 2)).transpose()};
+    const Eigen::Vector3d c = (x[1] - x[0]).cross(x[2] - x[0]);
+    const double a2 = c.norm();
+    area[f] = 0.5 * a2;
+    if (a2 <= 0.0) continue;
+    const Eigen::Vector3d n = c / a2;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d gk = n.cross(x[(k + 2) % 3] - x[(k + 1) % 3]) / a2;
+      for (int d = 0; d < 3; ++d) g[d].emplace_back(f, mesh.F(f, k), gk[d]);
+    }
+  }
+  Eigen::SparseMatrix<double> G[3];
+  for (int d = 0; d < 3; ++d) {
+    G[d].resize(nf, nv);
+    G[d].setFromTriplets(g[d].begin(), g[d].end());
+  }
+  // Mixed FEM (Stein et al. 2018): H_de = M^-1 G_d^T A G_e; energy sum_de H_de^T M_int H_de
+  // with boundary vertices left out of M_int (natural boundary conditions).
+  const Eigen::VectorXd m = LumpedMass(mesh);
+  std::vector<bool> boundary(nv, false);
+  {
+    std::map<std::pair<int, int>, int> edges;
+    for (int f = 0; f < nf; ++f)
+      for (int k = 0; k < 3; ++k) {
+        int a = mesh.F(f, k), b = mesh.F(f, (k + 1) % 3);
+        if (a > b) std::swap(a, b);
+        ++edges[{a, b}];
+      }
+    for (const auto& [e, c] : edges)
+      if (c == 1) boundary[e.first] = boundary[e.second] = true;
+  }
+  Eigen::VectorXd mint(nv), minv(nv);
+  for (int v = 0; v < nv; ++v) {
+    mint[v] = boundary[v] ? 0.0 : m[v];
+    minv[v] = 1.0 / m[v];
+  }
+  Eigen::SparseMatrix<double> Q(nv, nv);
+  for (int d = 0; d < 3; ++d) {
+    for (int e = 0; e < 3; ++e) {
+      const Eigen::SparseMatrix<double> H =
+          minv.asDiagonal() * (Eigen::SparseMatrix<double>(G[d].transpose()) * area.asDiagonal() * G[e]);
+      Q += Eigen::SparseMatrix<double>(H.transpose()) * mint.asDiagonal() * H;
+    }
+  }
+  return Q;
+}
+
+WeightMatrix HessianWeights(const Mesh& mesh, const std::vector<int>& features, double prune) {
+  return SolveInterpolationWeights(mesh, HessianEnergy(mesh), features, prune);
 }
 
 }  // namespace facerig

@@ -43,4 +43,12 @@ WeightMatrix RbfWeights(const Mesh& mesh, const RowMatrixX3d& feature_positions,
 WeightMatrix HarmonicWeights(const Mesh& mesh, const std::vector<int>& feature_vertices,
                              int order, double prune);
 
+/// #V by #V Hessian energy with natural boundary conditions (Stein, Grinspun, Wardetzky,
+/// Jacobson 2018, mixed FEM with the ambient gradient), sum_de H_de^T M_int H_de.
+Eigen::SparseMatrix<double> HessianEnergy(const Mesh& mesh);
+
+/// Weights minimising the Hessian energy with features as constraints (`hessian`).
+WeightMatrix HessianWeights(const Mesh& mesh, const std::vector<int>& feature_vertices,
+                            double prune);
+
 }  // namespace facerig

@@ -1,5 +1,6 @@
 #include "rig/fit_bezier.h"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <map>
 

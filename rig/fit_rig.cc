@@ -16,7 +16,7 @@ namespace facerig {
 const char kDefaultFitMethod[] = "bezier2";
 
 std::vector<std::string> FitMethods() {
-  return {"bezier2", "bezier3", "nearest", "barycentric", "rbf", "biharmonic", "triharmonic"};
+  return {"bezier2", "bezier3", "nearest", "barycentric", "rbf", "biharmonic", "triharmonic", "hessian"};
 }
 
 bool FitOptions::Check() const {
@@ -87,6 +87,8 @@ Rig FitRig(const Mesh& mesh, const Features& features, const Segmentation* given
     std::vector<bool> rows(nv, false);
     for (int v = 0; v < nv; ++v) rows[v] = local.vertex_segment[v] >= 0;
     W = RbfWeights(mesh, corners, rows, options.prune);
+  } else if (m == "hessian") {
+    W = HessianWeights(mesh, fv, options.prune);
   } else if (m == "biharmonic" || m == "triharmonic") {
     W = HarmonicWeights(mesh, fv, m == "biharmonic" ? 2 : 3, options.prune);
   }

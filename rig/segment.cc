@@ -1,5 +1,6 @@
 #include "rig/segment.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 
 #include "core/errors.h"

@@ -1,5 +1,6 @@
 #include "rig/segment_by_planes.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>

@@ -3,6 +3,7 @@
 // pyramid apex of eq. (1), the apex projection of eq. (2) and the barycentrics of eq. (3).
 #pragma once
 
+#include <Eigen/Geometry>
 #include <array>
 #include <vector>
 

@@ -1,5 +1,6 @@
 #include "rig/segmentation_mesh.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <cmath>

@@ -496,8 +496,7 @@ const char* kPlyHead =
 TEST(MeshIo, MalformedPlyThrowsNamingFileAndLine) {
   const std::string dir = TestDir();
   const std::string head = kPlyHead;  // data starts on line 10
-  ExpectMalformed(dir, "index_five.ply", head + "0 0 0\n1 0 0\n0 1 0\n3 0 1 5\n",
-                  ":13");
+  ExpectMalformed(dir, "index_five.ply", head + "0 0 0\n1 0 0\n0 1 0\n3 0 1 5\n", ":13");
   ExpectMalformed(dir, "no_magic.ply", "plx\nformat ascii 1.0\nend_header\n", ":1");
   ExpectMalformed(dir, "no_end_header.ply",
                   "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n");
@@ -510,6 +509,8 @@ TEST(MeshIo, MalformedPlyThrowsNamingFileAndLine) {
                   ":3");
   ExpectMalformed(dir, "truncated.ply", head + "0 0 0\n1 0 0\n0 1 0\n3 0 1\n");
   ExpectMalformed(dir, "count_mismatch.ply", head + "0 0 0\n1 0 0\n");
+  ExpectMalformed(dir, "count_too_small.ply", head + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 2 1\n",
+                  ":14");
   ExpectMalformed(dir, "nan.ply", head + "0 0 0\n1 nan 0\n0 1 0\n3 0 1 2\n", ":11");
   ExpectMalformed(dir, "inf.ply", head + "0 0 0\n1 0 0\n0 1 -inf\n3 0 1 2\n", ":12");
   ExpectMalformed(dir, "not_number.ply", head + "0 0 0\n1 x 0\n0 1 0\n3 0 1 2\n", ":11");
@@ -553,6 +554,12 @@ TEST(MeshIo, MalformedPlyBinaryThrowsWithByteOffset) {
     SCOPED_TRACE(n);
     ExpectThrowNaming<InvalidInput>([&] { ReadMesh(path); }, path);
   }
+  Bytes extra = face;
+  extra.put<std::int32_t>(77);
+  ExpectMalformed(dir, "extra.ply", head + extra.s,
+                  "at byte " + std::to_string(head.size() + face.s.size()));
+  WriteRaw(Join(dir, "newline_after.ply"), head + face.s + "\n");
+  EXPECT_EQ(ReadMesh(Join(dir, "newline_after.ply")).num_faces(), 1);
   Bytes neg = ok;
   neg.put<std::uint8_t>(3).put<std::int32_t>(0).put<std::int32_t>(-1).put<std::int32_t>(2);
   ExpectMalformed(dir, "neg.ply", head + neg.s, "at byte " + std::to_string(head.size() + 41));
@@ -600,8 +607,7 @@ TEST(MeshIo, MalformedStlAndOffThrow) {
   ExpectMalformed(dir, "zero.stl", zero, "no triangles");
   ExpectMalformed(dir, "ascii_trunc.stl",
                   "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n");
-  ExpectMalformed(dir, "ascii_word.stl", "solid t\nfacet normal 0 0 1\nbanana\nendsolid\n",
-                  ":3");
+  ExpectMalformed(dir, "ascii_word.stl", "solid t\nfacet normal 0 0 1\nbanana\nendsolid\n", ":3");
   ExpectMalformed(dir, "ascii_nan.stl",
                   "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 nan\nvertex 1 0 0\n"
                   "vertex 0 1 0\nendloop\nendfacet\nendsolid t\n",
@@ -671,10 +677,18 @@ TEST(MeshIo, CorruptedFilesNeverCrash) {
       for (int e = 0; e < edits; ++e) {
         const std::size_t at = rng() % bytes.size();
         switch (rng() % 4) {
-          case 0: bytes[at] = static_cast<char>(rng()); break;
-          case 1: bytes.erase(at, 1 + rng() % 16); break;
-          case 2: bytes.insert(at, 1, "0123456789 -.\n/e#"[rng() % 17]); break;
-          default: bytes.resize(at); break;
+          case 0:
+            bytes[at] = static_cast<char>(rng());
+            break;
+          case 1:
+            bytes.erase(at, 1 + rng() % 16);
+            break;
+          case 2:
+            bytes.insert(at, 1, "0123456789 -.\n/e#"[rng() % 17]);
+            break;
+          default:
+            bytes.resize(at);
+            break;
         }
         if (bytes.empty()) break;
       }

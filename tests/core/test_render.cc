@@ -66,8 +66,8 @@ Mesh Append(const Mesh& a, const Mesh& b) {
 
 PinholeCamera FrontCamera(double distance, int w = 640, int h = 480, double f = 800) {
   PinholeCamera cam = PinholeCamera::FromFocal(w, h, f);
-  cam.cam_from_world = LookAt(Eigen::Vector3d(0, 0, distance), Eigen::Vector3d::Zero(),
-                              Eigen::Vector3d::UnitY());
+  cam.cam_from_world =
+      LookAt(Eigen::Vector3d(0, 0, distance), Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitY());
   return cam;
 }
 
@@ -129,8 +129,8 @@ TEST(Camera, LookAtFollowsOpenCvAxes) {
   EXPECT_NEAR(c.y(), 239.5, 1e-9);
   ASSERT_TRUE(cam.Project(Eigen::Vector3d(10, 0, 0), &right));
   ASSERT_TRUE(cam.Project(Eigen::Vector3d(0, 10, 0), &up));
-  EXPECT_NEAR(right.x() - c.x(), 16.0, 1e-9);  // world +x appears to the right
-  EXPECT_NEAR(up.y() - c.y(), -16.0, 1e-9);    // world +y (up) appears upward
+  EXPECT_NEAR(right.x() - c.x(), 16.0, 1e-9);                 // world +x appears to the right
+  EXPECT_NEAR(up.y() - c.y(), -16.0, 1e-9);                   // world +y (up) appears upward
   EXPECT_FALSE(cam.Project(Eigen::Vector3d(0, 0, 600), &c));  // behind the camera
   EXPECT_THROW(LookAt(Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 1)),
                InvalidInput);
@@ -142,8 +142,8 @@ TEST(Camera, ProjectMatchesOpenCvWithDistortionAndUnprojectInverts) {
   cam.K(1, 2) = 470.75;
   cam.K(1, 1) = 1510;
   cam.dist << -0.12, 0.08, 0.0015, -0.001, -0.02;
-  cam.cam_from_world = LookAt(Eigen::Vector3d(60, -40, 480), Eigen::Vector3d(0, 5, 40),
-                              Eigen::Vector3d(0.1, 1, 0));
+  cam.cam_from_world =
+      LookAt(Eigen::Vector3d(60, -40, 480), Eigen::Vector3d(0, 5, 40), Eigen::Vector3d(0.1, 1, 0));
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-150, 150);
   double max_err = 0, max_back = 0;
@@ -189,8 +189,8 @@ TEST(Render, TiltedSurfaceDepthAndBackProjectionAreExact) {
     return 20 * std::sin(x / 30) * std::cos(y / 25);
   });
   PinholeCamera cam = PinholeCamera::FromFocal(320, 240, 400);
-  cam.cam_from_world = LookAt(Eigen::Vector3d(150, 80, 350), Eigen::Vector3d(0, 0, 0),
-                              Eigen::Vector3d::UnitY());
+  cam.cam_from_world =
+      LookAt(Eigen::Vector3d(150, 80, 350), Eigen::Vector3d(0, 0, 0), Eigen::Vector3d::UnitY());
   RenderOptions o;
   o.compute_color = false;
   const RenderResult r = Render(bumpy, cam, o);
@@ -235,13 +235,12 @@ TEST(Render, TiltedSurfaceDepthAndBackProjectionAreExact) {
 
 TEST(Render, RenderedPositionsAgreeWithProjectPointsUnderDistortion) {
   // Every rendered pixel's surface point, projected by cv::projectPoints, lands on that pixel.
-  const Mesh plane = MakeGrid(100, 75, -200, -150, 400, 300, [](double x, double y) {
-    return 15 * std::cos(x / 40) + 0.05 * y;
-  });
+  const Mesh plane = MakeGrid(100, 75, -200, -150, 400, 300,
+                              [](double x, double y) { return 15 * std::cos(x / 40) + 0.05 * y; });
   PinholeCamera cam = PinholeCamera::FromFocal(1280, 960, 1400);
   cam.dist << -0.15, 0.1, 0.002, -0.0015, 0.0;
-  cam.cam_from_world = LookAt(Eigen::Vector3d(30, 20, 520), Eigen::Vector3d(0, 0, 0),
-                              Eigen::Vector3d::UnitY());
+  cam.cam_from_world =
+      LookAt(Eigen::Vector3d(30, 20, 520), Eigen::Vector3d(0, 0, 0), Eigen::Vector3d::UnitY());
   RenderOptions o;
   o.compute_color = false;
   const RenderResult r = Render(plane, cam, o);
@@ -326,8 +325,8 @@ TEST(Render, BackFaceCullingAndOcclusion) {
   EXPECT_NEAR(r.depth.at<float>(100, 10), 500.0, 1e-3);
   // Seen from behind (z < 0), culling removes both (their fronts face +z).
   PinholeCamera back = cam;
-  back.cam_from_world = LookAt(Eigen::Vector3d(0, 0, -500), Eigen::Vector3d::Zero(),
-                               Eigen::Vector3d::UnitY());
+  back.cam_from_world =
+      LookAt(Eigen::Vector3d(0, 0, -500), Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitY());
   RenderOptions o;
   r = Render(scene, back, o);
   EXPECT_GT(cv::countNonZero(r.triangle_id >= 0), 0);
@@ -337,8 +336,8 @@ TEST(Render, BackFaceCullingAndOcclusion) {
 }
 
 TEST(Render, SupersamplingKeepsGeometryAndNoiseIsSeeded) {
-  const Mesh plane = MakeGrid(20, 20, -100, -100, 200, 200,
-                              [](double x, double) { return 0.2 * x; });
+  const Mesh plane =
+      MakeGrid(20, 20, -100, -100, 200, 200, [](double x, double) { return 0.2 * x; });
   const PinholeCamera cam = FrontCamera(300, 160, 120, 150);
   RenderOptions o;
   const RenderResult a = Render(plane, cam, o);
@@ -360,11 +359,11 @@ TEST(Projector, OccluderCastsShadowAndPatternIsProjected) {
   Mesh scene = Append(FlatGrid(40, 600, 0), FlatGrid(4, 40, 150));
   scene.C = RowMatrixX3u8::Constant(scene.num_vertices(), 3, 200);
   PinholeCamera cam = PinholeCamera::FromFocal(320, 240, 300);
-  cam.cam_from_world = LookAt(Eigen::Vector3d(-150, 0, 600), Eigen::Vector3d::Zero(),
-                              Eigen::Vector3d::UnitY());
+  cam.cam_from_world =
+      LookAt(Eigen::Vector3d(-150, 0, 600), Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitY());
   PinholeCamera proj = PinholeCamera::FromFocal(256, 192, 250);
-  proj.cam_from_world = LookAt(Eigen::Vector3d(150, 0, 600), Eigen::Vector3d::Zero(),
-                               Eigen::Vector3d::UnitY());
+  proj.cam_from_world =
+      LookAt(Eigen::Vector3d(150, 0, 600), Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitY());
   ProjectorOptions po;
   po.ambient = 0.1;
   po.gain = 0.8;
@@ -386,7 +385,7 @@ TEST(Projector, OccluderCastsShadowAndPatternIsProjected) {
   EXPECT_GT(at(free_px), 200 * 0.6);
   EXPECT_GT(at(o_px), 200 * 0.6);  // the occluder itself is lit
   EXPECT_EQ(renderer.lit_mask().at<uchar>(static_cast<int>(std::lround(s_px.y())),
-                                           static_cast<int>(std::lround(s_px.x()))),
+                                          static_cast<int>(std::lround(s_px.x()))),
             0);
   // The shadow's area on the camera image is about the occluder's shadow size: the shadow is
   // a (40 * 600/450)^2 mm^2 square on the wall; count dark wall pixels.
@@ -446,8 +445,8 @@ TEST(CameraFiles, YamlRoundTrips) {
   EXPECT_LT((st2.R * xl + st2.T - xr).norm(), 1e-9);
 
   StructuredLightCalibration sl{a, b, PinholeCamera::FromFocal(1024, 768, 1300)};
-  sl.projector.cam_from_world = LookAt(Eigen::Vector3d(0, 0, 500), Eigen::Vector3d(0, 0, 50),
-                                       Eigen::Vector3d::UnitY());
+  sl.projector.cam_from_world =
+      LookAt(Eigen::Vector3d(0, 0, 500), Eigen::Vector3d(0, 0, 50), Eigen::Vector3d::UnitY());
   WriteStructuredLightCalibrationYaml(dir + "/sl.yml", sl);
   const StructuredLightCalibration sl2 = ReadStructuredLightCalibrationYaml(dir + "/sl.yml");
   ExpectSameCamera(sl2.cam0, a);
@@ -466,9 +465,7 @@ TEST(CameraFiles, YamlRoundTrips) {
   }
 }
 
-void WriteText(const std::string& path, const std::string& text) {
-  std::ofstream(path) << text;
-}
+void WriteText(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
 
 TEST(CameraFiles, YamlErrorsNameFileAndKey) {
   const std::string dir = TempDir("yaml_bad");
@@ -492,8 +489,8 @@ TEST(CameraFiles, YamlErrorsNameFileAndKey) {
   {
     cv::FileStorage fs(dir + "/wrong.yml", cv::FileStorage::WRITE);
     cv::Mat K = cv::Mat::eye(3, 3, CV_64F);
-    fs << "width" << 10 << "height" << 10 << "K" << K << "D" << cv::Mat::zeros(1, 5, CV_64F)
-       << "R" << K << "t" << cv::Mat::zeros(2, 1, CV_64F);
+    fs << "width" << 10 << "height" << 10 << "K" << K << "D" << cv::Mat::zeros(1, 5, CV_64F) << "R"
+       << K << "t" << cv::Mat::zeros(2, 1, CV_64F);
   }
   try {
     ReadCameraYaml(dir + "/wrong.yml");
@@ -507,8 +504,8 @@ TEST(CameraFiles, YamlErrorsNameFileAndKey) {
     cv::Mat K = cv::Mat::eye(3, 3, CV_64F);
     cv::Mat Kn = K.clone();
     Kn.at<double>(0, 0) = std::numeric_limits<double>::quiet_NaN();
-    fs << "width" << 10 << "height" << 10 << "K" << Kn << "D" << cv::Mat::zeros(1, 5, CV_64F)
-       << "R" << K << "t" << cv::Mat::zeros(3, 1, CV_64F);
+    fs << "width" << 10 << "height" << 10 << "K" << Kn << "D" << cv::Mat::zeros(1, 5, CV_64F) << "R"
+       << K << "t" << cv::Mat::zeros(3, 1, CV_64F);
   }
   EXPECT_THROW(ReadCameraYaml(dir + "/nan.yml"), InvalidInput);
   // A single-camera file is not a stereo file.

@@ -294,7 +294,7 @@ ErrorTable RunSynth(bool use_dlib, int resolution, const std::vector<int>& ident
       for (size_t k = 0; k < face.landmarks.size(); ++k) {
         const auto& g = face.landmarks[k];
         const Landmark& lm = lms[k];
-        ASSERT_EQ(lm.name, g.name);
+        EXPECT_EQ(lm.name, g.name);
         if (!lm.found()) {
           table.missing[g.name]++;
           continue;
@@ -470,6 +470,35 @@ TEST(Fiducials, IctFaceKit) {
   }
   fid.Print("ICT-FaceKit fiducials vs Multi-PIE vertices (neutral, 12 expressions, 6 identities)");
   d68.Print("ICT-FaceKit dlib68 points 17..67");
+}
+
+}  // namespace
+}  // namespace facerig
+
+namespace facerig {
+namespace {
+
+TEST(FaceFrame, IctNeutralInAnyPoseAndUnit) {
+  const Ict* ict = LoadIct(false);
+  if (!ict) GTEST_SKIP() << "ICT-FaceKit not found in " << kIctDir;
+  std::mt19937 rng(5);
+  const Eigen::Vector3d tip = ict->neutral.V.row(ict->lm68[30]).transpose();
+  for (int trial = 0; trial < 4; ++trial) {
+    const Pose p = trial == 0 ? Pose{Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), 1.0}
+                              : RandomPose(rng);
+    const Mesh m = ApplyPose(ict->neutral, p, 0.0, rng);
+    const FaceFrame fr = EstimateFaceFrame(m);
+    EXPECT_DOUBLE_EQ(fr.mm_per_unit, p.mm_per_unit);
+    const double fwd = std::acos(std::clamp(fr.forward.dot(p.R.col(2)), -1.0, 1.0)) * 180 / M_PI;
+    const double up = std::acos(std::clamp(fr.up.dot(p.R.col(1)), -1.0, 1.0)) * 180 / M_PI;
+    const Eigen::Vector3d o = p.R.transpose() * (fr.origin * fr.mm_per_unit - p.t);
+    std::printf("ICT trial %d: forward error %.2f deg, up error %.2f deg, tip error %.2f mm, "
+                "symmetry %.2f mm, protrusion %.1f mm\n",
+                trial, fwd, up, (o - tip).norm(), fr.symmetry_rms_mm, fr.protrusion_mm);
+    EXPECT_LT(fwd, 10.0);
+    EXPECT_LT(up, 10.0);
+    EXPECT_LT((o - tip).norm(), 6.0);
+  }
 }
 
 }  // namespace

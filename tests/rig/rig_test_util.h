@@ -1,6 +1,7 @@
 // Synthetic surfaces for the rig tests.
 #pragma once
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <functional>
 #include <vector>

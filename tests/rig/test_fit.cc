@@ -33,7 +33,7 @@ TEST(FitOptions, DefaultsAreValid) {
   o.prune = 1.5;
   EXPECT_FALSE(o.Check());
   const Mesh m = Bump(10);
-  EXPECT_THROW(FitRig(m, SampledFeatures(m, 8), nullptr, FitOptions{"magic"}), InvalidInput);
+  EXPECT_THROW(FitRig(m, SampledFeatures(m, 8), nullptr, [] { FitOptions o; o.method = "magic"; return o; }()), InvalidInput);
 }
 
 TEST(BezierResidual, QuadraticMatchesHandComputation) {
@@ -79,7 +79,7 @@ TEST(BezierResidual, GradientChecker) {
   const double p0[3] = {1, 2, 3}, p1[3] = {0.5, -1, 2}, p2[3] = {3, 1, 0};
   const double* params[3] = {p0, p1, p2};
   ceres::NumericDiffOptions nd;
-  ceres::GradientChecker gc(q.get(), nullptr, nd);
+  ceres::GradientChecker gc(q.get(), static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), nd);
   ceres::GradientChecker::ProbeResults results;
   EXPECT_TRUE(gc.Probe(params, 1e-9, &results)) << results.error_log;
   std::unique_ptr<ceres::CostFunction> c(CubicBezierResidual::Create(
@@ -90,7 +90,7 @@ TEST(BezierResidual, GradientChecker) {
     for (int i = 0; i < 3; ++i) cp[k][i] = std::sin(k + 3.0 * i);
     cparams[k] = cp[k];
   }
-  ceres::GradientChecker gc3(c.get(), nullptr, nd);
+  ceres::GradientChecker gc3(c.get(), static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), nd);
   EXPECT_TRUE(gc3.Probe(cparams, 1e-9, &results)) << results.error_log;
   std::unique_ptr<ceres::CostFunction> prior(
       ControlPointPrior::Create(Eigen::Vector3d(1, 2, 3), 0.25));
@@ -164,14 +164,18 @@ TEST_P(EveryMethod, TranslationExactFeaturesExactRowsSumToOne) {
     const int v = c.features.items[f].vertex;
     EXPECT_EQ((out.row(v) - c.mesh.V.row(v) - d.row(f)).cwiseAbs().maxCoeff(), 0.0);
   }
-  if (GetParam() == "bezier2" || GetParam() == "bezier3") EXPECT_LE(is.max, 6);
-  if (GetParam() == "barycentric") EXPECT_LE(is.max, 3);
-  if (GetParam() == "nearest") EXPECT_EQ(is.max, 1);
+  if (GetParam() == "bezier2" || GetParam() == "bezier3") {
+    EXPECT_LE(is.max, 6);
+  } else if (GetParam() == "barycentric") {
+    EXPECT_LE(is.max, 3);
+  } else if (GetParam() == "nearest") {
+    EXPECT_EQ(is.max, 1);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, EveryMethod,
                          ::testing::Values("bezier2", "bezier3", "nearest", "barycentric", "rbf",
-                                           "biharmonic", "triharmonic"));
+                                           "biharmonic", "triharmonic", "hessian"));
 
 TEST(Bezier, FitsTheNeutralSurface) {
   const Case& c = BumpCase();
