@@ -1,5 +1,6 @@
 #include "capture/fill_holes.h"
 
+#include <Eigen/Geometry>
 #include <Eigen/Sparse>
 #include <Eigen/SparseLU>
 #include <algorithm>
@@ -315,11 +316,16 @@ FillHolesResult FillHoles(Mesh& mesh, const FillHolesOptions& options) {
   std::vector<std::vector<int>> loops = BoundaryLoops(mesh);
   if (loops.empty()) return result;
 
-  // The longest loop of each component is its outer border, not a hole.
+  // The longest loop of each component is its outer border, not a hole, unless it is small
+  // next to the component (a closed head scan with only holes): then every loop is a hole.
   const std::vector<int> face_label = FaceComponents(mesh);
   std::vector<int> vertex_label(mesh.num_vertices(), -1);
   for (int f = 0; f < mesh.num_faces(); ++f)
     for (int k = 0; k < 3; ++k) vertex_label[mesh.F(f, k)] = face_label[f];
+  const int nc = face_label.empty() ? 0 : *std::max_element(face_label.begin(), face_label.end()) + 1;
+  std::vector<Eigen::AlignedBox3d> comp_box(nc);
+  for (int v = 0; v < mesh.num_vertices(); ++v)
+    if (vertex_label[v] >= 0) comp_box[vertex_label[v]].extend(mesh.V.row(v).transpose());
   std::vector<double> length(loops.size(), 0.0);
   std::unordered_map<int, int> border_of;  // component -> loop index
   for (size_t l = 0; l < loops.size(); ++l) {
@@ -329,6 +335,11 @@ FillHolesResult FillHoles(Mesh& mesh, const FillHolesOptions& options) {
     const int comp = vertex_label[loop[0]];
     auto it = border_of.find(comp);
     if (it == border_of.end() || length[l] > length[it->second]) border_of[comp] = static_cast<int>(l);
+  }
+  for (auto& [comp, l] : border_of) {
+    Eigen::AlignedBox3d box;
+    for (int v : loops[l]) box.extend(mesh.V.row(v).transpose());
+    if (box.diagonal().norm() < 0.25 * comp_box[comp].diagonal().norm()) l = -1;
   }
 
   MeshInfo info;

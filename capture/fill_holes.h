@@ -27,7 +27,8 @@ struct FillHolesOptions {
 };
 
 struct FillHolesResult {
-  /// Boundary loops that are holes (the longest loop of each component is its outer border).
+  /// Boundary loops that are holes. The longest loop of each component is its outer border,
+  /// unless its extent is under a quarter of the component's (a closed surface with holes).
   int holes_found = 0;
   int holes_filled = 0;
   /// Holes left open because they exceed max_hole_edges or max_hole_diameter_mm.

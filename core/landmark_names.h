@@ -26,9 +26,9 @@ inline constexpr std::string_view kPogonion = "pogonion";
 
 /// The fiducials of PIPELINE.md, in the order files list them.
 inline constexpr std::array<std::string_view, 15> kLandmarkNames = {
-    kPronasale,     kNasion,        kSubnasale,       kAlareL,          kAlareR,
-    kEndocanthionL, kEndocanthionR, kExocanthionL,    kExocanthionR,    kCheilionL,
-    kCheilionR,     kLabraleSuperius, kLabraleInferius, kStomion,       kPogonion};
+    kPronasale,     kNasion,          kSubnasale,       kAlareL,       kAlareR,
+    kEndocanthionL, kEndocanthionR,   kExocanthionL,    kExocanthionR, kCheilionL,
+    kCheilionR,     kLabraleSuperius, kLabraleInferius, kStomion,      kPogonion};
 
 inline constexpr int kNumLandmarks = static_cast<int>(kLandmarkNames.size());
 

@@ -276,16 +276,29 @@ FaceFrame EstimateFaceFrame(const Mesh& mesh, const FaceFrameOptions& options) {
   Perpendiculars(f, &a, &b);
   Plane best_plane{tip, a};
   double best_mirror = std::numeric_limits<double>::infinity();
+  // Coarse search over planes through the tip: angle about f, and a tilt toward f (the
+  // protrusion direction may be ~10 degrees off in yaw).
+  std::vector<int> coarse;
+  for (size_t i = 0; i < region.size(); i += std::max<size_t>(1, region.size() / 800))
+    coarse.push_back(region[i]);
+  // Through the region's centroid rather than the tip: the tip sample may sit a few mm off
+  // the midline on a round nose, the centroid of the (nearly symmetric) region does not.
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (int i : region) centroid += S.row(i).transpose();
+  centroid /= std::max<size_t>(1, region.size());
   for (int k = 0; k < 36; ++k) {
     const double th = M_PI * k / 36.0;
-    const Plane pl{tip, std::cos(th) * a + std::sin(th) * b};
-    const double sc = MirrorScore(S, region, grid, pl, 10.0);
-    if (sc < best_mirror) {
-      best_mirror = sc;
-      best_plane = pl;
+    for (double tilt : {-0.3, -0.15, 0.0, 0.15, 0.3}) {
+      const Plane pl{centroid, (std::cos(th) * a + std::sin(th) * b + tilt * f).normalized()};
+      const double sc = MirrorScore(S, coarse, grid, pl, 10.0);
+      if (sc < best_mirror) {
+        best_mirror = sc;
+        best_plane = pl;
+      }
     }
   }
   // Refine: midpoints of mirror pairs lie on the plane.
+  if (std::getenv("FACERIG_LM_DEBUG")) std::fprintf(stderr, "coarse mirror %.2f n %.2f %.2f %.2f\n", best_mirror, best_plane.n.x(), best_plane.n.y(), best_plane.n.z());
   Plane pl = best_plane;
   for (int it = 0; it < 15; ++it) {
     std::vector<Eigen::Vector3d> mids;
@@ -318,6 +331,7 @@ FaceFrame EstimateFaceFrame(const Mesh& mesh, const FaceFrameOptions& options) {
     if (change < 1e-4) break;
   }
   frame.symmetry_rms_mm = MirrorScore(S, region, grid, pl, 10.0);
+  if (std::getenv("FACERIG_LM_DEBUG")) std::fprintf(stderr, "final mirror %.2f n %.2f %.2f %.2f\n", frame.symmetry_rms_mm, pl.n.x(), pl.n.y(), pl.n.z());
   // Forward into the plane; tip onto the plane's most protruding point.
   const Eigen::Vector3d n = pl.n;
   f = (f - f.dot(n) * n).normalized();

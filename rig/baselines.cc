@@ -71,25 +71,43 @@ WeightMatrix RbfWeights(const Mesh& mesh, const RowMatrixX3d& X, const std::vect
                         double prune) {
   const int nf = static_cast<int>(X.rows());
   const int nv = mesh.num_vertices();
+  if (nf == 0) {
+    throw InvalidInput("no features, fit --method rbf; give at least one feature");
+  }
   auto phi = [](double r) { return r > 0.0 ? r * r * std::log(r) : 0.0; };
-  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(nf + 4, nf + 4);
+  // Affine part over the directions the features span (all three for a face; fewer when the
+  // features are coplanar or collinear, where the full affine term would be singular).
+  const Eigen::RowVector3d centroid = X.colwise().mean();
+  const Eigen::MatrixXd centered = X.rowwise() - centroid;
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(centered, Eigen::ComputeThinV);
+  std::vector<Eigen::Vector3d> axes;
+  for (int k = 0; k < svd.singularValues().size(); ++k)
+    if (svd.singularValues()[k] > 1e-6 * std::max(svd.singularValues()[0], 1e-300))
+      axes.push_back(svd.matrixV().col(k));
+  const int np = 1 + static_cast<int>(axes.size());
+  auto poly = [&](const Eigen::RowVector3d& x, Eigen::Ref<Eigen::RowVectorXd> out) {
+    out[0] = 1.0;
+    for (size_t k = 0; k < axes.size(); ++k) out[1 + k] = (x - centroid).dot(axes[k].transpose());
+  };
+  const int n = nf + np;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+  Eigen::RowVectorXd pr(np);
   for (int i = 0; i < nf; ++i) {
     for (int j = 0; j < nf; ++j) A(i, j) = phi((X.row(i) - X.row(j)).norm());
-    A(i, nf) = 1.0;
-    A.block(i, nf + 1, 1, 3) = X.row(i);
-    A(nf, i) = 1.0;
-    A.block(nf + 1, i, 3, 1) = X.row(i).transpose();
+    poly(X.row(i), pr);
+    A.block(i, nf, 1, np) = pr;
+    A.block(nf, i, np, 1) = pr.transpose();
   }
   // Columns of A^-1 for the feature values (the polynomial constraints are zero).
-  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(nf + 4, nf);
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, nf);
   rhs.topRows(nf).setIdentity();
   Eigen::FullPivLU<Eigen::MatrixXd> lu(A);
-  if (lu.rank() < nf + 4) {
+  if (lu.rank() < n) {
     throw SolverError("thin-plate RBF system is singular (rank " + std::to_string(lu.rank()) +
-                      " of " + std::to_string(nf + 4) +
-                      "), fit --method rbf; features must not all lie on one plane");
+                      " of " + std::to_string(n) +
+                      "), fit --method rbf; features must be at distinct positions");
   }
-  const Eigen::MatrixXd coef = lu.solve(rhs);  // (nf+4) by nf
+  const Eigen::MatrixXd coef = lu.solve(rhs);  // (nf + np) by nf
   std::vector<int> vrows;
   for (int v = 0; v < nv; ++v)
     if (rows.empty() || rows[v]) vrows.push_back(v);
@@ -98,12 +116,12 @@ WeightMatrix RbfWeights(const Mesh& mesh, const RowMatrixX3d& X, const std::vect
   const int block = 2048;
   for (size_t start = 0; start < vrows.size(); start += block) {
     const int nb = static_cast<int>(std::min<size_t>(block, vrows.size() - start));
-    Eigen::MatrixXd basis(nb, nf + 4);
+    Eigen::MatrixXd basis(nb, n);
     for (int r = 0; r < nb; ++r) {
       const int v = vrows[start + r];
       for (int i = 0; i < nf; ++i) basis(r, i) = phi((mesh.V.row(v) - X.row(i)).norm());
-      basis(r, nf) = 1.0;
-      basis.block(r, nf + 1, 1, 3) = mesh.V.row(v);
+      poly(mesh.V.row(v), pr);
+      basis.block(r, nf, 1, np) = pr;
     }
     const Eigen::MatrixXd w = basis * coef;  // nb by nf
     for (int r = 0; r < nb; ++r) {

@@ -156,6 +156,39 @@ SegmentationMesh BuildSegmentationMesh(const Mesh& mesh, const std::vector<int>&
     index[key] = static_cast<int>(cand.size());
     cand.push_back({c, f, *std::min_element(ang.begin(), ang.end())});
   }
+  // Geodesic length of each Voronoi-adjacent feature pair, through the shared cell border.
+  std::map<long long, double> geodesic;
+  for (int u = 0; u < nv; ++u) {
+    const int lu = out.vertex_cell[u];
+    if (lu < 0) continue;
+    for (int k = graph.adj_offset[u]; k < graph.adj_offset[u + 1]; ++k) {
+      const int w = graph.adj[k];
+      const int lw = out.vertex_cell[w];
+      if (lw < 0 || lw == lu || (!region.empty() && (!region[u] || !region[w]))) continue;
+      const double d = out.vertex_distance[u] + graph.adj_length[k] + out.vertex_distance[w];
+      auto it = geodesic.find(EdgeKey(lu, lw));
+      if (it == geodesic.end() || d < it->second) geodesic[EdgeKey(lu, lw)] = d;
+    }
+  }
+  int removed_detour = 0;
+  {
+    std::vector<Candidate> kept_cand;
+    for (const Candidate& c : cand) {
+      bool ok = true;
+      for (int k = 0; k < 3 && ok; ++k) {
+        const int a = c.f[k], b = c.f[(k + 1) % 3];
+        const double chord = (pts.row(a) - pts.row(b)).norm();
+        auto it = geodesic.find(EdgeKey(a, b));
+        if (it != geodesic.end() && it->second > options.max_detour * chord) ok = false;
+      }
+      if (ok) {
+        kept_cand.push_back(c);
+      } else {
+        ++removed_detour;
+      }
+    }
+    cand.swap(kept_cand);
+  }
   // Greedy manifold selection, best-shaped first (ties: lower face index).
   std::vector<int> order(cand.size());
   std::iota(order.begin(), order.end(), 0);
@@ -204,6 +237,7 @@ SegmentationMesh BuildSegmentationMesh(const Mesh& mesh, const std::vector<int>&
   out.quality = ComputeTriangleQuality(pts, out.triangles);
   out.quality.removed_nonmanifold = removed_nm;
   out.quality.removed_degenerate = removed_deg;
+  out.quality.removed_detour = removed_detour;
   return out;
 }
 

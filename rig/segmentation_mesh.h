@@ -17,7 +17,13 @@ namespace facerig {
 struct SegmentationMeshOptions {
   /// Triangles whose smallest angle is below this (degrees) are dropped as degenerate.
   double min_angle_deg = 0.5;
-  bool Check() const { return min_angle_deg >= 0.0 && min_angle_deg < 60.0; }
+  /// Triangles with an edge whose geodesic length (through the two Voronoi cells) exceeds
+  /// this multiple of its chord are dropped: such an edge goes round an opening (a mouth
+  /// corner) and its chord would bridge it.
+  double max_detour = 1.5;
+  bool Check() const {
+    return min_angle_deg >= 0.0 && min_angle_deg < 60.0 && max_detour >= 1.0;
+  }
 };
 
 /// Shape statistics of a triangle set (angles in degrees, lengths in mm).
@@ -29,6 +35,8 @@ struct TriangleQuality {
   int boundary_edges = 0, interior_edges = 0;
   /// Candidate triangles removed to keep the triangulation manifold, or as degenerate.
   int removed_nonmanifold = 0, removed_degenerate = 0;
+  /// Candidate triangles removed because an edge detours round an opening.
+  int removed_detour = 0;
 };
 
 struct SegmentationMesh {

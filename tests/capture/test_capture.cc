@@ -194,5 +194,233 @@ TEST(Capture, StructuredLightFaceMeetsAccuracyTargets) {
   EXPECT_GE(r.coverage, 0.90);
 }
 
+TEST(Capture, StereoBadInputThrowsInvalidInput) {
+  const std::string dir = TempDir("stereo_bad");
+  StereoRigOptions o;
+  o.imaging.width = 320;
+  o.imaging.height = 240;
+  o.imaging.focal_px = 450;
+  o.imaging.supersample = 1;
+  WriteStereoCapture(Face(), dir, o);
+  // Images of mismatched sizes.
+  const std::string sized = TempDir("stereo_sized");
+  for (const char* f : {"left.png", "calibration.yml"})
+    fs::copy_file(fs::path(dir) / f, fs::path(sized) / f);
+  cv::Mat right = cv::imread(dir + "/right.png");
+  cv::resize(right, right, cv::Size(300, 240));
+  cv::imwrite(sized + "/right.png", right);
+  EXPECT_THROW(CaptureStereo(sized), InvalidInput);
+  // A calibration without the right camera's intrinsics.
+  const std::string missing = TempDir("stereo_missing");
+  for (const char* f : {"left.png", "right.png"})
+    fs::copy_file(fs::path(dir) / f, fs::path(missing) / f);
+  {
+    std::ifstream in(dir + "/calibration.yml");
+    std::ofstream out(missing + "/calibration.yml");
+    std::string line;
+    bool skip = false;
+    while (std::getline(in, line)) {
+      if (line.rfind("K2:", 0) == 0) skip = true;
+      else if (skip && !line.empty() && line[0] != ' ') skip = false;
+      if (!skip) out << line << "\n";
+    }
+  }
+  EXPECT_THROW(CaptureStereo(missing), InvalidInput);
+  // Textureless images: an empty disparity map.
+  const std::string blank = TempDir("stereo_blank");
+  fs::copy_file(fs::path(dir) / "calibration.yml", fs::path(blank) / "calibration.yml");
+  const cv::Mat grey(240, 320, CV_8UC3, cv::Scalar(90, 90, 90));
+  cv::imwrite(blank + "/left.png", grey);
+  cv::imwrite(blank + "/right.png", grey);
+  EXPECT_THROW(CaptureStereo(blank), InvalidInput);
+  EXPECT_THROW(CaptureStereo(dir + "/nonexistent"), IoError);
+}
+
+TEST(Capture, GrayCodeDecodingAgreesWithOpenCV) {
+  // The projector's own patterns seen by a camera that is the projector: every pixel decodes
+  // to itself, as OpenCV's getProjPixel says.
+  const int w = 200, h = 120;
+  const std::vector<cv::Mat> pat = GenerateGrayCodePatterns(w, h);
+  const cv::Mat white(h, w, CV_8U, cv::Scalar(230)), black(h, w, CV_8U, cv::Scalar(10));
+  const DecodedCodes d = DecodeGrayCode(pat, white, black, w, h);
+  EXPECT_EQ(d.num_decoded, w * h);
+  cv::structured_light::GrayCodePattern::Params params;
+  params.width = w;
+  params.height = h;
+  auto gray = cv::structured_light::GrayCodePattern::create(params);
+  int mismatches = 0;
+  for (int y = 0; y < h; y += 7)
+    for (int x = 0; x < w; x += 3) {
+      cv::Point p;
+      ASSERT_FALSE(gray->getProjPixel(pat, x, y, p));
+      const cv::Vec2i c = d.codes.at<cv::Vec2i>(y, x);
+      if (c[0] != p.x || c[1] != p.y || c[0] != x || c[1] != y) ++mismatches;
+    }
+  EXPECT_EQ(mismatches, 0);
+  std::vector<cv::Mat> fewer(pat.begin(), pat.end() - 2);
+  EXPECT_THROW(DecodeGrayCode(fewer, white, black, w, h), InvalidInput);
+}
+
+// A random-ish COLMAP model with non-contiguous ids.
+ColmapModel SampleModel() {
+  ColmapModel m;
+  PinholeCamera c = PinholeCamera::FromFocal(640, 480, 700);
+  m.cameras[3] = c;
+  c.dist << -0.1, 0.01, 0.001, -0.002, 0;
+  m.cameras[17] = c;
+  for (int i = 0; i < 3; ++i) {
+    ColmapImage im;
+    im.image_id = 5 + 10 * i;
+    im.camera_id = i == 1 ? 17 : 3;
+    im.name = "cam_" + std::to_string(i) + ".png";
+    im.cam_from_world = LookAt(Eigen::Vector3d(100.0 * (i - 1), 10, 500), Eigen::Vector3d(0, 0, 0),
+                               Eigen::Vector3d(0, 1, 0));
+    m.images.push_back(im);
+  }
+  for (int k = 0; k < 50; ++k) {
+    ColmapPoint3D p;
+    p.id = 1000 + 7 * k;
+    p.xyz = Eigen::Vector3d(std::sin(k) * 50, std::cos(k * 1.3) * 40, 10.0 * k / 50);
+    p.rgb = {static_cast<std::uint8_t>(k), 100, 200};
+    p.error = 0.5;
+    p.image_ids = {5, 25};
+    m.points.push_back(p);
+  }
+  return m;
+}
+
+void ExpectSameModel(const ColmapModel& a, const ColmapModel& b) {
+  ASSERT_EQ(a.cameras.size(), b.cameras.size());
+  for (const auto& [id, c] : a.cameras) {
+    ASSERT_TRUE(b.cameras.count(id));
+    EXPECT_LT((c.K - b.cameras.at(id).K).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_LT((c.dist - b.cameras.at(id).dist).cwiseAbs().maxCoeff(), 1e-12);
+  }
+  ASSERT_EQ(a.images.size(), b.images.size());
+  for (size_t i = 0; i < a.images.size(); ++i) {
+    EXPECT_EQ(a.images[i].image_id, b.images[i].image_id);
+    EXPECT_EQ(a.images[i].camera_id, b.images[i].camera_id);
+    EXPECT_EQ(a.images[i].name, b.images[i].name);
+    EXPECT_LT((a.images[i].cam_from_world.matrix() - b.images[i].cam_from_world.matrix())
+                  .cwiseAbs()
+                  .maxCoeff(),
+              1e-9);
+  }
+  ASSERT_EQ(a.points.size(), b.points.size());
+  for (size_t i = 0; i < a.points.size(); ++i) {
+    EXPECT_EQ(a.points[i].id, b.points[i].id);
+    EXPECT_LT((a.points[i].xyz - b.points[i].xyz).norm(), 1e-9);
+    EXPECT_EQ(a.points[i].rgb, b.points[i].rgb);
+    EXPECT_EQ(a.points[i].image_ids, b.points[i].image_ids);
+  }
+}
+
+TEST(Capture, ColmapModelTextAndBinaryRoundTrip) {
+  const ColmapModel m = SampleModel();
+  const std::string text = TempDir("colmap_text"), bin = TempDir("colmap_bin");
+  WriteColmapModelTextFiles(text, m);
+  WriteColmapModelBinary(bin, m);
+  ExpectSameModel(m, ReadColmapModel(text));
+  ExpectSameModel(m, ReadColmapModel(bin));
+  EXPECT_EQ(ReadColmapModel(bin).PosedCameras()[1].camera.dist(0), -0.1);
+  // Bad lines and truncated records.
+  {
+    std::ofstream(text + "/points3D.txt", std::ios::app) << "12 1.0 2.0 abc 1 2 3 0.5\n";
+  }
+  EXPECT_THROW(ReadColmapModel(text), InvalidInput);
+  WriteColmapModelTextFiles(text, m);
+  {
+    std::ofstream(text + "/cameras.txt", std::ios::app) << "9 PINHOLE 640 480 700 700\n";
+  }
+  EXPECT_THROW(ReadColmapModel(text), InvalidInput);
+  WriteColmapModelTextFiles(text, m);
+  {
+    std::ofstream(text + "/images.txt", std::ios::app) << "99 1 0 0 0 0 0 0 42 x.png\n\n";
+  }
+  EXPECT_THROW(ReadColmapModel(text), InvalidInput);  // unknown camera id 42
+  const std::string data = ReadFileToString(bin + "/images.bin");
+  WriteTextFileAtomically(bin + "/images.bin", data.substr(0, data.size() - 20));
+  EXPECT_THROW(ReadColmapModel(bin), InvalidInput);
+  EXPECT_THROW(ReadColmapModel(TempDir("colmap_empty")), IoError);
+}
+
+// Points on a sphere cap of radius 80 (normals optional), seen from +z.
+Mesh CapCloud(bool normals) {
+  Mesh cloud;
+  const int n = 20000;
+  cloud.V.resize(n, 3);
+  cloud.C.resize(n, 3);
+  if (normals) cloud.N.resize(n, 3);
+  cv::RNG rng(3);
+  for (int i = 0; i < n; ++i) {
+    const double th = std::acos(1 - rng.uniform(0.0, 0.3)), ph = rng.uniform(0.0, 2 * M_PI);
+    const Eigen::Vector3d d(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+    cloud.V.row(i) = 80 * d.transpose();
+    cloud.C.row(i) << 200, 100, 50;
+    if (normals) cloud.N.row(i) = d.transpose();
+  }
+  return cloud;
+}
+
+double MedianSphereError(const Mesh& m, double r) {
+  std::vector<double> e;
+  for (int i = 0; i < m.num_vertices(); ++i) e.push_back(std::abs(m.V.row(i).norm() - r));
+  std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
+  return e[e.size() / 2];
+}
+
+TEST(Capture, PointCloudPoissonFollowsTheSurfaceAndFacesOut) {
+  for (bool normals : {false, true}) {
+    const Mesh m = MeshPointCloud(CapCloud(normals), {});
+    ASSERT_GT(m.num_faces(), 1000);
+    EXPECT_LT(MedianSphereError(m, 80.0), 0.1);
+    EXPECT_TRUE(m.has_colors());
+    // Trimmed to the cap: nothing below its rim (z = 80 * 0.7 = 56).
+    EXPECT_GT(m.V.col(2).minCoeff(), 50.0);
+    const RowMatrixX3d fn = ComputeFaceNormals(m);
+    int out = 0;
+    for (int f = 0; f < m.num_faces(); ++f)
+      if (fn.row(f).dot(m.V.row(m.F(f, 0))) > 0) ++out;
+    EXPECT_GT(out, 0.99 * m.num_faces());
+  }
+  Mesh few;
+  few.V.resize(5, 3);
+  few.V.setZero();
+  EXPECT_THROW(MeshPointCloud(few, {}), InvalidInput);
+}
+
+TEST(Capture, ColmapWorkspaceFusedAndMeshed) {
+  const std::string ws = TempDir("colmap_ws");
+  fs::create_directories(ws + "/sparse/0");
+  fs::create_directories(ws + "/dense");
+  ColmapModel m = SampleModel();
+  WriteColmapModelBinary(ws + "/sparse/0", m);
+  // fused.ply with normals and its visibility file; centre of the sample cameras is +z.
+  Mesh fused = CapCloud(true);
+  WriteMeshOptions wo;
+  wo.normals = true;
+  WriteMesh(ws + "/dense/fused.ply", fused, wo);
+  WriteColmapVisibility(ws + "/dense/fused.ply.vis",
+                        std::vector<std::vector<int>>(fused.num_vertices(), {0, 2}));
+  const ColmapFused read = ReadColmapFused(ws + "/dense/fused.ply");
+  EXPECT_EQ(read.visibility.size(), static_cast<size_t>(fused.num_vertices()));
+  EXPECT_TRUE(read.cloud.has_normals());
+  ColmapCaptureOptions o;
+  o.scale = 2.0;  // e.g. a model in half-millimetres
+  const Mesh scan = CaptureColmap(ws, o);
+  EXPECT_LT(MedianSphereError(scan, 160.0), 0.2);
+  // A COLMAP mesh takes precedence.
+  Mesh tri;
+  tri.V.resize(3, 3);
+  tri.V << 0, 0, 0, 1, 0, 0, 0, 1, 0;
+  tri.F.resize(1, 3);
+  tri.F << 0, 1, 2;
+  WriteMesh(ws + "/dense/meshed-poisson.ply", tri);
+  EXPECT_EQ(CaptureColmap(ws).num_faces(), 1);
+  // A .vis that does not match the cloud.
+  WriteColmapVisibility(ws + "/dense/fused.ply.vis", {{0}});
+  EXPECT_THROW(ReadColmapFused(ws + "/dense/fused.ply"), InvalidInput);
+}
+
 }  // namespace
 }  // namespace facerig

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <array>
+#include <iostream>
 #include <random>
 
 #include "capture/clean_mesh.h"
@@ -283,8 +285,10 @@ TEST_F(CleanDefects, FilledPatchesAreFairAndColoured) {
     const Eigen::Vector3d c = Colour(x, y);
     for (int k = 0; k < 3; ++k) worst_colour = std::max(worst_colour, std::abs(clean_->C(v, k) - c[k]));
   }
-  EXPECT_LT(worst, 0.2) << "mm from the analytic surface";
-  EXPECT_LT(worst_colour, 6.0) << "colour levels";
+  std::cout << "filled vertices: " << report_->filled_vertices.size() << ", worst deviation "
+            << worst << " mm, worst colour error " << worst_colour << "\n";
+  EXPECT_LT(worst, 0.1) << "mm from the analytic surface";
+  EXPECT_LT(worst_colour, 4.0) << "colour levels";
   // Refinement matched the 1 mm density: patch edges between 0.5 and 2 mm on average.
   std::vector<bool> is_new(clean_->num_vertices(), false);
   for (int v : report_->filled_vertices) is_new[v] = true;
@@ -484,6 +488,57 @@ TEST(FillHoles, LaplacianAndNoFairingAlsoClose) {
     if (fairing == Fairing::kBiLaplacian) EXPECT_LT(worst, 0.1);
     if (fairing == Fairing::kLaplacian) EXPECT_LT(worst, 0.5);
   }
+}
+
+// Closed UV sphere (radius r mm) with `rings` latitude rings.
+Mesh Sphere(double r, int rings, int segments) {
+  Mesh m;
+  m.V.resize(2 + (rings - 1) * segments, 3);
+  m.V.row(0) << 0, 0, r;
+  m.V.row(1) << 0, 0, -r;
+  auto at = [&](int ring, int s) { return 2 + (ring - 1) * segments + (s % segments); };
+  for (int ring = 1; ring < rings; ++ring) {
+    const double theta = M_PI * ring / rings;
+    for (int s = 0; s < segments; ++s) {
+      const double phi = 2 * M_PI * s / segments;
+      m.V.row(at(ring, s)) << r * std::sin(theta) * std::cos(phi), r * std::sin(theta) * std::sin(phi),
+          r * std::cos(theta);
+    }
+  }
+  std::vector<std::array<int, 3>> faces;
+  for (int s = 0; s < segments; ++s) {
+    faces.push_back({0, at(1, s), at(1, s + 1)});
+    faces.push_back({1, at(rings - 1, s + 1), at(rings - 1, s)});
+    for (int ring = 1; ring + 1 < rings; ++ring) {
+      faces.push_back({at(ring, s), at(ring + 1, s), at(ring + 1, s + 1)});
+      faces.push_back({at(ring, s), at(ring + 1, s + 1), at(ring, s + 1)});
+    }
+  }
+  m.F.resize(faces.size(), 3);
+  for (size_t f = 0; f < faces.size(); ++f) m.F.row(f) << faces[f][0], faces[f][1], faces[f][2];
+  return m;
+}
+
+TEST(FillHoles, ClosedSurfaceWithHolesIsClosed) {
+  Mesh m = Sphere(40, 60, 120);
+  std::vector<bool> remove(m.num_faces(), false);
+  for (int f = 0; f < m.num_faces(); ++f) {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) c += m.V.row(m.F(f, k)).transpose() / 3.0;
+    remove[f] = (c - Eigen::Vector3d(40, 0, 0)).norm() < 4 || (c - Eigen::Vector3d(0, 40, 0)).norm() < 3;
+  }
+  RemoveFaces(m, remove);
+  RemoveUnreferencedVertices(m);
+  ASSERT_EQ(ComputeTopologyStats(m).boundary_loops, 2);
+  const CleanReport r = CleanMesh(m);
+  EXPECT_EQ(r.holes_found, 2);
+  EXPECT_EQ(r.holes_filled, 2);
+  const TopologyStats s = ComputeTopologyStats(m);
+  EXPECT_EQ(s.boundary_edges, 0);
+  EXPECT_EQ(s.nonmanifold_edges + s.nonmanifold_vertices, 0);
+  double worst = 0;
+  for (int v : r.filled_vertices) worst = std::max(worst, std::abs(m.V.row(v).norm() - 40.0));
+  EXPECT_LT(worst, 0.1) << "mm off the sphere";
 }
 
 TEST(Clean, IctFaceKeepsEyesAndMouthOpen) {

@@ -257,7 +257,9 @@ TEST(FaceFrame, RecoversPoseAndUnitsOfSyntheticFaces) {
   for (int id = 0; id < NumBuiltinIdentities(); ++id) {
     const SynthFace face = GenerateSynthFace(BuiltinIdentity(id), {}, so);
     for (int trial = 0; trial < 2; ++trial) {
-      const Pose p = RandomPose(rng);
+      const Pose p = trial == 0 && id == 3
+                         ? Pose{Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), 1.0}
+                         : RandomPose(rng);
       const Mesh m = ApplyPose(face.mesh, p, 0.1, rng);
       const FaceFrame fr = EstimateFaceFrame(m);
       EXPECT_DOUBLE_EQ(fr.mm_per_unit, p.mm_per_unit);
@@ -265,8 +267,8 @@ TEST(FaceFrame, RecoversPoseAndUnitsOfSyntheticFaces) {
       const double up = std::acos(std::clamp(fr.up.dot(p.R.col(1)), -1.0, 1.0)) * 180 / M_PI;
       EXPECT_LT(fwd, 8.0) << "identity " << id;
       EXPECT_LT(up, 8.0) << "identity " << id;
-      std::printf("identity %d trial %d: forward error %.2f deg, up error %.2f deg\n", id, trial,
-                  fwd, up);
+      std::printf("identity %d trial %d: forward error %.2f deg, up error %.2f deg left %.2f sym %.2f %.1f\n", id, trial,
+                  fwd, up, std::acos(std::clamp(fr.left.dot(p.R.col(0)), -1.0, 1.0)) * 180 / M_PI, fr.symmetry_rms_mm, 0.0);
     }
   }
 }

@@ -162,7 +162,7 @@ TEST_P(EveryMethod, TranslationExactFeaturesExactRowsSumToOne) {
   const RowMatrixX3d out = rig.Apply(d);
   for (int f = 0; f < c.features.size(); ++f) {
     const int v = c.features.items[f].vertex;
-    EXPECT_EQ((out.row(v) - c.mesh.V.row(v) - d.row(f)).cwiseAbs().maxCoeff(), 0.0);
+    EXPECT_EQ(out.row(v), c.mesh.V.row(v) + d.row(f));
   }
   if (GetParam() == "bezier2" || GetParam() == "bezier3") {
     EXPECT_LE(is.max, 6);
@@ -306,9 +306,14 @@ TEST(Baselines, BiharmonicReproducesLinearFieldsOnAPlane) {
   for (int v = 0; v < m.num_vertices(); ++v)
     worst = std::max(worst, std::abs(ro(v, 0) - (0.3 * m.V(v, 0) - 0.1 * m.V(v, 1))));
   EXPECT_LT(worst, 1e-6);
-  // All features on one line: the RBF system is singular.
+  // All features on one line: the affine part shrinks to that line; still a valid rig.
   const Features line = MakeFeatures(m, {0, 1, 2, 3, 4, 5});
-  EXPECT_THROW(RbfWeights(m, line.positions(), {}, 0.0), SolverError);
+  EXPECT_LT(ComputeInfluenceStats(RbfWeights(m, line.positions(), {}, 0.0)).max_row_sum_error,
+            1e-9);
+  // Two features at one position: singular, a clear error.
+  RowMatrixX3d twice = line.positions();
+  twice.row(1) = twice.row(0);
+  EXPECT_THROW(RbfWeights(m, twice, {}, 0.0), SolverError);
 }
 
 TEST(Reconstruct, FramesAndShapeErrors) {
