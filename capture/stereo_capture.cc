@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <limits>
 #include <opencv2/calib3d.hpp>
@@ -161,7 +163,7 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
   cv::stereoRectify(ToCvMat(left_cam.K), ToCvMat(left_cam.dist), ToCvMat(right_cam.K),
                     ToCvMat(right_cam.dist), size, ToCvMat(right_from_left.linear()),
                     ToCvMat(right_from_left.translation()), R1, R2, P1, P2, Q,
-                    cv::CALIB_ZERO_DISPARITY, 0.0);
+                    cv::CALIB_ZERO_DISPARITY, 1.0);
   if (std::abs(P2.at<double>(1, 3)) > std::abs(P2.at<double>(0, 3))) {
     throw InvalidInput("stereo baseline is vertical, ComputeStereoPoints; use a pair side by "
                        "side (horizontal baseline)");
@@ -186,13 +188,22 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
   int min_disp = static_cast<int>(std::floor(f * baseline / options.max_depth_mm));
   int max_disp = static_cast<int>(std::ceil(f * baseline / options.min_depth_mm));
   max_disp = std::min(max_disp, size.width - 1);
+  if (std::getenv("FACERIG_DEBUG_STEREO"))
+    std::fprintf(stderr, "stereo: f %.1f P2x %.2f range [%d, %d] size %dx%d\n", f,
+                 P2.at<double>(0, 3), min_disp, max_disp, size.width, size.height);
   if (options.coarse_factor > 1) {
     const int s = options.coarse_factor;
     cv::Mat lc, rc, dc;
     cv::resize(lg, lc, cv::Size(), 1.0 / s, 1.0 / s, cv::INTER_AREA);
     cv::resize(rg, rc, cv::Size(), 1.0 / s, 1.0 / s, cv::INTER_AREA);
     const int cmin = min_disp / s;
-    const int cnum = ((max_disp / s - cmin + 1 + 15) / 16) * 16;
+    // SGBM needs min + num disparities well inside the image width.
+    const int cnum = std::min(((max_disp / s - cmin + 1 + 15) / 16) * 16,
+                              ((lc.cols - cmin - options.block_size - 2) / 16) * 16);
+    if (cnum < 16) {
+      throw InvalidInput("stereo depth range needs disparities beyond the image width, "
+                         "ComputeStereoPoints; raise min_depth_mm");
+    }
     StereoCaptureOptions coarse = options;
     coarse.block_size = 5;
     MakeMatcher(cmin, cnum, coarse)->compute(lc, rc, dc);
@@ -210,7 +221,16 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
       max_disp = std::min(max_disp, static_cast<int>(std::ceil(hi * s)) + 2 * s + 4);
     }
   }
-  const int num_disp = std::max(16, ((max_disp - min_disp + 1 + 15) / 16) * 16);
+  const int num_disp =
+      std::min(std::max(16, ((max_disp - min_disp + 1 + 15) / 16) * 16),
+               ((size.width - min_disp - options.block_size - 2) / 16) * 16);
+  if (num_disp < 16) {
+    throw InvalidInput("stereo depth range needs disparities beyond the image width, "
+                       "ComputeStereoPoints; raise min_depth_mm");
+  }
+  if (std::getenv("FACERIG_DEBUG_STEREO"))
+    std::fprintf(stderr, "stereo: f %.1f baseline %.2f disp [%d, %d) P1 %s\n", f, baseline,
+                 min_disp, min_disp + num_disp, "");
   cv::Mat disp16;
   MakeMatcher(min_disp, num_disp, options)->compute(lg, rg, disp16);
   cv::Mat disparity;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iomanip>
 #include <limits>
@@ -518,7 +519,17 @@ std::vector<ColmapImage> ReadColmapImagesText(const std::string& path) {
     im.cam_from_world.linear() = q.normalized().toRotationMatrix();
     im.cam_from_world.translation() = t;
     out.push_back(im);
-    i += 2;  // skip the POINTS2D line (may be empty or missing at the end)
+    ++i;
+    // Skip the POINTS2D line: blank or all numbers (x y point3D_id triples). A line whose last
+    // token is not a number is the next image (a writer that left the points line out).
+    if (i < lines.size()) {
+      std::istringstream ps(lines[i].second);
+      std::string tok, last;
+      while (ps >> tok) last = tok;
+      char* end = nullptr;
+      std::strtod(last.c_str(), &end);
+      if (last.empty() || (end && *end == '\0')) ++i;
+    }
   }
   return out;
 }

@@ -2,6 +2,13 @@
 // halfedge adjacency (cleaning, curvature, geodesics, paths).
 #pragma once
 
+// OpenMesh's VectorT default constructor leaves its storage uninitialised by design, and
+// PropertyT::push_back copies such a value; GCC 12 then warns deep inside <new_allocator.h>
+// in every file that adds elements. The warning is about OpenMesh's headers, not our code.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 
 #include "core/mesh.h"

@@ -476,8 +476,8 @@ void ParseBody(Source& src, std::vector<Element>& elements, const std::string& p
     auto read_list_count = [&](const Property& p, long long i) -> long long {
       double c;
       if (!src.Read(p.count_type, &c)) truncated(i);
-      if (!(c >= 0) || c != std::floor(c) ||
-          c > static_cast<double>(src.Remaining() / Source::MinBytes(p.type))) {
+      if (!(c >= 0 && c <= static_cast<double>(src.Remaining() / Source::MinBytes(p.type))) ||
+          static_cast<double>(static_cast<long long>(c)) != c) {
         Fail("PLY list '" + p.name + "' of " + e.name + " " + std::to_string(i) +
                  " has an impossible length " + NumStr(c),
              src.Last());
@@ -568,6 +568,8 @@ void ParseBody(Source& src, std::vector<Element>& elements, const std::string& p
       // The count was checked against the data size above, so this is bounded by the file.
       tris.Reserve(tris.size() + e.count);
       if (has_texcoord) pad_uv();
+      const double index_limit =
+          num_vertices >= 0 ? static_cast<double>(num_vertices) : 2147483647.0;
       const bool track_uv = has_texcoord || !tri_uv_start.empty();
       if (!has_indices) {
         Fail("PLY face element has no vertex_indices list", AtLine(path, e.line));
@@ -592,16 +594,14 @@ void ParseBody(Source& src, std::vector<Element>& elements, const std::string& p
             for (long long k = 0; k < n; ++k) {
               double v;
               if (!src.Read(p.type, &v)) truncated(i);
-              if (v != std::floor(v) || v < 0 ||
-                  (num_vertices >= 0 && v >= static_cast<double>(num_vertices))) {
+              // (No std::floor: it is a library call on baseline x86-64.)
+              if (!(v >= 0 && v < index_limit) ||
+                  static_cast<double>(static_cast<long long>(v)) != v) {
                 Fail("face " + std::to_string(i) + " refers to vertex " + NumStr(v) +
                          (num_vertices >= 0
                               ? ", out of range [0, " + std::to_string(num_vertices - 1) + "]"
                               : std::string(", not a valid index")),
                      src.Last());
-              }
-              if (v > 2147483647.0) {
-                Fail("face " + std::to_string(i) + " vertex index too large", src.Last());
               }
               poly.push_back(static_cast<int>(v));
             }

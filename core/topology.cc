@@ -37,15 +37,17 @@ bool IsDegenerate(const Mesh& mesh, int f) {
   return 0.5 * (pb - pa).cross(pc - pa).norm() < 1e-12;
 }
 
-// Undirected edge -> number of incident faces (degenerate faces with repeated indices skipped).
+// Undirected edge -> number of incident faces; faces with a repeated vertex index have no
+// proper edges and are skipped.
 std::unordered_map<uint64_t, int> EdgeFaceCounts(const Mesh& mesh) {
   std::unordered_map<uint64_t, int> counts;
   counts.reserve(static_cast<size_t>(mesh.num_faces()) * 2);
   for (int f = 0; f < mesh.num_faces(); ++f) {
-    for (int k = 0; k < 3; ++k) {
-      const int a = mesh.F(f, k), b = mesh.F(f, (k + 1) % 3);
-      if (a != b) ++counts[EdgeKey(a, b)];
-    }
+    const int a = mesh.F(f, 0), b = mesh.F(f, 1), c = mesh.F(f, 2);
+    if (a == b || b == c || a == c) continue;
+    ++counts[EdgeKey(a, b)];
+    ++counts[EdgeKey(b, c)];
+    ++counts[EdgeKey(c, a)];
   }
   return counts;
 }
@@ -79,10 +81,12 @@ std::vector<std::vector<int>> BoundaryLoops(const Mesh& mesh) {
   // Directed boundary halfedges a->b (face orientation); next is looked up by start vertex.
   std::unordered_multimap<int, int> next;
   for (int f = 0; f < mesh.num_faces(); ++f) {
+    if (mesh.F(f, 0) == mesh.F(f, 1) || mesh.F(f, 1) == mesh.F(f, 2) || mesh.F(f, 0) == mesh.F(f, 2))
+      continue;
     for (int k = 0; k < 3; ++k) {
       const int a = mesh.F(f, k), b = mesh.F(f, (k + 1) % 3);
-      if (a == b) continue;
-      if (counts.at(EdgeKey(a, b)) == 1) next.emplace(a, b);
+      const auto it = counts.find(EdgeKey(a, b));
+      if (it != counts.end() && it->second == 1) next.emplace(a, b);
     }
   }
   std::vector<std::vector<int>> loops;

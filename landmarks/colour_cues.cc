@@ -7,9 +7,9 @@
 
 namespace facerig {
 
-Eigen::VectorXd VertexRedness(const Mesh& mesh) {
+RowMatrixX3d VertexLab(const Mesh& mesh) {
   const int nv = mesh.num_vertices();
-  if (nv == 0 || (!mesh.has_colors() && !mesh.has_texture())) return Eigen::VectorXd();
+  if (nv == 0 || (!mesh.has_colors() && !mesh.has_texture())) return RowMatrixX3d();
   cv::Mat bgr(1, nv, CV_8UC3, cv::Scalar(0, 0, 0));
   if (mesh.has_texture()) {
     std::vector<int> uv_of(nv, -1);
@@ -30,9 +30,18 @@ Eigen::VectorXd VertexRedness(const Mesh& mesh) {
   }
   cv::Mat lab;
   cv::cvtColor(bgr, lab, cv::COLOR_BGR2Lab);
-  Eigen::VectorXd a(nv);
-  for (int i = 0; i < nv; ++i) a[i] = lab.at<cv::Vec3b>(0, i)[1] - 128.0;
-  return a;
+  RowMatrixX3d out(nv, 3);
+  for (int i = 0; i < nv; ++i) {
+    const cv::Vec3b c = lab.at<cv::Vec3b>(0, i);
+    out.row(i) << c[0] * 100.0 / 255.0, c[1] - 128.0, c[2] - 128.0;
+  }
+  return out;
+}
+
+Eigen::VectorXd VertexRedness(const Mesh& mesh) {
+  const RowMatrixX3d lab = VertexLab(mesh);
+  if (lab.rows() == 0) return Eigen::VectorXd();
+  return lab.col(1);
 }
 
 std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> MouthCornersFromColour(

@@ -17,6 +17,10 @@ namespace facerig {
 /// neither.
 Eigen::VectorXd VertexRedness(const Mesh& mesh);
 
+/// #V by 3 CIELAB (L 0..100, a*, b* about -128..127) per vertex, sampled as VertexRedness;
+/// empty if the mesh has no colour.
+RowMatrixX3d VertexLab(const Mesh& mesh);
+
 /// Mouth corners (subject's left, right) in the head frame (mm) as the lateral ends of the
 /// red-lip region: vertices in the mouth region (|x| < 45, -65 < y < -12 mm below the nose
 /// tip at the origin, front-facing z > -60) whose a* is above an Otsu threshold of the region.

@@ -123,10 +123,21 @@ class FiducialFinder {
     } else {
       Note("subnasale: no concave corner under the nose");
     }
-    // Nasion: the deepest point between the nose tip and the glabella.
-    auto gl = ArgBest(prof_, yp + 35.0, yp + 95.0, true, [&](double t) { return prof_.at(t); });
-    const double top = gl ? *gl : yp + 70.0;
-    auto na = ArgBest(prof_, yp + 15.0, top, false, [&](double t) { return prof_.at(t); });
+    // Nasion: the deepest point of the profile between the nose and the brow: walking up
+    // from the nose, the running minimum once the profile has risen 1 mm above it again
+    // (a receding forehead never rises: then the deepest point below the brow range).
+    std::optional<double> na;
+    double run = std::numeric_limits<double>::infinity();
+    for (double t = yp + 8.0; t <= yp + 85.0; t += prof_.bin) {
+      const double z = prof_.at(t);
+      if (std::isnan(z)) continue;
+      if (z < run) {
+        run = z;
+        na = t;
+      } else if (z > run + 1.0) {
+        break;
+      }
+    }
     if (na && prof_.at(*na) < prn.z() - 8.0) {
       Set(kNasion, prof_.p[prof_.index(*na)], 0.8, "curvature");
     } else {
@@ -194,16 +205,46 @@ class FiducialFinder {
         y_st_low = H_(low, 1);
       }
     }
-    // Labrale superius: most protruding point of the upper lip.
-    const double ls_lo = std::isnan(y_st_up) ? y_sn - 26.0 : y_st_up;
-    auto ls = ArgBest(prof_, ls_lo, y_sn - 3.0, true, [&](double t) { return prof_.at(t); });
-    if (ls) Set(kLabraleSuperius, prof_.p[prof_.index(*ls)], 0.75, "curvature");
+    // The lips' own midline: an expression can shift the mouth sideways, and the labrale
+    // and stomion travel with it.
+    Envelope prof = prof_;
+    double x_mid = 0.0;
+    if (Has(kCheilionL) && Has(kCheilionR)) {
+      x_mid = 0.5 * (Get(kCheilionL).x() + Get(kCheilionR).x());
+      if (std::abs(x_mid) > 1.0) {
+        prof = MidProfile(x_mid);
+        if (mouth_loop_) {
+          const auto& L = mouth_loop_->loop;
+          int up = -1, low = -1;
+          for (int v : L) {
+            if (std::abs(H_(v, 0) - x_mid) > 3.0) continue;
+            if (up < 0 || H_(v, 1) > H_(up, 1)) up = v;
+            if (low < 0 || H_(v, 1) < H_(low, 1)) low = v;
+          }
+          if (up >= 0) {
+            Set(kStomion, MidlineOnLoop(L, up, x_mid), 0.8, "boundary");
+            y_st_up = Get(kStomion).y();
+            y_st_low = H_(low, 1);
+          }
+        }
+      }
+    }
+    const double yp = Get(kPronasale).y();
+    // Labrale superius: most protruding point of the upper lip (below the nose's underside).
+    const double ls_lo = std::isnan(y_st_up) ? y_sn - 26.0 : y_st_up + 0.5;
+    auto ls = ArgBest(prof, ls_lo, y_sn - 1.0, true, [&](double t) { return prof.at(t); });
+    if (ls) {
+      Set(kLabraleSuperius, prof.p[prof.index(*ls)], 0.75, "curvature");
+      // Subnasale: the deepest point between the upper lip and the nose tip.
+      auto sn = ArgBest(prof, *ls + 2.0, yp - 3.0, false, [&](double t) { return prof.at(t); });
+      if (sn) Set(kSubnasale, prof.p[prof.index(*sn)], 0.8, "curvature");
+    }
     if (std::isnan(y_st_up) && ls) {
       // Closed mouth without a slit: the lip contact is the deepest groove below ls.
-      auto st = ArgBest(prof_, *ls - 14.0, *ls - 1.5, false,
-                        [&](double t) { return Concavity(prof_, t, 2.5); });
-      if (st && Concavity(prof_, *st, 2.5) < -0.4) {
-        Set(kStomion, prof_.p[prof_.index(*st)], 0.6, "curvature");
+      auto st = ArgBest(prof, *ls - 14.0, *ls - 1.5, false,
+                        [&](double t) { return Concavity(prof, t, 2.5); });
+      if (st && Concavity(prof, *st, 2.5) < -0.4) {
+        Set(kStomion, prof.p[prof.index(*st)], 0.6, "curvature");
         y_st_up = y_st_low = *st;
       }
     }
@@ -211,28 +252,34 @@ class FiducialFinder {
       Note("stomion: no mouth slit or lip groove");
       return;
     }
-    auto li = ArgBest(prof_, y_st_low - 20.0, y_st_low - 0.5, true,
-                      [&](double t) { return prof_.at(t); });
+    auto li = ArgBest(prof, y_st_low - 20.0, y_st_low - 0.5, true,
+                      [&](double t) { return prof.at(t); });
     if (!li) return;
-    Set(kLabraleInferius, prof_.p[prof_.index(*li)], 0.75, "curvature");
-    // Pogonion: most protruding chin point below the mentolabial sulcus.
-    auto sulcus = ArgBest(prof_, *li - 25.0, *li - 3.0, false,
-                          [&](double t) { return Concavity(prof_, t, 6.0); });
-    const double top = sulcus ? *sulcus : *li - 12.0;
-    auto pg = ArgBest(prof_, top - 35.0, top, true, [&](double t) { return prof_.at(t); });
-    if (pg && pg > top - 34.0) {
+    Set(kLabraleInferius, prof.p[prof.index(*li)], 0.75, "curvature");
+    // Pogonion: most protruding chin point below the mentolabial sulcus (the deepest point
+    // below the lower lip), on the face's midline.
+    auto sulcus = ArgBest(prof_, *li - 25.0, *li - 2.0, false, [&](double t) { return prof_.at(t); });
+    const double top = sulcus ? *sulcus - 1.0 : *li - 12.0;
+    double bottom = top - 60.0;
+    for (int i = std::max(0, prof_.index(bottom)); i < prof_.size(); ++i)
+      if (!std::isnan(prof_.z[i])) {
+        bottom = std::max(bottom, prof_.param(i) + 3.0);  // away from the scan's lower border
+        break;
+      }
+    auto pg = ArgBest(prof_, bottom, top, true, [&](double t) { return prof_.at(t); });
+    if (pg && *pg < top - 0.5) {
       Set(kPogonion, prof_.p[prof_.index(*pg)], 0.7, "curvature");
     } else {
       Note("pogonion: no chin protrusion below the lower lip");
     }
   }
 
-  Eigen::Vector3d MidlineOnLoop(const std::vector<int>& L, int near) {
+  Eigen::Vector3d MidlineOnLoop(const std::vector<int>& L, int near, double x0 = 0.0) {
     const int n = static_cast<int>(L.size());
     int k = static_cast<int>(std::find(L.begin(), L.end(), near) - L.begin());
     for (int d : {0, -1}) {
       const int a = L[(k + d + n) % n], b = L[(k + d + 1 + n) % n];
-      const double xa = H_(a, 0), xb = H_(b, 0);
+      const double xa = H_(a, 0) - x0, xb = H_(b, 0) - x0;
       if ((xa <= 0 && xb >= 0) || (xa >= 0 && xb <= 0)) {
         const double t = std::abs(xb - xa) < 1e-12 ? 0.0 : -xa / (xb - xa);
         return (1 - t) * H_.row(a).transpose() + t * H_.row(b).transpose();
@@ -282,8 +329,77 @@ class FiducialFinder {
         Set(ex, H_.row(out).transpose(), 0.85, "boundary");
         continue;
       }
+      if (opt_.use_colour && EyeFromColour(side, y_ref, en, ex)) continue;
       EyeFromCreases(side, y_ref, en, ex);
     }
+  }
+
+  // The open eye (sclera and iris) differs from the skin around it in colour: the connected
+  // set of orbit vertices far from the median skin colour (CIELAB distance > 22) nearest the
+  // canthal level; its medial / lateral ends are the eye corners. Brows (also far from skin)
+  // lie higher and are skipped.
+  bool EyeFromColour(int side, double y_ref, std::string_view en, std::string_view ex) {
+    if (!mesh_.has_colors() && !mesh_.has_texture()) return false;
+    if (lab_.rows() == 0) lab_ = VertexLab(mesh_);
+    if (lab_.rows() == 0) return false;
+    std::vector<int> region;
+    const double zt = Get(kPronasale).z();
+    for (int i = 0; i < H_.rows(); ++i) {
+      const double ax = side * H_(i, 0), y = H_(i, 1), z = H_(i, 2);
+      if (ax > 4.0 && ax < 75.0 && y > y_ref - 35.0 && y < y_ref + 25.0 && z > zt - 75.0)
+        region.push_back(i);
+    }
+    if (region.size() < 50) return false;
+    Eigen::Vector3d skin;
+    for (int c = 0; c < 3; ++c) {
+      std::vector<double> v;
+      for (int i : region) v.push_back(lab_(i, c));
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      skin[c] = v[v.size() / 2];
+    }
+    if (nb_.empty()) nb_ = VertexNeighbors(mesh_);
+    std::vector<char> mark(mesh_.num_vertices(), 0);
+    for (int i : region)
+      if ((lab_.row(i).transpose() - skin).norm() > 22.0) mark[i] = 1;
+    std::vector<char> seen(mesh_.num_vertices(), 0);
+    std::vector<int> best;
+    double best_y = std::numeric_limits<double>::infinity();
+    for (int s0 : region) {
+      if (!mark[s0] || seen[s0]) continue;
+      std::vector<int> comp;
+      std::queue<int> q;
+      q.push(s0);
+      seen[s0] = 1;
+      while (!q.empty()) {
+        const int v = q.front();
+        q.pop();
+        comp.push_back(v);
+        for (int w : nb_[v])
+          if (mark[w] && !seen[w]) seen[w] = 1, q.push(w);
+      }
+      double xmin = 1e30, xmax = -1e30, ysum = 0;
+      for (int v : comp) {
+        xmin = std::min(xmin, side * H_(v, 0));
+        xmax = std::max(xmax, side * H_(v, 0));
+        ysum += H_(v, 1);
+      }
+      const double ext = xmax - xmin, cy = ysum / comp.size();
+      if (ext < 14.0 || ext > 50.0 || comp.size() < 20) continue;
+      if (cy < y_ref - 30.0) continue;
+      if (cy < best_y) {
+        best_y = cy;
+        best = std::move(comp);
+      }
+    }
+    if (best.empty()) return false;
+    int in = -1, out = -1;
+    for (int v : best) {
+      if (in < 0 || side * H_(v, 0) < side * H_(in, 0)) in = v;
+      if (out < 0 || side * H_(v, 0) > side * H_(out, 0)) out = v;
+    }
+    Set(en, H_.row(in).transpose(), 0.75, "colour");
+    Set(ex, H_.row(out).transpose(), 0.75, "colour");
+    return true;
   }
 
   // The palpebral fissure as the largest connected set of concave crease vertices in the
@@ -398,6 +514,7 @@ class FiducialFinder {
   Envelope prof_;
   std::optional<LoopInfo> mouth_loop_, eye_loop_l_, eye_loop_r_;
   std::vector<std::vector<int>> nb_;
+  RowMatrixX3d lab_;
   std::map<std::string, Candidate> found_;
 };
 

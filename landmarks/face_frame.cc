@@ -274,61 +274,115 @@ FaceFrame EstimateFaceFrame(const Mesh& mesh, const FaceFrameOptions& options) {
   std::vector<int> region = face_region(tip, f);
   Eigen::Vector3d a, b;
   Perpendiculars(f, &a, &b);
-  Plane best_plane{tip, a};
-  double best_mirror = std::numeric_limits<double>::infinity();
-  // Coarse search over planes through the tip: angle about f, and a tilt toward f (the
-  // protrusion direction may be ~10 degrees off in yaw).
+  // Coarse search over planes through the region's centroid (the tip sample may sit a few mm
+  // off the midline on a round nose; the centroid of the nearly symmetric region does not):
+  // angle about f, and a tilt toward f (the protrusion direction may be ~10 degrees off).
   std::vector<int> coarse;
   for (size_t i = 0; i < region.size(); i += std::max<size_t>(1, region.size() / 800))
     coarse.push_back(region[i]);
-  // Through the region's centroid rather than the tip: the tip sample may sit a few mm off
-  // the midline on a round nose, the centroid of the (nearly symmetric) region does not.
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   for (int i : region) centroid += S.row(i).transpose();
   centroid /= std::max<size_t>(1, region.size());
+  std::vector<std::pair<double, Plane>> cands;
   for (int k = 0; k < 36; ++k) {
     const double th = M_PI * k / 36.0;
     for (double tilt : {-0.3, -0.15, 0.0, 0.15, 0.3}) {
       const Plane pl{centroid, (std::cos(th) * a + std::sin(th) * b + tilt * f).normalized()};
-      const double sc = MirrorScore(S, coarse, grid, pl, 10.0);
-      if (sc < best_mirror) {
-        best_mirror = sc;
-        best_plane = pl;
-      }
+      cands.emplace_back(MirrorScore(S, coarse, grid, pl, 10.0), pl);
     }
   }
-  // Refine: midpoints of mirror pairs lie on the plane.
-  if (std::getenv("FACERIG_LM_DEBUG")) std::fprintf(stderr, "coarse mirror %.2f n %.2f %.2f %.2f\n", best_mirror, best_plane.n.x(), best_plane.n.y(), best_plane.n.z());
-  Plane pl = best_plane;
-  for (int it = 0; it < 15; ++it) {
-    std::vector<Eigen::Vector3d> mids;
-    std::vector<double> dists;
-    for (int i : region) {
-      const Eigen::Vector3d q = S.row(i).transpose();
-      double d;
-      const int m = grid.Nearest(Reflect(q, pl), 8.0, &d);
-      if (m < 0) continue;
-      mids.push_back(0.5 * (q + P.row(m).transpose()));
-      dists.push_back(d);
+  std::sort(cands.begin(), cands.end(),
+            [](const auto& x, const auto& y) { return x.first < y.first; });
+  // The best few distinct normals (a face can be nearly symmetric about a transverse plane
+  // too at this coarse level): refine each, keep the best.
+  std::vector<Plane> seeds;
+  for (const auto& c : cands) {
+    bool distinct = true;
+    for (const auto& sd : seeds) distinct &= std::abs(sd.n.dot(c.second.n)) < std::cos(0.35);
+    if (distinct) seeds.push_back(c.second);
+    if (seeds.size() == 3) break;
+  }
+  auto refine = [&](Plane pl, const std::vector<int>& reg) {
+    // Midpoints of mirror pairs lie on the plane.
+    for (int it = 0; it < 10; ++it) {
+      std::vector<Eigen::Vector3d> mids;
+      std::vector<double> dists;
+      for (int i : reg) {
+        const Eigen::Vector3d q = S.row(i).transpose();
+        double d;
+        const int m = grid.Nearest(Reflect(q, pl), 8.0, &d);
+        if (m < 0) continue;
+        mids.push_back(0.5 * (q + P.row(m).transpose()));
+        dists.push_back(d);
+      }
+      if (mids.size() < 50) break;
+      std::vector<double> sorted = dists;
+      std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+      const double cut = std::max(1.0, 2.5 * sorted[sorted.size() / 2]);
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      int cnt = 0;
+      for (size_t i = 0; i < mids.size(); ++i)
+        if (dists[i] <= cut) c += mids[i], ++cnt;
+      c /= cnt;
+      Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+      for (size_t i = 0; i < mids.size(); ++i)
+        if (dists[i] <= cut) cov += (mids[i] - c) * (mids[i] - c).transpose();
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+      Eigen::Vector3d n = es.eigenvectors().col(0);
+      if (n.dot(pl.n) < 0) n = -n;
+      const double change = (n - pl.n).norm() + std::abs((c - pl.p).dot(n));
+      pl = Plane{c, n};
+      if (change < 1e-4) break;
     }
-    if (mids.size() < 50) break;
-    std::vector<double> sorted = dists;
-    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    const double cut = std::max(1.0, 2.5 * sorted[sorted.size() / 2]);
-    Eigen::Vector3d c = Eigen::Vector3d::Zero();
-    int cnt = 0;
-    for (size_t i = 0; i < mids.size(); ++i)
-      if (dists[i] <= cut) c += mids[i], ++cnt;
-    c /= cnt;
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (size_t i = 0; i < mids.size(); ++i)
-      if (dists[i] <= cut) cov += (mids[i] - c) * (mids[i] - c).transpose();
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-    Eigen::Vector3d n = es.eigenvectors().col(0);
-    if (n.dot(pl.n) < 0) n = -n;
-    const double change = (n - pl.n).norm() + std::abs((c - pl.p).dot(n));
-    pl = Plane{c, n};
-    if (change < 1e-4) break;
+    // Then a pattern search of the mirror score itself (the midpoint update converges slowly
+    // and stalls when the region is not centred): two rotations and the offset.
+    double cur = MirrorScore(S, reg, grid, pl, 6.0);
+    double ang = 2.0 * M_PI / 180.0, off = 1.0;
+    for (int round = 0; round < 5; ++round) {
+      bool improved = true;
+      int guard = 0;
+      while (improved && guard++ < 12) {
+        improved = false;
+        Eigen::Vector3d e1, e2;
+        Perpendiculars(pl.n, &e1, &e2);
+        const Plane tries[6] = {
+            {pl.p, (pl.n + ang * e1).normalized()}, {pl.p, (pl.n - ang * e1).normalized()},
+            {pl.p, (pl.n + ang * e2).normalized()}, {pl.p, (pl.n - ang * e2).normalized()},
+            {pl.p + off * pl.n, pl.n},              {pl.p - off * pl.n, pl.n}};
+        for (const Plane& t : tries) {
+          const double sc = MirrorScore(S, reg, grid, t, 6.0);
+          if (sc < cur - 1e-6) {
+            cur = sc;
+            pl = t;
+            improved = true;
+          }
+        }
+      }
+      ang *= 0.5;
+      off *= 0.5;
+    }
+    return std::make_pair(cur, pl);
+  };
+  std::vector<int> coarse_region;
+  for (size_t i = 0; i < region.size(); i += std::max<size_t>(1, region.size() / 600))
+    coarse_region.push_back(region[i]);
+  double best_sc = std::numeric_limits<double>::infinity();
+  Plane pl = seeds.front();
+  for (const Plane& sd : seeds) {
+    const auto r = refine(sd, coarse_region);
+    if (r.first < best_sc) best_sc = r.first, pl = r.second;
+  }
+  // Re-centre the region on the plane (a region cut around an off-midline tip is lopsided,
+  // which biases the plane) and refine once more on the full region.
+  {
+    Eigen::Vector3d t = tip - (tip - pl.p).dot(pl.n) * pl.n;
+    const Eigen::Vector3d fw = (f - f.dot(pl.n) * pl.n).normalized();
+    region = face_region(t, fw);
+    std::vector<int> sub;
+    for (size_t i = 0; i < region.size(); i += std::max<size_t>(1, region.size() / 1500))
+      sub.push_back(region[i]);
+    region = sub;
+    pl = refine(pl, region).second;
   }
   frame.symmetry_rms_mm = MirrorScore(S, region, grid, pl, 10.0);
   if (std::getenv("FACERIG_LM_DEBUG")) std::fprintf(stderr, "final mirror %.2f n %.2f %.2f %.2f\n", frame.symmetry_rms_mm, pl.n.x(), pl.n.y(), pl.n.z());

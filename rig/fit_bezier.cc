@@ -11,7 +11,8 @@ namespace facerig {
 
 bool BezierFitOptions::Check() const {
   return (degree == 2 || degree == 3) && huber_mm >= 0.0 && prior_weight > 0.0 &&
-         substitution_regularization >= 0.0 && max_iterations > 0 && num_threads > 0 &&
+         substitution_regularization >= 0.0 && std::isfinite(edge_prior_curvature) &&
+         max_iterations > 0 && num_threads > 0 &&
          std::isfinite(huber_mm) && std::isfinite(prior_weight) &&
          std::isfinite(substitution_regularization);
 }
@@ -28,7 +29,14 @@ std::vector<VertexParameter> ParameterizeVertices(const Mesh& mesh, const RowMat
     const Eigen::Vector3d C = corners.row(seg.triangles(s, 2)).transpose();
     const Eigen::Vector3d projected = ProjectToBase(planes[s], A, mesh.V.row(v).transpose());
     out[v].segment = s;
-    out[v].bary = Barycentrics(planes[s], A, B, C, projected);
+    Eigen::Vector3d t = Barycentrics(planes[s], A, B, C, projected);
+    // Vertices outside their triangle (border strips, fallback assignments) take the nearest
+    // point of the triangle in barycentric terms: the weights stay bounded.
+    if (t.minCoeff() < 0.0) {
+      t = t.cwiseMax(0.0);
+      t /= t.sum();
+    }
+    out[v].bary = t;
   }
   return out;
 }
@@ -192,7 +200,7 @@ BezierSurface FitBezierSurface(const Mesh& mesh, const RowMatrixX3d& corners,
 
 Eigen::VectorXd AffineCoordinates(const std::vector<Eigen::Vector3d>& points,
                                   const Eigen::Vector3d& target, const Eigen::VectorXd& prior,
-                                  double lambda) {
+                                  double lambda, double curvature) {
   const int k = static_cast<int>(points.size());
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   for (const auto& p : points) centroid += p;
@@ -222,7 +230,7 @@ Eigen::VectorXd AffineCoordinates(const std::vector<Eigen::Vector3d>& points,
 
 WeightMatrix BezierWeights(const BezierSurface& surf, const RowMatrixX3d& corners,
                            const Segmentation& seg, const std::vector<VertexParameter>& params,
-                           double lambda) {
+                           double lambda, double curvature) {
   const int n = surf.degree - 1;
   const int ne = static_cast<int>(surf.edges.size());
   const int ns = static_cast<int>(seg.triangles.rows());
@@ -241,6 +249,7 @@ WeightMatrix BezierWeights(const BezierSurface& surf, const RowMatrixX3d& corner
       Eigen::VectorXd prior = Eigen::VectorXd::Zero(ids.size());
       prior[0] = 1.0 - u;
       prior[1] = u;
+      if (ids.size() == 4) prior += curvature * Eigen::Vector4d(1.0, 1.0, -1.0, -1.0);
       const Eigen::VectorXd w =
           AffineCoordinates(pts, surf.edge_points.row(e * n + j).transpose(), prior, lambda);
       for (size_t i = 0; i < ids.size(); ++i) edge_combo[e * n + j].push_back({ids[i], w[i]});

@@ -42,6 +42,11 @@ struct BezierFitOptions {
   /// Eq. (5) substitution: Tikhonov weight (relative, dimensionless) pulling the affine
   /// coordinates of a control point towards their flat-patch values (see docs/method.md).
   double substitution_regularization = 0.1;
+  /// Eq. (5) substitution prior of an interior edge's control points: the flat-patch
+  /// coefficients plus t * (1, 1, -1, -1) over (alpha, beta, gamma, delta). t = 0 (the paper:
+  /// the fit alone bends the patch) is linear interpolation where the fit is flat; t = 1/2 is
+  /// the rule that reproduces isotropic quadratics on a symmetric diamond (docs/method.md).
+  double edge_prior_curvature = 0.0;
   int max_iterations = 50;
   int num_threads = 1;
   bool Check() const;
@@ -88,6 +93,7 @@ Eigen::VectorXd AffineCoordinates(const std::vector<Eigen::Vector3d>& points,
 WeightMatrix BezierWeights(const BezierSurface& surface, const RowMatrixX3d& corners,
                            const Segmentation& segmentation,
                            const std::vector<VertexParameter>& params,
-                           double substitution_regularization);
+                           double substitution_regularization,
+                           double edge_prior_curvature = 0.0);
 
 }  // namespace facerig

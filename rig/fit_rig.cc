@@ -13,17 +13,17 @@
 
 namespace facerig {
 
-const char kDefaultFitMethod[] = "bezier2";
+const char kDefaultFitMethod[] = "bezier2-smooth";
 
 std::vector<std::string> FitMethods() {
-  return {"bezier2", "bezier3", "nearest", "barycentric", "rbf", "biharmonic", "triharmonic", "hessian"};
+  return {"bezier2", "bezier2-smooth", "bezier3", "nearest", "barycentric", "rbf", "biharmonic", "triharmonic", "hessian"};
 }
 
 bool FitOptions::Check() const {
   const auto m = FitMethods();
   return std::find(m.begin(), m.end(), method) != m.end() && bezier.Check() &&
-         segment.Check() && prune >= 0.0 && prune < 1.0 && smooth >= 0.0 &&
-         std::isfinite(smooth);
+         segment.Check() && prune >= 0.0 && prune < 1.0 && std::isfinite(smooth_curvature) &&
+         smooth_regularization >= 0.0 && std::isfinite(smooth_regularization);
 }
 
 Rig FitRig(const Mesh& mesh, const Features& features, const Segmentation* given,
@@ -66,11 +66,16 @@ Rig FitRig(const Mesh& mesh, const Features& features, const Segmentation* given
   nlohmann::json report;
   WeightMatrix W;
   const std::string& m = options.method;
-  if (m == "bezier2" || m == "bezier3") {
+  if (m == "bezier2" || m == "bezier3" || m == "bezier2-smooth") {
     BezierFitOptions bo = options.bezier;
     bo.degree = m == "bezier3" ? 3 : 2;
+    if (m == "bezier2-smooth") {
+      bo.edge_prior_curvature = options.smooth_curvature;
+      bo.substitution_regularization = options.smooth_regularization;
+    }
     const BezierSurface surf = FitBezierSurface(mesh, corners, local, params, bo);
-    W = BezierWeights(surf, corners, local, params, bo.substitution_regularization);
+    W = BezierWeights(surf, corners, local, params, bo.substitution_regularization,
+                      bo.edge_prior_curvature);
     report["bezier"] = {{"degree", bo.degree},
                         {"fit_rms_mm", surf.rms_mm},
                         {"fitted_vertices", surf.fitted_vertices},

@@ -28,9 +28,11 @@ struct FitOptions {
   /// rbf / biharmonic: weights below prune * (largest weight of the vertex) are dropped and
   /// the row renormalised to sum to one.
   double prune = 1e-3;
-  /// bezier2-smooth: strength (dimensionless, >= 0) of the smoothing of the Bézier weights by
-  /// the biharmonic operator (see docs/method.md).
-  double smooth = 1.0;
+  /// bezier2-smooth: the eq. (5) substitution prior's curvature term and the strength of that
+  /// prior (BezierFitOptions::edge_prior_curvature / substitution_regularization), see
+  /// docs/method.md.
+  double smooth_curvature = 0.25;
+  double smooth_regularization = 10.0;
   bool Check() const;
 };
 

@@ -76,8 +76,9 @@ Segmentation SegmentMesh(const Mesh& mesh, const Features& features,
         }
         break;
     }
-    if (s < 0 && options.assign_outside && geo.best_segment[v] >= 0) {
-      s = geo.best_segment[v];
+    if (s < 0 && options.assign_outside &&
+        (geo.local_segment[v] >= 0 || geo.best_segment[v] >= 0)) {
+      s = geo.local_segment[v] >= 0 ? geo.local_segment[v] : geo.best_segment[v];
       ++out.assigned_outside;
     }
     out.vertex_segment[v] = s;

@@ -133,6 +133,7 @@ PlaneSegmentation SegmentByPlanes(const Mesh& mesh, const RowMatrixX3d& corners,
   out.containing.assign(nv, 0);
   out.best_margin.assign(nv, -std::numeric_limits<double>::infinity());
   out.best_segment.assign(nv, -1);
+  out.local_segment.assign(nv, -1);
   // Feature -> incident segments, and feature -> neighbouring features.
   std::vector<std::vector<int>> incident(nf);
   std::vector<std::set<int>> adjacent(nf);
@@ -164,6 +165,17 @@ PlaneSegmentation SegmentByPlanes(const Mesh& mesh, const RowMatrixX3d& corners,
       }
     }
     if (out.best_margin[v] >= 0.0) out.vertex_segment[v] = out.best_segment[v];
+    double local = -std::numeric_limits<double>::infinity();
+    for (int s : incident[vertex_cell[v]]) {
+      const double m =
+          PyramidMargin(planes[s], corners.row(triangles(s, 0)).transpose(),
+                        corners.row(triangles(s, 1)).transpose(),
+                        corners.row(triangles(s, 2)).transpose(), p);
+      if (m > local) {
+        local = m;
+        out.local_segment[v] = s;
+      }
+    }
   }
   return out;
 }

@@ -64,6 +64,10 @@ struct PlaneSegmentation {
   /// #V best pyramid margin (mm) over the candidates, and the segment giving it.
   std::vector<double> best_margin;
   std::vector<int> best_segment;
+  /// #V segment of least violation among those with the vertex's own Voronoi feature as a
+  /// corner (-1: none): the fallback for vertices outside every pyramid, which keeps them on
+  /// their side of an opening.
+  std::vector<int> local_segment;
 };
 
 /// Geometric assignment. Candidates for a vertex are the segments around its Voronoi cell's

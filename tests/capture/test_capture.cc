@@ -169,7 +169,15 @@ TEST(Capture, SurfaceDistanceOfAnOffsetSurface) {
 TEST(Capture, StereoFaceMeetsAccuracyTargets) {
   const std::string dir = TempDir("stereo");
   const StereoRig rig = WriteStereoCapture(Face(), dir);
-  const Mesh scan = CaptureStereo(dir);
+  StereoCaptureOptions so;
+  if (getenv("T_TEX")) so.min_texture = atof(getenv("T_TEX"));
+  if (getenv("T_ERO")) so.edge_erosion = atoi(getenv("T_ERO"));
+  if (getenv("T_UNI")) so.uniqueness_ratio = atoi(getenv("T_UNI"));
+  if (getenv("T_BS")) so.block_size = atoi(getenv("T_BS"));
+  if (getenv("T_REF")) so.subpixel_refine = atoi(getenv("T_REF"));
+  if (getenv("T_EDGE")) so.mesh.max_edge_factor = atof(getenv("T_EDGE"));
+  const Mesh scan = CaptureStereo(dir, so);
+  if (getenv("T_OUT")) WriteMesh(getenv("T_OUT"), scan);
   ASSERT_GT(scan.num_faces(), 10000);
   EXPECT_TRUE(scan.has_colors());
   const auto region = FacesVisibleFrom(Face(), {rig.left, rig.right}, 2);

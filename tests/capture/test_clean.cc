@@ -16,6 +16,7 @@
 #include "capture/fix_nonmanifold.h"
 #include "capture/mesh_edit.h"
 #include "capture/remove_components.h"
+#include "capture/surface_distance.h"
 #include "capture/trim_borders.h"
 #include "core/errors.h"
 #include "core/mesh_io.h"
@@ -485,8 +486,11 @@ TEST(FillHoles, LaplacianAndNoFairingAlsoClose) {
     double worst = 0;
     for (int v : r.new_vertices) worst = std::max(worst, std::abs(m.V(v, 2) - Height(m.V(v, 0), m.V(v, 1))));
     // A bi-Laplacian patch follows the curvature; the flat refinement does not.
-    if (fairing == Fairing::kBiLaplacian) EXPECT_LT(worst, 0.1);
-    if (fairing == Fairing::kLaplacian) EXPECT_LT(worst, 0.5);
+    if (fairing == Fairing::kBiLaplacian) {
+      EXPECT_LT(worst, 0.1);
+    } else if (fairing == Fairing::kLaplacian) {
+      EXPECT_LT(worst, 0.5);
+    }
   }
 }
 
@@ -541,28 +545,73 @@ TEST(FillHoles, ClosedSurfaceWithHolesIsClosed) {
   EXPECT_LT(worst, 0.1) << "mm off the sphere";
 }
 
-TEST(Clean, IctFaceKeepsEyesAndMouthOpen) {
+// The ICT-FaceKit face area (vertices 0..9408 of the generic neutral), in mm.
+Mesh IctFace() {
   const std::string path = std::string(FACERIG_SHARED_DATA) + "/ict-facekit/generic_neutral_mesh.obj";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "no " << path;
+  if (!std::filesystem::exists(path)) return Mesh();
   ReadMeshOptions ro;
   ro.scale = 10.0;  // cm -> mm
   ro.load_texture = false;
   const Mesh full = ReadMesh(path, ro);
   std::vector<bool> keep(full.num_faces(), false);
-  for (int f = 0; f < full.num_faces(); ++f)
-    keep[f] = full.F.row(f).maxCoeff() <= 9408;
-  Mesh face = SubMesh(full, keep);
+  for (int f = 0; f < full.num_faces(); ++f) keep[f] = full.F.row(f).maxCoeff() <= 9408;
+  return SubMesh(full, keep);
+}
+
+TEST(Clean, IctFaceKeepsEyesAndMouthOpen) {
+  Mesh face = IctFace();
+  if (face.num_vertices() == 0) GTEST_SKIP() << "no ICT-FaceKit data";
   ASSERT_EQ(face.num_vertices(), 9409);
   const Mesh original = face;
   const CleanReport r = CleanMesh(face);
   EXPECT_EQ(face.num_vertices(), 9409);
+  EXPECT_EQ(face.num_faces(), original.num_faces());
   EXPECT_EQ(r.holes_filled, 0);
-  EXPECT_GE(r.holes_left_too_large, 3);  // two eyes and the mouth
+  EXPECT_EQ(r.holes_left_too_large, 3);  // two eyes and the mouth
   EXPECT_EQ(r.border_spikes_trimmed, 0);
   EXPECT_EQ(r.after.components, 1);
   EXPECT_EQ(r.after.nonmanifold_edges + r.after.nonmanifold_vertices, 0);
   EXPECT_EQ((face.V - original.V).cwiseAbs().maxCoeff(), 0.0);
-  std::cout << ToJson(r).dump() << "\n";
+}
+
+TEST(Clean, IctFaceHolesAreFilledOnTheSurface) {
+  const Mesh original = IctFace();
+  if (original.num_vertices() == 0) GTEST_SKIP() << "no ICT-FaceKit data";
+  // Two centres far from every boundary (eyes, mouth, outline): the farthest vertex, then the
+  // farthest one at least 40 mm from it.
+  const std::vector<char> boundary = BoundaryVertices(original);
+  std::vector<double> clearance(original.num_vertices(), 1e300);
+  for (int v = 0; v < original.num_vertices(); ++v)
+    for (int b = 0; b < original.num_vertices(); ++b)
+      if (boundary[b]) clearance[v] = std::min(clearance[v], (original.V.row(v) - original.V.row(b)).norm());
+  int c0 = 0, c1 = -1;
+  for (int v = 0; v < original.num_vertices(); ++v)
+    if (clearance[v] > clearance[c0]) c0 = v;
+  for (int v = 0; v < original.num_vertices(); ++v)
+    if ((original.V.row(v) - original.V.row(c0)).norm() > 40 && (c1 < 0 || clearance[v] > clearance[c1])) c1 = v;
+  ASSERT_GE(c1, 0);
+  ASSERT_GT(clearance[c1], 10.0);
+  Mesh holed = original;
+  std::vector<bool> remove(holed.num_faces(), false);
+  for (int f = 0; f < holed.num_faces(); ++f) {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) c += holed.V.row(holed.F(f, k)).transpose() / 3.0;
+    remove[f] = (c - holed.V.row(c0).transpose()).norm() < 5.0 || (c - holed.V.row(c1).transpose()).norm() < 5.0;
+  }
+  RemoveFaces(holed, remove);
+  // The face's edges are 2-4 mm: the rims of these 10 mm cuts span up to about 16 mm.
+  CleanOptions options;
+  options.max_hole_diameter_mm = 20.0;
+  const CleanReport r = CleanMesh(holed, options);
+  EXPECT_EQ(r.holes_filled, 2);
+  EXPECT_EQ(r.holes_left_too_large, 3);
+  ASSERT_FALSE(r.filled_vertices.empty());
+  const MeshDistanceQuery query(original, 10.0);
+  double worst = 0;
+  for (int v : r.filled_vertices) worst = std::max(worst, query.Distance(holed.V.row(v).transpose()));
+  std::cout << "ICT: " << r.filled_vertices.size() << " filled vertices, worst distance to the "
+            << "original surface " << worst << " mm\n";
+  EXPECT_LT(worst, 0.5);
 }
 
 }  // namespace

@@ -821,6 +821,8 @@ TEST(MeshIoRealData, MediapipeCanonicalFace) {
   EXPECT_EQ(m.num_vertices(), 468);
   EXPECT_EQ(m.num_faces(), 898);
   EXPECT_TRUE(m.has_uvs());
+  EXPECT_EQ(m.UV.rows(), 468);
+  EXPECT_TRUE(m.has_texture());  // map_Kd canonical_face_model_uv_visualization.png
 }
 
 TEST(MeshIoRealData, LeePerrySmithWithTexture) {

@@ -554,6 +554,13 @@ TEST(CameraFiles, ColmapTextRoundTripAndErrors) {
   WriteText(dir + "/images.txt", "# i\n42 1 0 0 0 1 2 3 7 x.png\n1 2 3 4 5 6\n");
   const auto hand = ReadColmapModelText(dir);
   ASSERT_EQ(hand.size(), 1u);
+  // Points lines left out entirely still read every image.
+  WriteText(dir + "/images.txt", "5 1 0 0 0 1 2 3 7 a.png\n6 1 0 0 0 4 5 6 7 b.png\n");
+  const auto no_points = ReadColmapImagesText(dir + "/images.txt");
+  ASSERT_EQ(no_points.size(), 2u);
+  EXPECT_EQ(no_points[1].image_id, 6);
+  EXPECT_EQ(no_points[1].name, "b.png");
+  WriteText(dir + "/images.txt", "# i\n42 1 0 0 0 1 2 3 7 x.png\n1 2 3 4 5 6\n");
   EXPECT_NEAR(hand[0].camera.K(0, 2), 49.5, 1e-12);
   EXPECT_NEAR(hand[0].camera.dist(0), 0.01, 1e-12);
   EXPECT_NEAR(hand[0].camera.center().x(), -1, 1e-12);

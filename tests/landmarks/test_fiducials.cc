@@ -199,14 +199,18 @@ Mesh PunchHoles(const Mesh& m, const std::vector<GroundTruthLandmark>& gt, int c
       if ((m.V.row(m.F(f, 0)).transpose() - c).norm() < 2.5) keep[f] = false;
     ++made;
   }
-  std::vector<int> old_from_new;
-  Mesh out = SubMesh(m, keep, &old_from_new);
-  // Keep the vertex order: SubMesh drops unused vertices; re-add them as the original list so
-  // that ground-truth vertex indices stay valid.
+  // Keep every vertex (and so the ground-truth vertex indices); drop only faces.
   Mesh full = m;
-  full.F.resize(out.num_faces(), 3);
-  for (int f = 0; f < out.num_faces(); ++f)
-    for (int k = 0; k < 3; ++k) full.F(f, k) = old_from_new[out.F(f, k)];
+  int n = 0;
+  for (bool k : keep) n += k;
+  full.F.resize(n, 3);
+  if (m.has_uvs()) full.FUV.resize(n, 3);
+  for (int f = 0, j = 0; f < m.num_faces(); ++f) {
+    if (!keep[f]) continue;
+    full.F.row(j) = m.F.row(f);
+    if (m.has_uvs()) full.FUV.row(j) = m.FUV.row(f);
+    ++j;
+  }
   full.N.resize(0, 3);
   UpdateNormals(full);
   return full;

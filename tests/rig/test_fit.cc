@@ -164,7 +164,7 @@ TEST_P(EveryMethod, TranslationExactFeaturesExactRowsSumToOne) {
     const int v = c.features.items[f].vertex;
     EXPECT_EQ(out.row(v), c.mesh.V.row(v) + d.row(f));
   }
-  if (GetParam() == "bezier2" || GetParam() == "bezier3") {
+  if (GetParam() == "bezier2" || GetParam() == "bezier3" || GetParam() == "bezier2-smooth") {
     EXPECT_LE(is.max, 6);
   } else if (GetParam() == "barycentric") {
     EXPECT_LE(is.max, 3);
@@ -174,7 +174,7 @@ TEST_P(EveryMethod, TranslationExactFeaturesExactRowsSumToOne) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, EveryMethod,
-                         ::testing::Values("bezier2", "bezier3", "nearest", "barycentric", "rbf",
+                         ::testing::Values("bezier2", "bezier2-smooth", "bezier3", "nearest", "barycentric", "rbf",
                                            "biharmonic", "triharmonic", "hessian"));
 
 TEST(Bezier, FitsTheNeutralSurface) {

@@ -147,9 +147,8 @@ struct Row {
 };
 
 Row Evaluate(const Mesh& face, const Features& f, const Segmentation& seg,
-             const std::string& method) {
+             const std::string& method, FitOptions o = {}) {
   const Ict& d = LoadIct();
-  FitOptions o;
   o.method = method;
   const auto t0 = std::chrono::steady_clock::now();
   const Rig rig = FitRig(face, f, &seg, o);
@@ -203,11 +202,31 @@ TEST(Ict, AccuracyTable) {
   }
   WriteTextFileAtomically((fs::path(FACERIG_TEST_TMP) / "ict_accuracy.json").string(),
                           table.dump(1));
+  // The eq. (5) prior of bezier2-smooth: curvature term t (strength 10).
+  {
+    const Features f = IctFeatures(300);
+    const Segmentation seg = SegmentMesh(d.face, f);
+    for (double t : {0.0, 0.125, 0.25, 0.375, 0.5}) {
+      FitOptions o;
+      o.smooth_curvature = t;
+      const Row r = Evaluate(d.face, f, seg, "bezier2-smooth", o);
+      std::printf("bezier2-smooth t=%.3f  mean %.4f  p95 %.3f  max %6.2f\n", t, r.stats.mean_mm,
+                  r.stats.p95_mm, r.stats.max_mm);
+    }
+  }
   std::map<std::string, ErrorStats> at300;
   for (const Row& r : rows)
     if (r.features == 300) at300[r.method] = r.stats;
   // Sanity: zero motion would be 0.752 mean; every method does far better.
   for (const auto& [m, s] : at300) EXPECT_LT(s.mean_mm, 0.3) << m;
+  // Measured targets (issue 5) with a small margin; see docs/method.md for the numbers.
+  EXPECT_LT(at300["biharmonic"].mean_mm, 0.086);
+  EXPECT_LT(at300["biharmonic"].p95_mm, 0.43);
+  EXPECT_LT(at300["biharmonic"].max_mm, 9.8);
+  EXPECT_LT(at300["bezier2"].mean_mm, 0.135);
+  EXPECT_LT(at300["barycentric"].mean_mm, 0.135);
+  EXPECT_LT(at300["nearest"].mean_mm, 0.195);
+  EXPECT_LT(at300[kDefaultFitMethod].mean_mm, at300["bezier2"].mean_mm);
 }
 
 }  // namespace
