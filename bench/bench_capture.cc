@@ -81,11 +81,12 @@ BENCHMARK(BM_MultiviewCapture)->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->Iterat
 }  // namespace facerig
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  // Multi-view takes minutes: only when asked for by a filter.
+  // Multi-view takes minutes: only when asked for by a filter (checked before Initialize
+  // consumes the flag).
   bool filtered = false;
   for (int i = 1; i < argc; ++i)
     if (std::string(argv[i]).rfind("--benchmark_filter", 0) == 0) filtered = true;
+  benchmark::Initialize(&argc, argv);
   if (!filtered) {
     benchmark::RunSpecifiedBenchmarks(std::string("StereoCapture|StructuredLight"));
   } else {

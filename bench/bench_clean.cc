@@ -23,7 +23,8 @@ Mesh Scan(int n, double step) {
   for (int j = 0; j < n; ++j) {
     for (int i = 0; i < n; ++i) {
       const double x = x0 + i * step, y = x0 + j * step;
-      const double z = 60 * std::exp(-(x * x + y * y) / 8000.0) + 2 * std::sin(x / 9) * std::cos(y / 11);
+      const double z =
+          60 * std::exp(-(x * x + y * y) / 8000.0) + 2 * std::sin(x / 9) * std::cos(y / 11);
       m.V.row(j * n + i) << x, y, z + noise(rng);
       m.C.row(j * n + i) << static_cast<std::uint8_t>(128 + 100 * std::sin(x / 25)),
           static_cast<std::uint8_t>(128 + 100 * std::cos(y / 30)), 128;
@@ -114,7 +115,12 @@ void BM_Clean200k(benchmark::State& state) {
   for (const auto& [step, seconds] : report.step_seconds) state.counters[step + "_s"] = seconds;
 }
 // Args: denoise iterations, target vertices (0 = no decimation).
-BENCHMARK(BM_Clean200k)->Args({0, 0})->Args({2, 0})->Args({0, 50000})->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_Clean200k)
+    ->Args({0, 0})
+    ->Args({2, 0})
+    ->Args({0, 50000})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(2);
 
 }  // namespace
 }  // namespace facerig

@@ -46,7 +46,8 @@ CleanReport CleanMesh(Mesh& mesh, const CleanOptions& options) {
     throw InvalidInput(
         "invalid CleanOptions, clean; see capture/clean_mesh.h for the ranges "
         "(min_component_fraction in [0,1), spike_threshold 0 or > 1, max_hole_edges in "
-        "[3,1000], max_hole_diameter_mm >= 0, denoise_iterations in [0,100], target_vertices >= 0)");
+        "[3,1000], max_hole_diameter_mm >= 0, denoise_iterations in [0,100], target_vertices >= "
+        "0)");
   }
   if (mesh.num_vertices() == 0) {
     throw InvalidInput("mesh has no vertices, clean input; give a non-empty scan");
@@ -195,13 +196,11 @@ CleanReport CleanMesh(Mesh& mesh, const CleanOptions& options) {
       report.new_from_old[v] = report.new_from_old[merged_into[v]];
 
   if (mesh.num_faces() < options.min_result_faces) {
-    throw InvalidInput("only " + std::to_string(mesh.num_faces()) + " of " +
-                       std::to_string(report.faces_before) +
-                       " faces are left after cleaning (" +
-                       std::to_string(report.nonmanifold_faces_removed) +
-                       " removed at non-manifold edges, " +
-                       std::to_string(report.degenerate_faces_removed) +
-                       " degenerate), clean; the input is not a surface scan");
+    throw InvalidInput(
+        "only " + std::to_string(mesh.num_faces()) + " of " + std::to_string(report.faces_before) +
+        " faces are left after cleaning (" + std::to_string(report.nonmanifold_faces_removed) +
+        " removed at non-manifold edges, " + std::to_string(report.degenerate_faces_removed) +
+        " degenerate), clean; the input is not a surface scan");
   }
   if (had_normals) UpdateNormals(mesh);
   report.vertices_after = mesh.num_vertices();

@@ -17,7 +17,8 @@ namespace {
 // Little-endian cursor over a whole file; every read is bounds-checked.
 class BinaryReader {
  public:
-  BinaryReader(std::string data, std::string path) : data_(std::move(data)), path_(std::move(path)) {}
+  BinaryReader(std::string data, std::string path)
+      : data_(std::move(data)), path_(std::move(path)) {}
   template <typename T>
   T Read(const std::string& what) {
     if (pos_ + sizeof(T) > data_.size()) {
@@ -71,18 +72,30 @@ class BinaryWriter {
 // COLMAP camera model ids and parameter counts (src/base/camera_models.h).
 int NumParams(int model_id) {
   switch (model_id) {
-    case 0: return 3;   // SIMPLE_PINHOLE
-    case 1: return 4;   // PINHOLE
-    case 2: return 4;   // SIMPLE_RADIAL
-    case 3: return 5;   // RADIAL
-    case 4: return 8;   // OPENCV
-    case 5: return 8;   // OPENCV_FISHEYE
-    case 6: return 12;  // FULL_OPENCV
-    case 7: return 5;   // FOV
-    case 8: return 4;   // SIMPLE_RADIAL_FISHEYE
-    case 9: return 5;   // RADIAL_FISHEYE
-    case 10: return 12; // THIN_PRISM_FISHEYE
-    default: return -1;
+    case 0:
+      return 3;  // SIMPLE_PINHOLE
+    case 1:
+      return 4;  // PINHOLE
+    case 2:
+      return 4;  // SIMPLE_RADIAL
+    case 3:
+      return 5;  // RADIAL
+    case 4:
+      return 8;  // OPENCV
+    case 5:
+      return 8;  // OPENCV_FISHEYE
+    case 6:
+      return 12;  // FULL_OPENCV
+    case 7:
+      return 5;  // FOV
+    case 8:
+      return 4;  // SIMPLE_RADIAL_FISHEYE
+    case 9:
+      return 5;  // RADIAL_FISHEYE
+    case 10:
+      return 12;  // THIN_PRISM_FISHEYE
+    default:
+      return -1;
   }
 }
 
@@ -93,10 +106,18 @@ PinholeCamera CameraFromParams(int model_id, int w, int h, const std::vector<dou
   cam.height = h;
   double fx, fy, cx, cy;
   switch (model_id) {
-    case 0: fx = fy = p[0], cx = p[1], cy = p[2]; break;
-    case 1: fx = p[0], fy = p[1], cx = p[2], cy = p[3]; break;
-    case 2: fx = fy = p[0], cx = p[1], cy = p[2], cam.dist(0) = p[3]; break;
-    case 3: fx = fy = p[0], cx = p[1], cy = p[2], cam.dist(0) = p[3], cam.dist(1) = p[4]; break;
+    case 0:
+      fx = fy = p[0], cx = p[1], cy = p[2];
+      break;
+    case 1:
+      fx = p[0], fy = p[1], cx = p[2], cy = p[3];
+      break;
+    case 2:
+      fx = fy = p[0], cx = p[1], cy = p[2], cam.dist(0) = p[3];
+      break;
+    case 3:
+      fx = fy = p[0], cx = p[1], cy = p[2], cam.dist(0) = p[3], cam.dist(1) = p[4];
+      break;
     case 4:
       fx = p[0], fy = p[1], cx = p[2], cy = p[3];
       for (int i = 0; i < 4; ++i) cam.dist(i) = p[4 + i];
@@ -135,8 +156,8 @@ std::vector<ColmapPoint3D> ReadPointsText(const std::string& path) {
     std::istringstream ls(line);
     ColmapPoint3D p;
     int r, g, b;
-    if (!(ls >> p.id >> p.xyz.x() >> p.xyz.y() >> p.xyz.z() >> r >> g >> b >> p.error) ||
-        r < 0 || r > 255 || g < 0 || g > 255 || b < 0 || b > 255 || !p.xyz.allFinite()) {
+    if (!(ls >> p.id >> p.xyz.x() >> p.xyz.y() >> p.xyz.z() >> r >> g >> b >> p.error) || r < 0 ||
+        r > 255 || g < 0 || g > 255 || b < 0 || b > 255 || !p.xyz.allFinite()) {
       throw InvalidInput("malformed point line (want POINT3D_ID X Y Z R G B ERROR TRACK[]), " +
                          path + ":" + std::to_string(no) + "; fix the line");
     }
@@ -209,8 +230,8 @@ ColmapModel ReadColmapModelBinaryFiles(const std::string& dir) {
     BinaryReader r(ReadFileToString(path), path);
     const auto n = r.Read<std::uint64_t>("camera count");
     if (n > r.remaining() / 24 + 1) {
-      throw InvalidInput("COLMAP camera count " + std::to_string(n) + " exceeds the file, " +
-                         path + "; re-export the model");
+      throw InvalidInput("COLMAP camera count " + std::to_string(n) + " exceeds the file, " + path +
+                         "; re-export the model");
     }
     for (std::uint64_t i = 0; i < n; ++i) {
       const std::string rec = "camera record " + std::to_string(i);
@@ -245,8 +266,8 @@ ColmapModel ReadColmapModelBinaryFiles(const std::string& dir) {
     BinaryReader r(ReadFileToString(path), path);
     const auto n = r.Read<std::uint64_t>("image count");
     if (n > r.remaining() / 64 + 1) {
-      throw InvalidInput("COLMAP image count " + std::to_string(n) + " exceeds the file, " +
-                         path + "; re-export the model");
+      throw InvalidInput("COLMAP image count " + std::to_string(n) + " exceeds the file, " + path +
+                         "; re-export the model");
     }
     for (std::uint64_t i = 0; i < n; ++i) {
       const std::string rec = "image record " + std::to_string(i);
@@ -262,8 +283,8 @@ ColmapModel ReadColmapModelBinaryFiles(const std::string& dir) {
       const Eigen::Quaterniond quat(q[0], q[1], q[2], q[3]);
       const Eigen::Vector3d tv(t[0], t[1], t[2]);
       if (!quat.coeffs().allFinite() || !tv.allFinite() || std::abs(quat.norm() - 1.0) > 1e-3) {
-        throw InvalidInput("image pose is not finite or the quaternion is not unit, " + path +
-                           " " + rec + "; re-export the model");
+        throw InvalidInput("image pose is not finite or the quaternion is not unit, " + path + " " +
+                           rec + "; re-export the model");
       }
       im.cam_from_world = Eigen::Isometry3d::Identity();
       im.cam_from_world.linear() = quat.normalized().toRotationMatrix();
@@ -276,8 +297,8 @@ ColmapModel ReadColmapModelBinaryFiles(const std::string& dir) {
     BinaryReader r(ReadFileToString(ppath), ppath);
     const auto n = r.Read<std::uint64_t>("point count");
     if (n > r.remaining() / 43 + 1) {
-      throw InvalidInput("COLMAP point count " + std::to_string(n) + " exceeds the file, " +
-                         ppath + "; re-export the model");
+      throw InvalidInput("COLMAP point count " + std::to_string(n) + " exceeds the file, " + ppath +
+                         "; re-export the model");
     }
     m.points.reserve(n);
     for (std::uint64_t i = 0; i < n; ++i) {
@@ -320,7 +341,8 @@ void WriteColmapModelBinary(const std::string& dir, const ColmapModel& model) {
     c.Validate("COLMAP camera " + std::to_string(id));
     const bool distorted = c.HasDistortion();
     if (distorted && c.dist(4) != 0) {
-      throw InvalidInput("camera " + std::to_string(id) + " has k3, WriteColmapModelBinary; "
+      throw InvalidInput("camera " + std::to_string(id) +
+                         " has k3, WriteColmapModelBinary; "
                          "the binary writer supports k1 k2 p1 p2 only");
     }
     cams.Write<std::int32_t>(id);
@@ -494,8 +516,8 @@ Mesh CaptureColmap(const std::string& dir_in, const ColmapCaptureOptions& option
             ++n;
           }
         }
-        viewpoints[i] = n > 0 ? Eigen::Vector3d(sum / n)
-                              : Eigen::Vector3d(fused.cloud.V.row(i).transpose());
+        viewpoints[i] =
+            n > 0 ? Eigen::Vector3d(sum / n) : Eigen::Vector3d(fused.cloud.V.row(i).transpose());
       }
     }
     for (auto& v : viewpoints) v *= options.scale;
@@ -510,7 +532,8 @@ Mesh CaptureColmap(const std::string& dir_in, const ColmapCaptureOptions& option
                        " points, " + sparse + "; run the dense steps or pass a denser model");
   }
   std::map<int, Eigen::Vector3d> centre_of_image;
-  for (const auto& im : model.images) centre_of_image[im.image_id] = im.cam_from_world.inverse().translation();
+  for (const auto& im : model.images)
+    centre_of_image[im.image_id] = im.cam_from_world.inverse().translation();
   Mesh cloud;
   cloud.V.resize(static_cast<Eigen::Index>(model.points.size()), 3);
   cloud.C.resize(cloud.V.rows(), 3);

@@ -1,3 +1,7 @@
+// OpenMesh's property containers default-construct VectorT (deliberately uninitialised),
+// which GCC 12 reports as maybe-uninitialized inside the standard library; not our code.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
 #include "capture/decimate.h"
 
 #include <OpenMesh/Tools/Decimater/McDecimaterT.hh>
@@ -18,8 +22,9 @@ bool DecimateOptions::Check() const {
 DecimateResult Decimate(Mesh& mesh, const DecimateOptions& options,
                         std::vector<int>* new_from_old) {
   if (!options.Check()) {
-    throw InvalidInput("invalid DecimateOptions, decimation; use target_vertices >= 0 and "
-                       "max_normal_deviation_deg in (0, 180]");
+    throw InvalidInput(
+        "invalid DecimateOptions, decimation; use target_vertices >= 0 and "
+        "max_normal_deviation_deg in (0, 180]");
   }
   DecimateResult result;
   const int nv = mesh.num_vertices();

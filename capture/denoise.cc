@@ -14,8 +14,9 @@ bool DenoiseOptions::Check() const {
 
 DenoiseResult Denoise(Mesh& mesh, const DenoiseOptions& options) {
   if (!options.Check()) {
-    throw InvalidInput("invalid DenoiseOptions, denoising; use iterations in [0, 100] and "
-                       "spatial_sigma_edges > 0");
+    throw InvalidInput(
+        "invalid DenoiseOptions, denoising; use iterations in [0, 100] and "
+        "spatial_sigma_edges > 0");
   }
   DenoiseResult result;
   if (options.iterations == 0 || mesh.num_faces() == 0) return result;
@@ -66,16 +67,16 @@ DenoiseResult Denoise(Mesh& mesh, const DenoiseOptions& options) {
       }
       if (count < 3) continue;
       h_mean /= count;
-      const double sigma_s = std::max(std::sqrt(std::max(h_sq / count - h_mean * h_mean, 0.0)),
-                                      1e-6 * sigma_c);
+      const double sigma_s =
+          std::max(std::sqrt(std::max(h_sq / count - h_mean * h_mean, 0.0)), 1e-6 * sigma_c);
       double sum = 0, norm = 0;
       for (int q : ring) {
         const Eigen::Vector3d d = mesh.V.row(q).transpose() - p;
         const double t = d.norm();
         if (t > 2 * sigma_c) continue;
         const double h = n.dot(d);
-        const double w = std::exp(-t * t / (2 * sigma_c * sigma_c)) *
-                         std::exp(-h * h / (2 * sigma_s * sigma_s));
+        const double w =
+            std::exp(-t * t / (2 * sigma_c * sigma_c)) * std::exp(-h * h / (2 * sigma_s * sigma_s));
         sum += w * h;
         norm += w;
       }

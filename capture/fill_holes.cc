@@ -81,12 +81,17 @@ std::vector<Tri> Triangulate(const Mesh& mesh, const MeshInfo& info, const std::
         const Weight& a = W(i, m);
         const Weight& b = W(m, k);
         if (!a.valid() || !b.valid()) continue;
+        // No zero-area triangles (a rim that touches itself at a split vertex has two
+        // vertices at one position).
+        const double area = 0.5 * (p[m] - p[i]).cross(p[k] - p[i]).norm();
+        const double longest = std::max({(p[m] - p[i]).squaredNorm(), (p[k] - p[i]).squaredNorm(),
+                                         (p[k] - p[m]).squaredNorm()});
+        if (area < 1e-12 || area < 1e-8 * longest) continue;
         const Eigen::Vector3d nt = normal(i, m, k);
         double angle = std::max(a.angle, b.angle);
         angle = std::max(angle, Angle(nt, m == i + 1 ? rim[i] : normal(i, L(i, m), m)));
         angle = std::max(angle, Angle(nt, k == m + 1 ? rim[m] : normal(m, L(m, k), k)));
         if (i == 0 && k == n - 1) angle = std::max(angle, Angle(nt, rim[n - 1]));
-        const double area = 0.5 * (p[m] - p[i]).cross(p[k] - p[i]).norm();
         const Weight total{angle, a.area + b.area + area};
         if (total < best) {
           best = total;
@@ -178,9 +183,7 @@ class Patch {
     auto& slot = edges_.at(EdgeKey(a, b));
     (slot[0] == from ? slot[0] : slot[1]) = to;
   }
-  int Global(int local) const {
-    return local < static_cast<int>(loop_.size()) ? loop_[local] : -1;
-  }
+  int Global(int local) const { return local < static_cast<int>(loop_.size()) ? loop_[local] : -1; }
 
   void Split(int t, const Eigen::Vector3d& c, double sc) {
     const int x = static_cast<int>(pos_.size());
@@ -216,7 +219,7 @@ class Patch {
     // Orient: t0 = (a, b, c), t1 = (b, a, d).
     auto rotate_to = [&](int t, int first) {
       Tri tri = tris_[t];
-      while (tri[0] != first) tri = {tri[1], tri[2], tri[0]};
+      for (int r = 0; r < 2 && tri[0] != first; ++r) tri = {tri[1], tri[2], tri[0]};
       return tri;
     };
     Tri r0 = rotate_to(t0, a);
@@ -225,16 +228,17 @@ class Patch {
       r0 = rotate_to(t0, a);
     }
     const Tri r1 = rotate_to(t1, b);
-    if (r0[1] != b || r1[1] != a) return false;
+    if (r0[0] != a || r0[1] != b || r1[0] != b || r1[1] != a) return false;
     const int c = r0[2], d = r1[2];
     if (c == d || edges_.count(EdgeKey(c, d))) return false;
     const int gc = Global(c), gd = Global(d);
     if (gc >= 0 && gd >= 0 && info_.HasEdge(gc, gd)) return false;
-    const double opposite = CornerAngle(pos_[c], pos_[a], pos_[b]) + CornerAngle(pos_[d], pos_[a], pos_[b]);
+    const double opposite =
+        CornerAngle(pos_[c], pos_[a], pos_[b]) + CornerAngle(pos_[d], pos_[a], pos_[b]);
     if (opposite <= M_PI + 1e-9) return false;
     // The swap must not fold the quad: both new triangles keep the old orientation.
-    const Eigen::Vector3d n_old = (pos_[b] - pos_[a]).cross(pos_[c] - pos_[a]) +
-                                  (pos_[a] - pos_[b]).cross(pos_[d] - pos_[b]);
+    const Eigen::Vector3d n_old =
+        (pos_[b] - pos_[a]).cross(pos_[c] - pos_[a]) + (pos_[a] - pos_[b]).cross(pos_[d] - pos_[b]);
     const Eigen::Vector3d n0 = (pos_[d] - pos_[a]).cross(pos_[c] - pos_[a]);
     const Eigen::Vector3d n1 = (pos_[b] - pos_[d]).cross(pos_[c] - pos_[d]);
     if (n0.dot(n_old) <= 0 || n1.dot(n_old) <= 0) return false;
@@ -308,8 +312,9 @@ bool SolveFairing(int order, const std::vector<int>& unknowns, const Neighbors& 
 
 FillHolesResult FillHoles(Mesh& mesh, const FillHolesOptions& options) {
   if (!options.Check()) {
-    throw InvalidInput("invalid FillHolesOptions, hole filling; use max_hole_edges in [3, 1000] "
-                       "and max_hole_diameter_mm >= 0");
+    throw InvalidInput(
+        "invalid FillHolesOptions, hole filling; use max_hole_edges in [3, 1000] "
+        "and max_hole_diameter_mm >= 0");
   }
   FillHolesResult result;
   if (mesh.num_faces() == 0) return result;
@@ -322,7 +327,8 @@ FillHolesResult FillHoles(Mesh& mesh, const FillHolesOptions& options) {
   std::vector<int> vertex_label(mesh.num_vertices(), -1);
   for (int f = 0; f < mesh.num_faces(); ++f)
     for (int k = 0; k < 3; ++k) vertex_label[mesh.F(f, k)] = face_label[f];
-  const int nc = face_label.empty() ? 0 : *std::max_element(face_label.begin(), face_label.end()) + 1;
+  const int nc =
+      face_label.empty() ? 0 : *std::max_element(face_label.begin(), face_label.end()) + 1;
   std::vector<Eigen::AlignedBox3d> comp_box(nc);
   for (int v = 0; v < mesh.num_vertices(); ++v)
     if (vertex_label[v] >= 0) comp_box[vertex_label[v]].extend(mesh.V.row(v).transpose());
@@ -334,7 +340,8 @@ FillHolesResult FillHoles(Mesh& mesh, const FillHolesOptions& options) {
       length[l] += (mesh.V.row(loop[i]) - mesh.V.row(loop[(i + 1) % loop.size()])).norm();
     const int comp = vertex_label[loop[0]];
     auto it = border_of.find(comp);
-    if (it == border_of.end() || length[l] > length[it->second]) border_of[comp] = static_cast<int>(l);
+    if (it == border_of.end() || length[l] > length[it->second])
+      border_of[comp] = static_cast<int>(l);
   }
   for (auto& [comp, l] : border_of) {
     Eigen::AlignedBox3d box;

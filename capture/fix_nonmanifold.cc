@@ -145,8 +145,8 @@ int SplitNonManifoldVertices(Mesh& mesh, std::vector<int>* split_from, int* vert
       if (fan_size[uf.Find(i)]++ == 0) ++fans;
     if (fans < 2) continue;
     ++found;
-    const int keep = static_cast<int>(std::max_element(fan_size.begin(), fan_size.end()) -
-                                      fan_size.begin());
+    const int keep =
+        static_cast<int>(std::max_element(fan_size.begin(), fan_size.end()) - fan_size.begin());
     std::vector<int> copy_of_root(n, -1);
     for (int i = 0; i < n; ++i) {
       const int root = uf.Find(i);

@@ -92,8 +92,8 @@ struct TempDir {
 bool SameIntrinsics(const std::vector<NamedCamera>& cams) {
   for (const auto& c : cams) {
     if ((c.camera.K - cams[0].camera.K).norm() > 1e-9 ||
-        (c.camera.dist - cams[0].camera.dist).norm() > 1e-12 || c.camera.width != cams[0].camera.width ||
-        c.camera.height != cams[0].camera.height)
+        (c.camera.dist - cams[0].camera.dist).norm() > 1e-12 ||
+        c.camera.width != cams[0].camera.width || c.camera.height != cams[0].camera.height)
       return false;
   }
   return true;
@@ -102,18 +102,19 @@ bool SameIntrinsics(const std::vector<NamedCamera>& cams) {
 }  // namespace
 
 bool MultiviewCaptureOptions::Check() const {
-  return !colmap.empty() && max_image_size >= 200 && (num_threads >= 1 || num_threads == -1) &&
-         pairs_per_camera >= 1 && min_pair_angle_deg >= 0 &&
-         max_pair_angle_deg > min_pair_angle_deg && max_pair_angle_deg < 90 &&
-         min_consistent >= 0 && fusion_tolerance_mm >= 0 && fusion_tolerance_rel >= 0 &&
-         voxel_mm > 0 && stereo.Check() && mesh.Check();
+  return !colmap.empty() && max_image_size >= 200 && sift_peak_threshold > 0 &&
+         (num_threads >= 1 || num_threads == -1) && pairs_per_camera >= 1 &&
+         min_pair_angle_deg >= 0 && max_pair_angle_deg > min_pair_angle_deg &&
+         max_pair_angle_deg < 90 && min_consistent >= 0 && fusion_tolerance_mm >= 0 &&
+         fusion_tolerance_rel >= 0 && voxel_mm > 0 && stereo.Check() && mesh.Check();
 }
 
 Similarity3 AlignSimilarity(const std::vector<Eigen::Vector3d>& src,
                             const std::vector<Eigen::Vector3d>& dst) {
   if (src.size() != dst.size() || src.size() < 3) {
-    throw InvalidInput("similarity alignment needs at least 3 matched points, AlignSimilarity; "
-                       "register more cameras");
+    throw InvalidInput(
+        "similarity alignment needs at least 3 matched points, AlignSimilarity; "
+        "register more cameras");
   }
   Eigen::Matrix3Xd a(3, src.size()), b(3, dst.size());
   for (size_t i = 0; i < src.size(); ++i) {
@@ -132,8 +133,9 @@ Similarity3 AlignSimilarity(const std::vector<Eigen::Vector3d>& src,
 MultiviewResult ReconstructMultiview(const std::string& dir_in,
                                      const MultiviewCaptureOptions& options) {
   if (!options.Check()) {
-    throw InvalidInput("multi-view options are out of range, ReconstructMultiview; see "
-                       "MultiviewCaptureOptions for the valid ranges");
+    throw InvalidInput(
+        "multi-view options are out of range, ReconstructMultiview; see "
+        "MultiviewCaptureOptions for the valid ranges");
   }
   const fs::path dir(dir_in);
   const fs::path image_dir = dir / "images";
@@ -160,8 +162,8 @@ MultiviewResult ReconstructMultiview(const std::string& dir_in,
     std::sort(names.begin(), names.end());
   }
   if (names.size() < 2) {
-    throw InvalidInput("multi-view capture has " + std::to_string(names.size()) +
-                       " images, " + image_dir.string() + "; pass at least two");
+    throw InvalidInput("multi-view capture has " + std::to_string(names.size()) + " images, " +
+                       image_dir.string() + "; pass at least two");
   }
   std::vector<cv::Mat> images;
   for (size_t i = 0; i < names.size(); ++i) {
@@ -176,8 +178,8 @@ MultiviewResult ReconstructMultiview(const std::string& dir_in,
     }
   }
   if (calib.empty() && (!options.run_colmap || options.use_given_poses)) {
-    throw InvalidInput("multi-view capture has no calibration.yml and no sparse/ model, " +
-                       dir_in + "; add the calibration or run COLMAP's mapper "
+    throw InvalidInput("multi-view capture has no calibration.yml and no sparse/ model, " + dir_in +
+                       "; add the calibration or run COLMAP's mapper "
                        "(use_given_poses = false)");
   }
 
@@ -189,8 +191,7 @@ MultiviewResult ReconstructMultiview(const std::string& dir_in,
     if (options.workspace.empty()) {
       std::string templ = (fs::temp_directory_path() / "facerig_colmap_XXXXXX").string();
       if (!mkdtemp(templ.data())) {
-        throw IoError("cannot create a temporary COLMAP workspace, " + templ +
-                      "; check TMPDIR");
+        throw IoError("cannot create a temporary COLMAP workspace, " + templ + "; check TMPDIR");
       }
       ws.path = templ;
       ws.remove = true;
@@ -209,15 +210,16 @@ MultiviewResult ReconstructMultiview(const std::string& dir_in,
        << " --image_path " << Quote(image_dir.string()) << " --image_list_path "
        << Quote(ws.path + "/image_list.txt") << " --ImageReader.single_camera 0"
        << " --SiftExtraction.use_gpu 0 --SiftExtraction.num_threads " << threads
-       << " --SiftExtraction.max_image_size " << options.max_image_size;
+       << " --SiftExtraction.max_image_size " << options.max_image_size
+       << " --SiftExtraction.peak_threshold " << options.sift_peak_threshold;
     const bool known_intrinsics = !calib.empty() && SameIntrinsics(calib);
     if (known_intrinsics) {
       const PinholeCamera& c = calib[0].camera;
       char params[256];
       if (c.HasDistortion()) {
         std::snprintf(params, sizeof(params), "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g",
-                      c.K(0, 0), c.K(1, 1), c.K(0, 2) + 0.5, c.K(1, 2) + 0.5, c.dist(0),
-                      c.dist(1), c.dist(2), c.dist(3));
+                      c.K(0, 0), c.K(1, 1), c.K(0, 2) + 0.5, c.K(1, 2) + 0.5, c.dist(0), c.dist(1),
+                      c.dist(2), c.dist(3));
         fe << " --ImageReader.camera_model OPENCV";
       } else {
         std::snprintf(params, sizeof(params), "%.10g,%.10g,%.10g,%.10g", c.K(0, 0), c.K(1, 1),
@@ -348,8 +350,8 @@ MultiviewResult ReconstructMultiview(const std::string& dir_in,
   const int n = static_cast<int>(cams.size());
 
   // Depth range per camera from the sparse points it sees.
-  std::vector<std::pair<double, double>> range(n, {options.stereo.min_depth_mm,
-                                                   options.stereo.max_depth_mm});
+  std::vector<std::pair<double, double>> range(
+      n, {options.stereo.min_depth_mm, options.stereo.max_depth_mm});
   if (model.points.size() >= 20) {
     for (int i = 0; i < n; ++i) {
       std::vector<double> z;
@@ -414,8 +416,9 @@ MultiviewResult ReconstructMultiview(const std::string& dir_in,
   }
   result.num_pairs = static_cast<int>(maps.size());
   if (maps.empty()) {
-    throw InvalidInput("no camera pair gave a depth map, ReconstructMultiview; check that "
-                       "neighbouring cameras overlap and sit side by side");
+    throw InvalidInput(
+        "no camera pair gave a depth map, ReconstructMultiview; check that "
+        "neighbouring cameras overlap and sit side by side");
   }
   // Depth of each map in its reference camera (z-buffer of its points).
   for (DepthMap& dm : maps) {
@@ -428,7 +431,8 @@ MultiviewResult ReconstructMultiview(const std::string& dir_in,
         Eigen::Vector2d px;
         double z;
         if (!c.Project(Eigen::Vector3d(p[0], p[1], p[2]), &px, &z)) continue;
-        const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
+        const int u = static_cast<int>(std::lround(px.x())),
+                  v = static_cast<int>(std::lround(px.y()));
         if (u < 0 || v < 0 || u >= c.width || v >= c.height) continue;
         float& d = dm.depth.at<float>(v, u);
         if (d == 0 || z < d) d = static_cast<float>(z);
@@ -453,7 +457,7 @@ MultiviewResult ReconstructMultiview(const std::string& dir_in,
           const cv::Vec3d p = pts.at<cv::Vec3d>(y, x);
           if (!std::isfinite(p[0])) continue;
           const Eigen::Vector3d X(p[0], p[1], p[2]);
-          int agree = 0;
+          int agree = 0, seen = 0;
           for (size_t m = 0; m < maps.size() && agree < options.min_consistent; ++m) {
             if (m == k) continue;
             const PinholeCamera& c = cams[maps[m].cam].camera;
@@ -464,11 +468,13 @@ MultiviewResult ReconstructMultiview(const std::string& dir_in,
                       v = static_cast<int>(std::lround(px.y()));
             if (u < 0 || v < 0 || u >= c.width || v >= c.height) continue;
             const float d = maps[m].depth.at<float>(v, u);
-            if (d > 0 && std::abs(d - z) <=
-                             options.fusion_tolerance_mm + options.fusion_tolerance_rel * z)
+            if (d > 0) ++seen;
+            if (d > 0 &&
+                std::abs(d - z) <= options.fusion_tolerance_mm + options.fusion_tolerance_rel * z)
               ++agree;
           }
-          if (agree >= options.min_consistent) keep[static_cast<size_t>(y) * pts.cols + x] = 1;
+          if (agree >= options.min_consistent || (seen == 0 && options.keep_unverified))
+            keep[static_cast<size_t>(y) * pts.cols + x] = 1;
         }
       }
     });
@@ -498,7 +504,8 @@ MultiviewResult ReconstructMultiview(const std::string& dir_in,
     cloud.V.row(row) = (a.p / a.n).transpose();
     const Eigen::Vector3d c = a.c / a.n;
     cloud.C.row(row) << static_cast<std::uint8_t>(std::lround(c.x())),
-        static_cast<std::uint8_t>(std::lround(c.y())), static_cast<std::uint8_t>(std::lround(c.z()));
+        static_cast<std::uint8_t>(std::lround(c.y())),
+        static_cast<std::uint8_t>(std::lround(c.z()));
     viewpoints.push_back(a.view / a.n);
     ++row;
   }

@@ -33,8 +33,10 @@ struct MultiviewCaptureOptions {
   /// Workspace for COLMAP's database and models; empty: a fresh temporary folder, removed
   /// afterwards.
   std::string workspace;
-  /// SIFT on images downscaled to at most this size (pixels, >= 200).
+  /// SIFT on images downscaled to at most this size (pixels, >= 200), and its peak threshold
+  /// (lower finds more features on low-contrast skin; COLMAP's default is 0.0067).
   int max_image_size = 1600;
+  double sift_peak_threshold = 0.002;
   /// Threads given to COLMAP (>= 1; -1 = all).
   int num_threads = -1;
   /// Camera pairs for dense stereo: the `pairs_per_camera` neighbours with the smallest angle
@@ -45,8 +47,10 @@ struct MultiviewCaptureOptions {
   /// Dense matching per pair (depth range is taken from the sparse points when available).
   StereoCaptureOptions stereo;
   /// Fusion: a point is kept if at least `min_consistent` other depth maps that see it agree
-  /// within `fusion_tolerance_mm` + `fusion_tolerance_rel` * depth.
+  /// within `fusion_tolerance_mm` + `fusion_tolerance_rel` * depth; a point that no other map
+  /// has a depth for is kept when `keep_unverified` (its pair's left-right check still holds).
   int min_consistent = 1;
+  bool keep_unverified = true;
   double fusion_tolerance_mm = 1.0;
   double fusion_tolerance_rel = 0.002;
   /// Fused points are averaged per voxel of this size before Poisson (mm, > 0).

@@ -47,16 +47,19 @@ Mesh RemoveSmallComponents(const Mesh& mesh, int min_faces) {
 Mesh MeshOrganizedPoints(const cv::Mat& points_in, const cv::Mat& colors,
                          const Eigen::Vector3d& viewpoint, const OrganizedMeshOptions& options) {
   if (!options.Check()) {
-    throw InvalidInput("organized mesh options are out of range, MeshOrganizedPoints; use "
-                       "max_edge_factor >= 1, max_edge_mm > 0, pixel_angle > 0");
+    throw InvalidInput(
+        "organized mesh options are out of range, MeshOrganizedPoints; use "
+        "max_edge_factor >= 1, max_edge_mm > 0, pixel_angle > 0");
   }
   if (points_in.empty() || (points_in.type() != CV_64FC3 && points_in.type() != CV_32FC3)) {
-    throw InvalidInput("point grid is empty or not CV_64FC3/CV_32FC3, MeshOrganizedPoints; "
-                       "pass an H x W grid of 3D points");
+    throw InvalidInput(
+        "point grid is empty or not CV_64FC3/CV_32FC3, MeshOrganizedPoints; "
+        "pass an H x W grid of 3D points");
   }
   if (!colors.empty() && (colors.type() != CV_8UC3 || colors.size() != points_in.size())) {
-    throw InvalidInput("colour grid does not match the point grid, MeshOrganizedPoints; pass an "
-                       "H x W CV_8UC3 image or none");
+    throw InvalidInput(
+        "colour grid does not match the point grid, MeshOrganizedPoints; pass an "
+        "H x W CV_8UC3 image or none");
   }
   cv::Mat points;
   points_in.convertTo(points, CV_64FC3);

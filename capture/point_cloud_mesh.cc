@@ -47,15 +47,16 @@ Eigen::Vector3d GuessViewpoint(const Mesh& cloud) {
 }  // namespace
 
 bool PointCloudMeshOptions::Check() const {
-  return poisson_depth >= 5 && poisson_depth <= 12 && samples_per_node >= 1.0 &&
-         neighbours >= 5 && trim_factor > 0 && min_component_faces >= 0 && num_threads >= 0;
+  return poisson_depth >= 5 && poisson_depth <= 12 && samples_per_node >= 1.0 && neighbours >= 5 &&
+         trim_factor > 0 && min_component_faces >= 0 && num_threads >= 0;
 }
 
 Mesh MeshPointCloud(const Mesh& cloud, const std::vector<Eigen::Vector3d>& viewpoints,
                     const PointCloudMeshOptions& options) {
   if (!options.Check()) {
-    throw InvalidInput("point cloud meshing options are out of range, MeshPointCloud; see "
-                       "PointCloudMeshOptions for the valid ranges");
+    throw InvalidInput(
+        "point cloud meshing options are out of range, MeshPointCloud; see "
+        "PointCloudMeshOptions for the valid ranges");
   }
   const int n = cloud.num_vertices();
   if (n < 20) {
@@ -124,7 +125,7 @@ Mesh MeshPointCloud(const Mesh& cloud, const std::vector<Eigen::Vector3d>& viewp
     Eigen::Vector3d nn = normals.row(i).transpose();
     if (!(nn.norm() > 0.5)) continue;
     if (orient) {
-      const Eigen::Vector3d vp = viewpoints.empty()        ? guessed
+      const Eigen::Vector3d vp = viewpoints.empty()       ? guessed
                                  : viewpoints.size() == 1 ? viewpoints[0]
                                                           : viewpoints[i];
       if (nn.dot(vp - cloud.V.row(i).transpose()) < 0) nn = -nn;
@@ -139,8 +140,9 @@ Mesh MeshPointCloud(const Mesh& cloud, const std::vector<Eigen::Vector3d>& viewp
     pnc->push_back(p);
   }
   if (pnc->size() < 20) {
-    throw InvalidInput("point cloud has too few points with a normal, MeshPointCloud; pass a "
-                       "denser cloud");
+    throw InvalidInput(
+        "point cloud has too few points with a normal, MeshPointCloud; pass a "
+        "denser cloud");
   }
 
   pcl::Poisson<pcl::PointNormal> poisson;
@@ -153,8 +155,9 @@ Mesh MeshPointCloud(const Mesh& cloud, const std::vector<Eigen::Vector3d>& viewp
   std::vector<pcl::Vertices> out_polygons;
   poisson.reconstruct(out_points, out_polygons);
   if (out_points.empty() || out_polygons.empty()) {
-    throw SolverError("Poisson reconstruction produced no surface, MeshPointCloud; check the "
-                      "normals or lower poisson_depth");
+    throw SolverError(
+        "Poisson reconstruction produced no surface, MeshPointCloud; check the "
+        "normals or lower poisson_depth");
   }
 
   Mesh mesh;
@@ -204,7 +207,7 @@ Mesh MeshPointCloud(const Mesh& cloud, const std::vector<Eigen::Vector3d>& viewp
     Eigen::Vector3d in = normals.row(nearest[mesh.F(f, 0)]).transpose();
     if (orient) {
       const int j = nearest[mesh.F(f, 0)];
-      const Eigen::Vector3d vp = viewpoints.empty()        ? guessed
+      const Eigen::Vector3d vp = viewpoints.empty()       ? guessed
                                  : viewpoints.size() == 1 ? viewpoints[0]
                                                           : viewpoints[j];
       if (in.dot(vp - cloud.V.row(j).transpose()) < 0) in = -in;
@@ -214,8 +217,9 @@ Mesh MeshPointCloud(const Mesh& cloud, const std::vector<Eigen::Vector3d>& viewp
   if (facing < 0) mesh.F.col(1).swap(mesh.F.col(2));
   Mesh trimmed = RemoveSmallComponents(SubMesh(mesh, keep), options.min_component_faces);
   if (trimmed.num_faces() == 0) {
-    throw SolverError("nothing of the Poisson surface lies near the points, MeshPointCloud; "
-                      "raise trim_factor or check the normals");
+    throw SolverError(
+        "nothing of the Poisson surface lies near the points, MeshPointCloud; "
+        "raise trim_factor or check the normals");
   }
   UpdateNormals(trimmed);
   return trimmed;

@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <limits>
 #include <opencv2/calib3d.hpp>
@@ -113,11 +111,11 @@ void RefineDisparity(const cv::Mat& left, const cv::Mat& right, int window, cv::
 }  // namespace
 
 bool StereoCaptureOptions::Check() const {
-  return min_depth_mm > 0 && max_depth_mm > min_depth_mm && coarse_factor >= 1 &&
-         block_size >= 1 && block_size <= 11 && block_size % 2 == 1 && uniqueness_ratio >= 0 &&
+  return min_depth_mm > 0 && max_depth_mm > min_depth_mm && coarse_factor >= 1 && block_size >= 1 &&
+         block_size <= 11 && block_size % 2 == 1 && uniqueness_ratio >= 0 &&
          uniqueness_ratio <= 100 && disp12_max_diff >= 0 && speckle_window >= 0 &&
-         speckle_range >= 0 && edge_erosion >= 0 && max_disparity_step > 0 && refine_window >= 3 && refine_window % 2 == 1 && min_texture >= 0 &&
-         mesh.Check();
+         speckle_range >= 0 && edge_erosion >= 0 && max_disparity_step > 0 && refine_window >= 3 &&
+         refine_window % 2 == 1 && min_texture >= 0 && mesh.Check();
 }
 
 cv::Mat ReadImageOrThrow(const std::string& path) {
@@ -135,8 +133,9 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
                                  const PinholeCamera& left_cam, const PinholeCamera& right_cam,
                                  const StereoCaptureOptions& options) {
   if (!options.Check()) {
-    throw InvalidInput("stereo options are out of range, ComputeStereoPoints; see "
-                       "StereoCaptureOptions for the valid ranges");
+    throw InvalidInput(
+        "stereo options are out of range, ComputeStereoPoints; see "
+        "StereoCaptureOptions for the valid ranges");
   }
   left_cam.Validate("stereo left camera");
   right_cam.Validate("stereo right camera");
@@ -145,8 +144,8 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
   }
   if (left_in.size() != right_in.size()) {
     throw InvalidInput("stereo images differ in size (" + std::to_string(left_in.cols) + "x" +
-                       std::to_string(left_in.rows) + " vs " + std::to_string(right_in.cols) +
-                       "x" + std::to_string(right_in.rows) +
+                       std::to_string(left_in.rows) + " vs " + std::to_string(right_in.cols) + "x" +
+                       std::to_string(right_in.rows) +
                        "), ComputeStereoPoints; capture both cameras at the same size");
   }
   if (left_in.cols != left_cam.width || left_in.rows != left_cam.height ||
@@ -165,8 +164,9 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
                     ToCvMat(right_from_left.translation()), R1, R2, P1, P2, Q,
                     cv::CALIB_ZERO_DISPARITY, 1.0);
   if (std::abs(P2.at<double>(1, 3)) > std::abs(P2.at<double>(0, 3))) {
-    throw InvalidInput("stereo baseline is vertical, ComputeStereoPoints; use a pair side by "
-                       "side (horizontal baseline)");
+    throw InvalidInput(
+        "stereo baseline is vertical, ComputeStereoPoints; use a pair side by "
+        "side (horizontal baseline)");
   }
   if (P2.at<double>(0, 3) > 0) {
     // The second camera is on the left: swap roles so disparities are positive.
@@ -175,8 +175,16 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
   cv::Mat m1x, m1y, m2x, m2y;
   cv::initUndistortRectifyMap(ToCvMat(left_cam.K), ToCvMat(left_cam.dist), R1, P1, size, CV_32FC1,
                               m1x, m1y);
-  cv::initUndistortRectifyMap(ToCvMat(right_cam.K), ToCvMat(right_cam.dist), R2, P2, size,
-                              CV_32FC1, m2x, m2y);
+  cv::initUndistortRectifyMap(ToCvMat(right_cam.K), ToCvMat(right_cam.dist), R2, P2, size, CV_32FC1,
+                              m2x, m2y);
+  // Pixels of the rectified left image that come from inside the original image (alpha = 1
+  // leaves black borders, whose edges would look like texture).
+  cv::Mat inside;
+  cv::remap(cv::Mat(size, CV_8U, cv::Scalar(255)), inside, m1x, m1y, cv::INTER_NEAREST,
+            cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::erode(inside, inside,
+            cv::getStructuringElement(
+                cv::MORPH_RECT, cv::Size(2 * options.block_size + 1, 2 * options.block_size + 1)));
   cv::Mat left_rect, right_rect;
   cv::remap(left_in, left_rect, m1x, m1y, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
   cv::remap(right_in, right_rect, m2x, m2y, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
@@ -188,9 +196,6 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
   int min_disp = static_cast<int>(std::floor(f * baseline / options.max_depth_mm));
   int max_disp = static_cast<int>(std::ceil(f * baseline / options.min_depth_mm));
   max_disp = std::min(max_disp, size.width - 1);
-  if (std::getenv("FACERIG_DEBUG_STEREO"))
-    std::fprintf(stderr, "stereo: f %.1f P2x %.2f range [%d, %d] size %dx%d\n", f,
-                 P2.at<double>(0, 3), min_disp, max_disp, size.width, size.height);
   if (options.coarse_factor > 1) {
     const int s = options.coarse_factor;
     cv::Mat lc, rc, dc;
@@ -201,8 +206,9 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
     const int cnum = std::min(((max_disp / s - cmin + 1 + 15) / 16) * 16,
                               ((lc.cols - cmin - options.block_size - 2) / 16) * 16);
     if (cnum < 16) {
-      throw InvalidInput("stereo depth range needs disparities beyond the image width, "
-                         "ComputeStereoPoints; raise min_depth_mm");
+      throw InvalidInput(
+          "stereo depth range needs disparities beyond the image width, "
+          "ComputeStereoPoints; raise min_depth_mm");
     }
     StereoCaptureOptions coarse = options;
     coarse.block_size = 5;
@@ -221,16 +227,13 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
       max_disp = std::min(max_disp, static_cast<int>(std::ceil(hi * s)) + 2 * s + 4);
     }
   }
-  const int num_disp =
-      std::min(std::max(16, ((max_disp - min_disp + 1 + 15) / 16) * 16),
-               ((size.width - min_disp - options.block_size - 2) / 16) * 16);
+  const int num_disp = std::min(std::max(16, ((max_disp - min_disp + 1 + 15) / 16) * 16),
+                                ((size.width - min_disp - options.block_size - 2) / 16) * 16);
   if (num_disp < 16) {
-    throw InvalidInput("stereo depth range needs disparities beyond the image width, "
-                       "ComputeStereoPoints; raise min_depth_mm");
+    throw InvalidInput(
+        "stereo depth range needs disparities beyond the image width, "
+        "ComputeStereoPoints; raise min_depth_mm");
   }
-  if (std::getenv("FACERIG_DEBUG_STEREO"))
-    std::fprintf(stderr, "stereo: f %.1f baseline %.2f disp [%d, %d) P1 %s\n", f, baseline,
-                 min_disp, min_disp + num_disp, "");
   cv::Mat disp16;
   MakeMatcher(min_disp, num_disp, options)->compute(lg, rg, disp16);
   cv::Mat disparity;
@@ -250,22 +253,19 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
     for (int x = 0; x < disparity.cols; ++x) {
       const float var = q[x] - m[x] * m[x];
       if (d16[x] <= min_disp * 16 || d16[x] >= (min_disp + num_disp) * 16 ||
-          var < options.min_texture * options.min_texture) {
+          !inside.at<uchar>(y, x) || var < options.min_texture * options.min_texture) {
         d[x] = invalid;
       }
     }
   }
-  // Flying pixels: drop `edge_erosion` pixels on each side of a disparity jump or hole, where
+  // Flying pixels: drop `edge_erosion` pixels on each side of a disparity jump, where
   // matching windows straddle two surfaces.
   if (options.edge_erosion > 0) {
     cv::Mat bad(disparity.size(), CV_8U, cv::Scalar(0));
     for (int y = 0; y < disparity.rows; ++y) {
       for (int x = 0; x < disparity.cols; ++x) {
         const float d = disparity.at<float>(y, x);
-        if (!(d > 0)) {
-          bad.at<uchar>(y, x) = 255;
-          continue;
-        }
+        if (!(d > 0)) continue;
         if (x + 1 < disparity.cols) {
           const float e = disparity.at<float>(y, x + 1);
           if (e > 0 && std::abs(e - d) > options.max_disparity_step) bad.at<uchar>(y, x) = 255;
@@ -315,8 +315,9 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
   }
   out.num_valid = valid;
   if (valid == 0) {
-    throw InvalidInput("stereo disparity is empty (no pixel matched), ComputeStereoPoints; check "
-                       "that the images overlap, are textured, and match the calibration");
+    throw InvalidInput(
+        "stereo disparity is empty (no pixel matched), ComputeStereoPoints; check "
+        "that the images overlap, are textured, and match the calibration");
   }
   return out;
 }
@@ -328,8 +329,9 @@ Mesh ReconstructStereo(const cv::Mat& left, const cv::Mat& right, const StereoCa
   mo.pixel_angle = 1.0 / sp.focal_px;
   Mesh mesh = MeshOrganizedPoints(sp.points, sp.colors, sp.viewpoint, mo);
   if (mesh.num_faces() == 0) {
-    throw InvalidInput("stereo reconstruction has no surface, ReconstructStereo; check that the "
-                       "images see a textured surface in the depth range");
+    throw InvalidInput(
+        "stereo reconstruction has no surface, ReconstructStereo; check that the "
+        "images see a textured surface in the depth range");
   }
   return mesh;
 }

@@ -37,9 +37,9 @@ struct StereoCaptureOptions {
   /// Pixels whose local intensity standard deviation (5x5 box, 8-bit levels) is below this are
   /// dropped as unreliable (no texture, e.g. the background). >= 0.
   double min_texture = 3.0;
-  /// Pixels within `edge_erosion` pixels (>= 0) of a hole or of a disparity step larger than
+  /// Pixels within `edge_erosion` pixels (>= 0) of a disparity step larger than
   /// `max_disparity_step` pixels (> 0) are dropped (flying pixels at silhouettes).
-  int edge_erosion = 2;
+  int edge_erosion = 1;
   double max_disparity_step = 1.5;
   /// Grid meshing; its pixel_angle is set from the rectified focal length.
   OrganizedMeshOptions mesh;

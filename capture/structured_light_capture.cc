@@ -5,13 +5,14 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/structured_light.hpp>
 
 #include "capture/stereo_capture.h"
 #include "core/atomic_file.h"
 #include "core/errors.h"
-#include <nlohmann/json.hpp>
 
 namespace facerig {
 namespace {
@@ -167,8 +168,9 @@ DecodedCodes DecodeGrayCode(const std::vector<cv::Mat>& patterns_in, const cv::M
                             const cv::Mat& black_in, int pw, int ph,
                             const StructuredLightCaptureOptions& options) {
   if (!options.Check()) {
-    throw InvalidInput("structured light options are out of range, DecodeGrayCode; see "
-                       "StructuredLightCaptureOptions for the valid ranges");
+    throw InvalidInput(
+        "structured light options are out of range, DecodeGrayCode; see "
+        "StructuredLightCaptureOptions for the valid ranges");
   }
   const CodeTables tables = BuildTables(pw, ph);
   const size_t expected = 2 * (tables.col_pairs.size() + tables.row_pairs.size());
@@ -223,7 +225,7 @@ DecodedCodes DecodeGrayCode(const std::vector<cv::Mat>& patterns_in, const cv::M
 }
 
 StructuredLightFrames ReadStructuredLightFrames(const std::string& camera_dir,
-                                                double phase_period_px) {
+                                                double phase_period_px, bool read_phase) {
   const std::filesystem::path dir(camera_dir);
   if (!std::filesystem::is_directory(dir)) {
     throw IoError("structured light camera folder not found, " + dir.string() +
@@ -231,20 +233,41 @@ StructuredLightFrames ReadStructuredLightFrames(const std::string& camera_dir,
   }
   StructuredLightFrames f;
   f.phase_period_px = phase_period_px;
-  auto read_series = [&](const char* fmt) {
-    std::vector<cv::Mat> out;
+  auto series = [&](const char* fmt) {
+    std::vector<std::string> out;
     for (int i = 0;; ++i) {
       char name[64];
       std::snprintf(name, sizeof(name), fmt, i);
       const std::filesystem::path p = dir / name;
       if (!std::filesystem::exists(p)) break;
-      out.push_back(Gray8(ReadImageOrThrow(p.string())));
+      out.push_back(p.string());
     }
     return out;
   };
-  f.patterns = read_series("pattern_%02d.png");
-  f.phase_col = read_series("phase_col_%02d.png");
-  f.phase_row = read_series("phase_row_%02d.png");
+  const std::vector<std::string> pat = series("pattern_%02d.png");
+  std::vector<std::string> col, row;
+  if (read_phase) {
+    col = series("phase_col_%02d.png");
+    row = series("phase_row_%02d.png");
+  }
+  std::vector<std::string> files = pat;
+  files.insert(files.end(), col.begin(), col.end());
+  files.insert(files.end(), row.begin(), row.end());
+  // PNG decoding dominates: decode in parallel, report the first failure outside the workers.
+  std::vector<cv::Mat> images(files.size());
+  std::vector<std::string> errors(files.size());
+  cv::parallel_for_(cv::Range(0, static_cast<int>(files.size())), [&](const cv::Range& r) {
+    for (int i = r.start; i < r.end; ++i) {
+      images[i] = cv::imread(files[i], cv::IMREAD_GRAYSCALE);
+      if (images[i].empty()) errors[i] = files[i];
+    }
+  });
+  for (const std::string& e : errors) {
+    if (!e.empty()) throw IoError("image cannot be decoded, " + e + "; write it as PNG");
+  }
+  f.patterns.assign(images.begin(), images.begin() + pat.size());
+  f.phase_col.assign(images.begin() + pat.size(), images.begin() + pat.size() + col.size());
+  f.phase_row.assign(images.begin() + pat.size() + col.size(), images.end());
   f.white = ReadImageOrThrow((dir / "white.png").string());
   f.black = ReadImageOrThrow((dir / "black.png").string());
   return f;
@@ -254,8 +277,9 @@ cv::Mat DecodePhaseShift(const StructuredLightFrames& frames, const DecodedCodes
                          const StructuredLightCaptureOptions& options) {
   const cv::Size size = codes.codes.size();
   if (frames.phase_col.size() < 3 || frames.phase_row.size() < 3) {
-    throw InvalidInput("phase-shift decoding needs at least 3 column and 3 row frames, "
-                       "DecodePhaseShift; capture them or decode Gray codes only");
+    throw InvalidInput(
+        "phase-shift decoding needs at least 3 column and 3 row frames, "
+        "DecodePhaseShift; capture them or decode Gray codes only");
   }
   CheckSameSize(frames.phase_col, size, "phase_col");
   CheckSameSize(frames.phase_row, size, "phase_row");
@@ -297,8 +321,9 @@ Mesh ReconstructStructuredLight(const StructuredLightFrames& f0, const Structure
                                 const StructuredLightCalibration& calib,
                                 const StructuredLightCaptureOptions& options) {
   if (!options.Check()) {
-    throw InvalidInput("structured light options are out of range, ReconstructStructuredLight; "
-                       "see StructuredLightCaptureOptions for the valid ranges");
+    throw InvalidInput(
+        "structured light options are out of range, ReconstructStructuredLight; "
+        "see StructuredLightCaptureOptions for the valid ranges");
   }
   calib.cam0.Validate("structured light cam0");
   calib.projector.Validate("structured light projector");
@@ -316,14 +341,16 @@ Mesh ReconstructStructuredLight(const StructuredLightFrames& f0, const Structure
   if (options.use_cam1) {
     calib.cam1.Validate("structured light cam1");
     if (f1.white.cols != calib.cam1.width || f1.white.rows != calib.cam1.height) {
-      throw InvalidInput("cam1 image size differs from the calibration's, "
-                         "ReconstructStructuredLight; use the images the calibration belongs to");
+      throw InvalidInput(
+          "cam1 image size differs from the calibration's, "
+          "ReconstructStructuredLight; use the images the calibration belongs to");
     }
     d1 = DecodeGrayCode(f1.patterns, f1.white, f1.black, proj.width, proj.height, options);
   }
   if (d0.num_decoded == 0) {
-    throw InvalidInput("no cam0 pixel could be decoded, ReconstructStructuredLight; check the "
-                       "pattern order, the exposure and the thresholds");
+    throw InvalidInput(
+        "no cam0 pixel could be decoded, ReconstructStructuredLight; check the "
+        "pattern order, the exposure and the thresholds");
   }
   const bool phase = options.use_phase && f0.phase_col.size() >= 3 && f0.phase_row.size() >= 3;
   const cv::Mat sub =
@@ -343,8 +370,7 @@ Mesh ReconstructStructuredLight(const StructuredLightFrames& f0, const Structure
         // Closest point of the two rays as the start, then Gauss-Newton on the depth t along
         // the camera ray minimising the reprojection error in the projector.
         const Eigen::Vector3d w0 = c0 - cp;
-        const double a = d.dot(d), b = d.dot(dp), c = dp.dot(dp), dd = d.dot(w0),
-                     e = dp.dot(w0);
+        const double a = d.dot(d), b = d.dot(dp), c = dp.dot(dp), dd = d.dot(w0), e = dp.dot(w0);
         const double den = a * c - b * b;
         if (std::abs(den) < 1e-12) continue;
         double t = (b * e - c * dd) / den;
@@ -393,8 +419,9 @@ Mesh ReconstructStructuredLight(const StructuredLightFrames& f0, const Structure
   mo.pixel_angle = 1.0 / cam.K(0, 0);
   Mesh mesh = MeshOrganizedPoints(points, colors, c0, mo);
   if (mesh.num_faces() == 0) {
-    throw InvalidInput("structured light reconstruction has no surface, "
-                       "ReconstructStructuredLight; check the calibration and the captures");
+    throw InvalidInput(
+        "structured light reconstruction has no surface, "
+        "ReconstructStructuredLight; check the calibration and the captures");
   }
   return mesh;
 }
@@ -420,7 +447,8 @@ Mesh CaptureStructuredLight(const std::string& dir, const StructuredLightCapture
   }
   const StructuredLightFrames f0 = ReadStructuredLightFrames((d / "cam0").string(), period);
   StructuredLightFrames f1;
-  if (options.use_cam1) f1 = ReadStructuredLightFrames((d / "cam1").string(), period);
+  // cam1 only confirms the Gray codes: its phase frames are not needed.
+  if (options.use_cam1) f1 = ReadStructuredLightFrames((d / "cam1").string(), period, false);
   return ReconstructStructuredLight(f0, f1, calib, options);
 }
 

@@ -70,9 +70,11 @@ struct StructuredLightFrames {
   double phase_period_px = 16.0;
 };
 
-/// Reads DIR/pattern_XX.png, white.png, black.png and phase_col_KK.png / phase_row_KK.png.
+/// Reads DIR/pattern_XX.png, white.png, black.png and (when `read_phase`) phase_col_KK.png /
+/// phase_row_KK.png; patterns and phase frames as 8-bit gray.
 StructuredLightFrames ReadStructuredLightFrames(const std::string& camera_dir,
-                                                double phase_period_px = 16.0);
+                                                double phase_period_px = 16.0,
+                                                bool read_phase = true);
 
 /// Sub-pixel projector coordinates from phase-shift frames, unwrapped with the Gray codes:
 /// H by W CV_32FC2 (column, row), -1 where either is unreliable (low modulation, or more than

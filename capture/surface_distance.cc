@@ -108,7 +108,7 @@ double MeshDistanceQuery::Distance(const Eigen::Vector3d& p, int* face,
   const int max_ring = static_cast<int>(std::ceil((max_distance_ + outside) / cell_)) + 1;
   for (int r = 0; r <= max_ring; ++r) {
     // Every face not yet visited lies at least (r - 1) cells + p's offset away.
-    const double reach = std::max(0.0, (r - 1) * cell_) ;
+    const double reach = std::max(0.0, (r - 1) * cell_);
     if (best_face >= 0 && reach * reach > best2) break;
     for (int z = c0.z() - r; z <= c0.z() + r; ++z) {
       if (z < 0 || z >= dims_.z()) continue;
@@ -176,16 +176,18 @@ SurfaceDistanceReport MeasureSurfaceDistance(const Mesh& reconstruction, const M
                                              const std::vector<bool>& truth_region,
                                              const SurfaceDistanceOptions& options) {
   if (!options.Check()) {
-    throw InvalidInput("surface distance options are out of range, MeasureSurfaceDistance; use "
-                       "0 < coverage_threshold_mm < max_distance_mm, sample_spacing_mm > 0");
+    throw InvalidInput(
+        "surface distance options are out of range, MeasureSurfaceDistance; use "
+        "0 < coverage_threshold_mm < max_distance_mm, sample_spacing_mm > 0");
   }
   if (reconstruction.num_faces() == 0 || truth.num_faces() == 0) {
-    throw InvalidInput("reconstruction or ground truth has no faces, MeasureSurfaceDistance; "
-                       "pass two triangle meshes");
+    throw InvalidInput(
+        "reconstruction or ground truth has no faces, MeasureSurfaceDistance; "
+        "pass two triangle meshes");
   }
   if (!truth_region.empty() && static_cast<int>(truth_region.size()) != truth.num_faces()) {
-    throw InvalidInput("truth region has " + std::to_string(truth_region.size()) +
-                       " flags for " + std::to_string(truth.num_faces()) +
+    throw InvalidInput("truth region has " + std::to_string(truth_region.size()) + " flags for " +
+                       std::to_string(truth.num_faces()) +
                        " faces, MeasureSurfaceDistance; pass one flag per face or none");
   }
   auto in_region = [&](int f) { return truth_region.empty() || truth_region[f]; };
@@ -238,8 +240,9 @@ SurfaceDistanceReport MeasureSurfaceDistance(const Mesh& reconstruction, const M
       const double A = 0.5 * (b - a).cross(c - a).norm();
       area[i] = A;
       if (!(A > 0)) continue;
-      const int k = std::max(1, std::min(20, static_cast<int>(std::ceil(
-                                                 std::sqrt(2.0 * A) / options.sample_spacing_mm))));
+      const int k = std::max(
+          1, std::min(20,
+                      static_cast<int>(std::ceil(std::sqrt(2.0 * A) / options.sample_spacing_mm))));
       // Centroids of the k^2 sub-triangles of a regular subdivision, equal area each.
       int hits = 0, total = 0;
       for (int u = 0; u < k; ++u) {
@@ -274,8 +277,10 @@ SurfaceDistanceReport MeasureSurfaceDistance(const Mesh& reconstruction, const M
 }
 
 std::vector<bool> FacesVisibleFrom(const Mesh& mesh, const std::vector<PinholeCamera>& cameras,
-                                   int min_views, int min_pixels) {
+                                   int min_views, int min_pixels, double max_view_angle_deg) {
   std::vector<int> views(mesh.num_faces(), 0);
+  const RowMatrixX3d fn = ComputeFaceNormals(mesh);
+  const double min_cos = std::cos(max_view_angle_deg * M_PI / 180.0);
   RenderOptions ro;
   ro.compute_color = false;
   for (const PinholeCamera& cam : cameras) {
@@ -286,8 +291,13 @@ std::vector<bool> FacesVisibleFrom(const Mesh& mesh, const std::vector<PinholeCa
       for (int x = 0; x < r.triangle_id.cols; ++x)
         if (row[x] >= 0) ++pixels[row[x]];
     }
-    for (int f = 0; f < mesh.num_faces(); ++f)
-      if (pixels[f] >= min_pixels) ++views[f];
+    const Eigen::Vector3d eye = cam.center();
+    for (int f = 0; f < mesh.num_faces(); ++f) {
+      if (pixels[f] < min_pixels) continue;
+      const Eigen::Vector3d to_eye = (eye - mesh.V.row(mesh.F(f, 0)).transpose()).normalized();
+      if (max_view_angle_deg < 90.0 && std::abs(fn.row(f).dot(to_eye)) < min_cos) continue;
+      ++views[f];
+    }
   }
   std::vector<bool> visible(mesh.num_faces());
   for (int f = 0; f < mesh.num_faces(); ++f) visible[f] = views[f] >= min_views;

@@ -69,8 +69,10 @@ SurfaceDistanceReport MeasureSurfaceDistance(const Mesh& reconstruction, const M
                                              const SurfaceDistanceOptions& options = {});
 
 /// #F flags: true for faces of `mesh` that cover at least `min_pixels` pixels in at least
-/// `min_views` of the cameras' renders (z-buffered, so occluded faces are false).
+/// `min_views` of the cameras' renders (z-buffered, so occluded faces are false), seen at most
+/// `max_view_angle_deg` from their normal (90: any front or back side).
 std::vector<bool> FacesVisibleFrom(const Mesh& mesh, const std::vector<PinholeCamera>& cameras,
-                                   int min_views = 1, int min_pixels = 1);
+                                   int min_views = 1, int min_pixels = 1,
+                                   double max_view_angle_deg = 90.0);
 
 }  // namespace facerig

@@ -112,7 +112,8 @@ TrimBordersResult TrimBorders(Mesh& mesh, const TrimBordersOptions& options) {
         "spike_threshold 0 or > 1, spike_passes in [0, 100]");
   }
   TrimBordersResult result;
-  if (options.border_width_mm > 0) result.border_faces_removed = TrimBand(mesh, options.border_width_mm);
+  if (options.border_width_mm > 0)
+    result.border_faces_removed = TrimBand(mesh, options.border_width_mm);
   if (options.spike_threshold > 0) {
     for (int pass = 0; pass < options.spike_passes; ++pass) {
       const int found = SpikePass(mesh, options.spike_threshold, &result.spike_faces_removed);

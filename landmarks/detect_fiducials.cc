@@ -258,7 +258,20 @@ class FiducialFinder {
     Set(kLabraleInferius, prof.p[prof.index(*li)], 0.75, "curvature");
     // Pogonion: most protruding chin point below the mentolabial sulcus (the deepest point
     // below the lower lip), on the face's midline.
-    auto sulcus = ArgBest(prof_, *li - 25.0, *li - 2.0, false, [&](double t) { return prof_.at(t); });
+    std::optional<double> sulcus;
+    {
+      double run = std::numeric_limits<double>::infinity();
+      for (double t = *li - 2.0; t >= *li - 40.0; t -= prof_.bin) {
+        const double z = prof_.at(t);
+        if (std::isnan(z)) continue;
+        if (z < run) {
+          run = z;
+          sulcus = t;
+        } else if (z > run + 0.5) {
+          break;
+        }
+      }
+    }
     const double top = sulcus ? *sulcus - 1.0 : *li - 12.0;
     double bottom = top - 60.0;
     for (int i = std::max(0, prof_.index(bottom)); i < prof_.size(); ++i)
@@ -274,29 +287,48 @@ class FiducialFinder {
     }
   }
 
-  Eigen::Vector3d MidlineOnLoop(const std::vector<int>& L, int near, double x0 = 0.0) {
+  // The point where the loop crosses x = x0 with the largest (upper) or smallest y.
+  Eigen::Vector3d MidlineOnLoop(const std::vector<int>& L, int near, double x0 = 0.0,
+                                bool upper = true) {
     const int n = static_cast<int>(L.size());
-    int k = static_cast<int>(std::find(L.begin(), L.end(), near) - L.begin());
-    for (int d : {0, -1}) {
-      const int a = L[(k + d + n) % n], b = L[(k + d + 1 + n) % n];
+    bool any = false;
+    Eigen::Vector3d best = H_.row(near).transpose();
+    for (int k = 0; k < n; ++k) {
+      const int a = L[k], b = L[(k + 1) % n];
       const double xa = H_(a, 0) - x0, xb = H_(b, 0) - x0;
-      if ((xa <= 0 && xb >= 0) || (xa >= 0 && xb <= 0)) {
-        const double t = std::abs(xb - xa) < 1e-12 ? 0.0 : -xa / (xb - xa);
-        return (1 - t) * H_.row(a).transpose() + t * H_.row(b).transpose();
-      }
+      if (!((xa <= 0 && xb > 0) || (xa > 0 && xb <= 0))) continue;
+      const double t = -xa / (xb - xa);
+      const Eigen::Vector3d p = (1 - t) * H_.row(a).transpose() + t * H_.row(b).transpose();
+      if (!any || (upper ? p.y() > best.y() : p.y() < best.y())) best = p;
+      any = true;
     }
-    return H_.row(near).transpose();
+    return best;
   }
 
   void Alare() {
     if (!Has(kPronasale) || !Has(kSubnasale)) return;
     const double y0 = Get(kSubnasale).y(), y1 = Get(kPronasale).y();
+    // Only the triangles around the nose are cut (speed on dense scans).
+    std::vector<int> tris;
+    for (int f = 0; f < mesh_.num_faces(); ++f) {
+      for (int k = 0; k < 3; ++k) {
+        const int v = mesh_.F(f, k);
+        if (std::abs(H_(v, 0)) < 46 && H_(v, 1) > y0 - 4 && H_(v, 1) < y1 + 4 && H_(v, 2) > -80) {
+          tris.push_back(f);
+          break;
+        }
+      }
+    }
+    RowMatrixX3i F(tris.size(), 3);
+    for (size_t i = 0; i < tris.size(); ++i) F.row(i) = mesh_.F.row(tris[i]);
+    std::vector<Envelope> slices;
+    for (double y = y0 - 2.0; y <= y1 + 2.0; y += 0.5) {
+      const Eigen::Vector3d lo(-45, y - 3, -80), hi(45, y + 3, 40);
+      slices.push_back(MakeEnvelope(PlaneSection(H_, F, 1, y, 0.2, lo, hi), 0, 2, -45.0, 45.0, 0.4));
+    }
     for (int side : {1, -1}) {
       Eigen::Vector3d best = Eigen::Vector3d::Constant(kNaN);
-      for (double y = y0 - 2.0; y <= y1 + 2.0; y += 0.5) {
-        const Eigen::Vector3d lo(-45, y - 1, -80), hi(45, y + 1, 40);
-        const auto pts = PlaneSection(H_, mesh_.F, 1, y, 0.2, lo, hi);
-        const Envelope e = MakeEnvelope(pts, 0, 2, -45.0, 45.0, 0.4);
+      for (const Envelope& e : slices) {
         const double a = side > 0 ? 6.0 : -32.0, b = side > 0 ? 32.0 : -6.0;
         auto g = ArgBest(e, a, b, false, [&](double t) { return Concavity(e, t, 3.0); });
         if (!g || Concavity(e, *g, 3.0) > -0.6) continue;
@@ -534,10 +566,19 @@ int DlibIndexOf(std::string_view name) {
   return -1;
 }
 
+// The referee is used for the eye corners only: measured on the synthetic faces, dlib's
+// nose, lip and mouth-corner points are 3..6 mm off on renders, so replacing a geometric
+// estimate by them does more harm than good there.
+bool IsEyeCorner(std::string_view name) {
+  return name == kEndocanthionL || name == kEndocanthionR || name == kExocanthionL ||
+         name == kExocanthionR;
+}
+
 }  // namespace
 
 bool DetectLandmarksOptions::Check() const {
-  return mm_per_unit >= 0.0 && std::isfinite(mm_per_unit) && curvature_radius_mm > 0.0 &&
+  return mm_per_unit >= 0.0 && std::isfinite(mm_per_unit) && dlib_referee_mm > 0.0 &&
+         curvature_radius_mm > 0.0 &&
          curvature_radius_mm <= 20.0 && frame.Check() && (!use_dlib || dlib.Check());
 }
 
@@ -581,11 +622,14 @@ std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOpt
         if (it == cands.end()) {
           cands[std::string(name)] = Candidate{hp, 0.5, "dlib"};
           rep.notes.push_back(std::string(name) + ": from dlib (no geometric cue)");
-        } else if ((it->second.head - hp).norm() > 12.0) {
-          // Far apart: the geometric cue likely locked onto another feature.
+        } else if (IsEyeCorner(name) && it->second.cue != "boundary" &&
+                   (it->second.head - hp).norm() > options.dlib_referee_mm) {
+          // Far apart: the geometric cue locked onto another feature (dlib's own error is a
+          // few mm); take the image cue.
           rep.notes.push_back(std::string(name) + ": geometric and dlib cues disagree by " +
-                              std::to_string((it->second.head - hp).norm()) + " mm");
-          it->second.confidence *= 0.6;
+                              std::to_string((it->second.head - hp).norm()) +
+                              " mm; dlib taken");
+          it->second = Candidate{hp, 0.45, "dlib"};
         }
       }
     }

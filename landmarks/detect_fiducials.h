@@ -10,11 +10,13 @@
 //    palpebral fissures, whose medial/lateral ends are the eye corners;
 //  - "boundary": where the mouth or the eyes are holes or slits in the mesh, their boundary
 //    loops give stomion, cheilion and the eye corners directly;
-//  - "colour": the red lips (CIELAB a*, landmarks/colour_cues.h) bound the mouth corners when
-//    the geometry has no slit;
+//  - "colour": the open eye (sclera, iris) differs from the surrounding skin in CIELAB: its
+//    medial / lateral ends are the eye corners; the red lips (a*, landmarks/colour_cues.h)
+//    bound the mouth corners when the geometry has no slit;
 //  - "dlib": the 68-point shape predictor on rendered views, back-projected
-//    (landmarks/dlib_landmarks.h); used for a fiducial where the geometric cue failed or
-//    disagrees with the anthropometric checks, and reported as dlib68_00..67.
+//    (landmarks/dlib_landmarks.h); used for a fiducial where the other cues failed or were
+//    rejected by the anthropometric checks, as a referee for the eye corners, and reported
+//    as dlib68_00..67.
 // Anthropometric checks (Farkas ranges with generous margins; left/right symmetry about the
 // mid-sagittal plane) reject a candidate; the next cue is then tried; a fiducial with no
 // acceptable candidate is reported missing (vertex -1), never guessed.
@@ -52,6 +54,10 @@ struct DetectLandmarksOptions {
   bool use_colour = true;
   /// Run the dlib image cue (renders + 68-point predictor).
   bool use_dlib = true;
+  /// An eye corner found by colour or curvature further than this (mm) from its dlib
+  /// counterpart is taken to have locked onto another feature (a brow) and is replaced by the
+  /// dlib point. > 0.
+  double dlib_referee_mm = 8.0;
   /// Append dlib68_00..67 to the output (needs use_dlib).
   bool output_dlib68 = true;
   DlibLandmarksOptions dlib;

@@ -5,8 +5,6 @@
 #include <cmath>
 #include <limits>
 #include <vector>
-#include <cstdio>
-#include <cstdlib>
 
 #include "core/errors.h"
 #include "landmarks/curvature.h"
@@ -263,6 +261,9 @@ FaceFrame EstimateFaceFrame(const Mesh& mesh, const FaceFrameOptions& options) {
 
   // (3) symmetry plane: region = front of the face around the tip.
   PointGrid grid(P, 2.0);
+  // The coarse searches score mirror distances against the samples only (fast; their ~2 mm
+  // spacing is a constant floor that does not move the minimum).
+  PointGrid sample_grid(S, 4.0);
   auto face_region = [&](const Eigen::Vector3d& t, const Eigen::Vector3d& fw) {
     std::vector<int> region;
     for (int i = 0; i < S.rows(); ++i) {
@@ -288,7 +289,7 @@ FaceFrame EstimateFaceFrame(const Mesh& mesh, const FaceFrameOptions& options) {
     const double th = M_PI * k / 36.0;
     for (double tilt : {-0.3, -0.15, 0.0, 0.15, 0.3}) {
       const Plane pl{centroid, (std::cos(th) * a + std::sin(th) * b + tilt * f).normalized()};
-      cands.emplace_back(MirrorScore(S, coarse, grid, pl, 10.0), pl);
+      cands.emplace_back(MirrorScore(S, coarse, sample_grid, pl, 10.0), pl);
     }
   }
   std::sort(cands.begin(), cands.end(),
@@ -302,7 +303,8 @@ FaceFrame EstimateFaceFrame(const Mesh& mesh, const FaceFrameOptions& options) {
     if (distinct) seeds.push_back(c.second);
     if (seeds.size() == 3) break;
   }
-  auto refine = [&](Plane pl, const std::vector<int>& reg) {
+  auto refine = [&](Plane pl, const std::vector<int>& reg, double ang0, const PointGrid& grid,
+                    const RowMatrixX3d& grid_pts) {
     // Midpoints of mirror pairs lie on the plane.
     for (int it = 0; it < 10; ++it) {
       std::vector<Eigen::Vector3d> mids;
@@ -312,7 +314,7 @@ FaceFrame EstimateFaceFrame(const Mesh& mesh, const FaceFrameOptions& options) {
         double d;
         const int m = grid.Nearest(Reflect(q, pl), 8.0, &d);
         if (m < 0) continue;
-        mids.push_back(0.5 * (q + P.row(m).transpose()));
+        mids.push_back(0.5 * (q + grid_pts.row(m).transpose()));
         dists.push_back(d);
       }
       if (mids.size() < 50) break;
@@ -337,7 +339,7 @@ FaceFrame EstimateFaceFrame(const Mesh& mesh, const FaceFrameOptions& options) {
     // Then a pattern search of the mirror score itself (the midpoint update converges slowly
     // and stalls when the region is not centred): two rotations and the offset.
     double cur = MirrorScore(S, reg, grid, pl, 6.0);
-    double ang = 2.0 * M_PI / 180.0, off = 1.0;
+    double ang = ang0 * M_PI / 180.0, off = 0.5 * ang0;
     for (int round = 0; round < 5; ++round) {
       bool improved = true;
       int guard = 0;
@@ -364,12 +366,12 @@ FaceFrame EstimateFaceFrame(const Mesh& mesh, const FaceFrameOptions& options) {
     return std::make_pair(cur, pl);
   };
   std::vector<int> coarse_region;
-  for (size_t i = 0; i < region.size(); i += std::max<size_t>(1, region.size() / 600))
+  for (size_t i = 0; i < region.size(); i += std::max<size_t>(1, region.size() / 400))
     coarse_region.push_back(region[i]);
   double best_sc = std::numeric_limits<double>::infinity();
   Plane pl = seeds.front();
   for (const Plane& sd : seeds) {
-    const auto r = refine(sd, coarse_region);
+    const auto r = refine(sd, coarse_region, 2.0, sample_grid, S);
     if (r.first < best_sc) best_sc = r.first, pl = r.second;
   }
   // Re-centre the region on the plane (a region cut around an off-midline tip is lopsided,
@@ -379,13 +381,12 @@ FaceFrame EstimateFaceFrame(const Mesh& mesh, const FaceFrameOptions& options) {
     const Eigen::Vector3d fw = (f - f.dot(pl.n) * pl.n).normalized();
     region = face_region(t, fw);
     std::vector<int> sub;
-    for (size_t i = 0; i < region.size(); i += std::max<size_t>(1, region.size() / 1500))
+    for (size_t i = 0; i < region.size(); i += std::max<size_t>(1, region.size() / 900))
       sub.push_back(region[i]);
     region = sub;
-    pl = refine(pl, region).second;
+    pl = refine(pl, region, 0.5, grid, P).second;
   }
   frame.symmetry_rms_mm = MirrorScore(S, region, grid, pl, 10.0);
-  if (std::getenv("FACERIG_LM_DEBUG")) std::fprintf(stderr, "final mirror %.2f n %.2f %.2f %.2f\n", frame.symmetry_rms_mm, pl.n.x(), pl.n.y(), pl.n.z());
   // Forward into the plane; tip onto the plane's most protruding point.
   const Eigen::Vector3d n = pl.n;
   f = (f - f.dot(n) * n).normalized();

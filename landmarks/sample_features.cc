@@ -188,8 +188,7 @@ SamplingStats StatsFrom(const Mesh& mesh, const SurfaceGraph& graph,
 
 std::vector<int> FarthestPointSampling(const Mesh& mesh, const std::vector<int>& seeds,
                                        const std::vector<bool>& region,
-                                       const SampleFeaturesOptions& options,
-                                       SamplingStats* stats) {
+                                       const SampleFeaturesOptions& options, SamplingStats* stats) {
   if (!options.Check()) {
     throw InvalidInput("invalid sampling options (count " + std::to_string(options.count) +
                        ", spacing " + std::to_string(options.spacing_mm) +
@@ -242,8 +241,7 @@ std::vector<int> FarthestPointSampling(const Mesh& mesh, const std::vector<int>&
     if (best < 0) break;
     if (options.spacing_mm > 0.0 && best_d < options.spacing_mm) break;
     is_feature[best] = true;
-    UpdateGeodesicDistances(graph, {best}, region, dist, &label,
-                            static_cast<int>(picked.size()));
+    UpdateGeodesicDistances(graph, {best}, region, dist, &label, static_cast<int>(picked.size()));
     picked.push_back(best);
   }
   if (stats) *stats = StatsFrom(mesh, graph, region, dist, label, static_cast<int>(picked.size()));
@@ -260,9 +258,8 @@ SamplingStats ComputeSamplingStats(const Mesh& mesh, const std::vector<int>& fea
 }
 
 Features SampleFeatures(const Mesh& mesh, const std::vector<int>& seeds,
-                        const std::vector<std::string>& seed_names,
-                        const std::vector<bool>& region, const SampleFeaturesOptions& options,
-                        SamplingStats* stats) {
+                        const std::vector<std::string>& seed_names, const std::vector<bool>& region,
+                        const SampleFeaturesOptions& options, SamplingStats* stats) {
   const std::vector<int> vertices = FarthestPointSampling(mesh, seeds, region, options, stats);
   return MakeFeatures(mesh, vertices, seed_names);
 }

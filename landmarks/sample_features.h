@@ -78,8 +78,7 @@ SamplingStats ComputeSamplingStats(const Mesh& mesh, const std::vector<int>& fea
 
 /// FPS packaged as a feature set: ids 0..n-1, the seeds named by `seed_names`.
 Features SampleFeatures(const Mesh& mesh, const std::vector<int>& seeds,
-                        const std::vector<std::string>& seed_names,
-                        const std::vector<bool>& region, const SampleFeaturesOptions& options,
-                        SamplingStats* stats = nullptr);
+                        const std::vector<std::string>& seed_names, const std::vector<bool>& region,
+                        const SampleFeaturesOptions& options, SamplingStats* stats = nullptr);
 
 }  // namespace facerig

@@ -1,7 +1,7 @@
 #include "rig/baselines.h"
 
-#include <Eigen/Geometry>
 #include <Eigen/Dense>
+#include <Eigen/Geometry>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
@@ -195,8 +195,9 @@ WeightMatrix SolveInterpolationWeights(const Mesh& mesh, const Eigen::SparseMatr
     Quk.setFromTriplets(tuk.begin(), tuk.end());
     Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> chol(Quu);
     if (chol.info() != Eigen::Success) {
-      throw SolverError("interpolation system factorisation failed, fit; check the mesh for "
-                        "degenerate triangles or add features");
+      throw SolverError(
+          "interpolation system factorisation failed, fit; check the mesh for "
+          "degenerate triangles or add features");
     }
     const Eigen::MatrixXd B = -Eigen::MatrixXd(Quk);
     const Eigen::MatrixXd W = chol.solve(B);  // nu by nf
@@ -276,7 +277,8 @@ Eigen::SparseMatrix<double> HessianEnergy(const Mesh& mesh) {
   for (int d = 0; d < 3; ++d) {
     for (int e = 0; e < 3; ++e) {
       const Eigen::SparseMatrix<double> H =
-          minv.asDiagonal() * (Eigen::SparseMatrix<double>(G[d].transpose()) * area.asDiagonal() * G[e]);
+          minv.asDiagonal() *
+          (Eigen::SparseMatrix<double>(G[d].transpose()) * area.asDiagonal() * G[e]);
       Q += Eigen::SparseMatrix<double>(H.transpose()) * mint.asDiagonal() * H;
     }
   }

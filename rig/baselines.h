@@ -40,8 +40,8 @@ WeightMatrix RbfWeights(const Mesh& mesh, const RowMatrixX3d& feature_positions,
 
 /// Biharmonic weights (order 2) or triharmonic (order 3). Vertices of components without a
 /// feature get empty rows. Throws SolverError when the factorisation fails.
-WeightMatrix HarmonicWeights(const Mesh& mesh, const std::vector<int>& feature_vertices,
-                             int order, double prune);
+WeightMatrix HarmonicWeights(const Mesh& mesh, const std::vector<int>& feature_vertices, int order,
+                             double prune);
 
 /// #V by #V Hessian energy with natural boundary conditions (Stein, Grinspun, Wardetzky,
 /// Jacobson 2018, mixed FEM with the ambient gradient), sum_de H_de^T M_int H_de.

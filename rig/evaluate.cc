@@ -103,8 +103,12 @@ EvalReport EvaluateRig(const Rig& rig, const std::vector<Mesh>& truth,
 
 nlohmann::json EvalReportToJson(const EvalReport& r) {
   auto one = [](const ErrorStats& s) {
-    return nlohmann::json{{"name", s.name},       {"vertices", s.count}, {"rms_mm", s.rms_mm},
-                          {"mean_mm", s.mean_mm}, {"p95_mm", s.p95_mm},  {"max_mm", s.max_mm},
+    return nlohmann::json{{"name", s.name},
+                          {"vertices", s.count},
+                          {"rms_mm", s.rms_mm},
+                          {"mean_mm", s.mean_mm},
+                          {"p95_mm", s.p95_mm},
+                          {"max_mm", s.max_mm},
                           {"max_vertex", s.max_vertex}};
   };
   nlohmann::json j;

@@ -12,9 +12,8 @@ namespace facerig {
 bool BezierFitOptions::Check() const {
   return (degree == 2 || degree == 3) && huber_mm >= 0.0 && prior_weight > 0.0 &&
          substitution_regularization >= 0.0 && std::isfinite(edge_prior_curvature) &&
-         max_iterations > 0 && num_threads > 0 &&
-         std::isfinite(huber_mm) && std::isfinite(prior_weight) &&
-         std::isfinite(substitution_regularization);
+         max_iterations > 0 && num_threads > 0 && std::isfinite(huber_mm) &&
+         std::isfinite(prior_weight) && std::isfinite(substitution_regularization);
 }
 
 std::vector<VertexParameter> ParameterizeVertices(const Mesh& mesh, const RowMatrixX3d& corners,
@@ -80,8 +79,7 @@ int EdgePointRow(const BezierSurface& surf, const Segmentation& seg, int s, int 
 }  // namespace
 
 BezierSurface FitBezierSurface(const Mesh& mesh, const RowMatrixX3d& corners,
-                               const Segmentation& seg,
-                               const std::vector<VertexParameter>& params,
+                               const Segmentation& seg, const std::vector<VertexParameter>& params,
                                const BezierFitOptions& options) {
   if (!options.Check()) {
     throw InvalidInput("invalid Bézier fit options (degree " + std::to_string(options.degree) +
@@ -105,10 +103,10 @@ BezierSurface FitBezierSurface(const Mesh& mesh, const RowMatrixX3d& corners,
   if (options.degree == 3) {
     surf.center_points.resize(ns, 3);
     for (int s = 0; s < ns; ++s)
-      surf.center_points.row(s) = (corners.row(seg.triangles(s, 0)) +
-                                   corners.row(seg.triangles(s, 1)) +
-                                   corners.row(seg.triangles(s, 2))) /
-                                  3.0;
+      surf.center_points.row(s) =
+          (corners.row(seg.triangles(s, 0)) + corners.row(seg.triangles(s, 1)) +
+           corners.row(seg.triangles(s, 2))) /
+          3.0;
   }
   const RowMatrixX3d edge_prior = surf.edge_points;
   const RowMatrixX3d center_prior = surf.center_points;
@@ -150,8 +148,8 @@ BezierSurface FitBezierSurface(const Mesh& mesh, const RowMatrixX3d& corners,
   }
   for (int s = 0; s < surf.center_points.rows(); ++s) {
     problem.AddResidualBlock(
-        ControlPointPrior::Create(center_prior.row(s).transpose(), options.prior_weight),
-        nullptr, surf.center_points.row(s).data());
+        ControlPointPrior::Create(center_prior.row(s).transpose(), options.prior_weight), nullptr,
+        surf.center_points.row(s).data());
   }
   ceres::Solver::Options so;
   so.max_num_iterations = options.max_iterations;
@@ -200,7 +198,7 @@ BezierSurface FitBezierSurface(const Mesh& mesh, const RowMatrixX3d& corners,
 
 Eigen::VectorXd AffineCoordinates(const std::vector<Eigen::Vector3d>& points,
                                   const Eigen::Vector3d& target, const Eigen::VectorXd& prior,
-                                  double lambda, double curvature) {
+                                  double lambda) {
   const int k = static_cast<int>(points.size());
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   for (const auto& p : points) centroid += p;

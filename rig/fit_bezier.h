@@ -93,7 +93,6 @@ Eigen::VectorXd AffineCoordinates(const std::vector<Eigen::Vector3d>& points,
 WeightMatrix BezierWeights(const BezierSurface& surface, const RowMatrixX3d& corners,
                            const Segmentation& segmentation,
                            const std::vector<VertexParameter>& params,
-                           double substitution_regularization,
-                           double edge_prior_curvature = 0.0);
+                           double substitution_regularization, double edge_prior_curvature = 0.0);
 
 }  // namespace facerig

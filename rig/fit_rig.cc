@@ -13,16 +13,17 @@
 
 namespace facerig {
 
-const char kDefaultFitMethod[] = "bezier2-smooth";
+const char kDefaultFitMethod[] = "bezier2";
 
 std::vector<std::string> FitMethods() {
-  return {"bezier2", "bezier2-smooth", "bezier3", "nearest", "barycentric", "rbf", "biharmonic", "triharmonic", "hessian"};
+  return {"bezier2", "bezier2-smooth", "bezier3",     "nearest", "barycentric",
+          "rbf",     "biharmonic",     "triharmonic", "hessian"};
 }
 
 bool FitOptions::Check() const {
   const auto m = FitMethods();
-  return std::find(m.begin(), m.end(), method) != m.end() && bezier.Check() &&
-         segment.Check() && prune >= 0.0 && prune < 1.0 && std::isfinite(smooth_curvature) &&
+  return std::find(m.begin(), m.end(), method) != m.end() && bezier.Check() && segment.Check() &&
+         prune >= 0.0 && prune < 1.0 && std::isfinite(smooth_curvature) &&
          smooth_regularization >= 0.0 && std::isfinite(smooth_regularization);
 }
 
@@ -31,8 +32,8 @@ Rig FitRig(const Mesh& mesh, const Features& features, const Segmentation* given
   if (!options.Check()) {
     std::string names;
     for (const auto& m : FitMethods()) names += (names.empty() ? "" : ", ") + m;
-    throw InvalidInput("invalid fit options (method \"" + options.method + "\"), fit; methods: " +
-                       names + "; prune in [0,1)");
+    throw InvalidInput("invalid fit options (method \"" + options.method +
+                       "\"), fit; methods: " + names + "; prune in [0,1)");
   }
   const auto t0 = std::chrono::steady_clock::now();
   ValidateMesh(mesh, "fit");
@@ -84,7 +85,8 @@ Rig FitRig(const Mesh& mesh, const Features& features, const Segmentation* given
                         {"solver_seconds", surf.summary.total_time_in_seconds}};
   } else if (m == "nearest") {
     std::vector<int> cell = local.vertex_cell;
-    if (static_cast<int>(cell.size()) != nv) GeodesicDistances(mesh, fv, options.segment.region, &cell);
+    if (static_cast<int>(cell.size()) != nv)
+      GeodesicDistances(mesh, fv, options.segment.region, &cell);
     W = NearestWeights(cell, nf);
   } else if (m == "barycentric") {
     W = BarycentricWeights(params, local.triangles, nf);

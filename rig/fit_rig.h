@@ -15,7 +15,7 @@ namespace facerig {
 
 /// Method names accepted by FitOptions::method.
 std::vector<std::string> FitMethods();
-/// The default method (see docs/method.md for why it is not plain "bezier2").
+/// The default method: "bezier2", the paper's (see docs/method.md for the accuracy of each).
 extern const char kDefaultFitMethod[];
 
 struct FitOptions {
@@ -31,7 +31,7 @@ struct FitOptions {
   /// bezier2-smooth: the eq. (5) substitution prior's curvature term and the strength of that
   /// prior (BezierFitOptions::edge_prior_curvature / substitution_regularization), see
   /// docs/method.md.
-  double smooth_curvature = 0.25;
+  double smooth_curvature = 0.125;
   double smooth_regularization = 10.0;
   bool Check() const;
 };

@@ -72,9 +72,8 @@ void Rig::Validate(const std::string& where) const {
     if (vertex_segment[v] < -1 || vertex_segment[v] >= segments.rows())
       fail("vertex " + std::to_string(v) + " segment out of range");
   if (weights.rows() != nv || weights.cols() != nf)
-    fail("weights are " + std::to_string(weights.rows()) + " by " +
-         std::to_string(weights.cols()) + ", expected " + std::to_string(nv) + " by " +
-         std::to_string(nf));
+    fail("weights are " + std::to_string(weights.rows()) + " by " + std::to_string(weights.cols()) +
+         ", expected " + std::to_string(nv) + " by " + std::to_string(nf));
   if (!weights.isCompressed()) fail("weights are not compressed");
   for (int k = 0; k < weights.nonZeros(); ++k)
     if (!std::isfinite(weights.valuePtr()[k])) fail("non-finite weight");
@@ -101,8 +100,8 @@ void Take(const std::string& blob, long long offset, long long bytes, T* out) {
 std::string RigToBytes(const Rig& rig) {
   rig.Validate("writing rig");
   std::vector<ArrayOut> arrays;
-  auto add = [&](const std::string& name, const std::string& dtype, long long rows,
-                 long long cols, const void* data, int elem) {
+  auto add = [&](const std::string& name, const std::string& dtype, long long rows, long long cols,
+                 const void* data, int elem) {
     arrays.push_back({name, dtype, rows, cols, data, rows * cols * elem});
   };
   const Mesh& m = rig.rest;
@@ -142,9 +141,8 @@ std::string RigToBytes(const Rig& rig) {
                {"sha256", MeshChecksum(m)},
                {"uvs", m.has_uvs()},
                {"colors", m.has_colors()}};
-  h["features"] = {{"count", rig.num_features()},
-                   {"ids", rig.feature_ids},
-                   {"vertices", rig.feature_vertices}};
+  h["features"] = {
+      {"count", rig.num_features()}, {"ids", rig.feature_ids}, {"vertices", rig.feature_vertices}};
   h["segments"] = rig.segments.rows();
   h["weights"] = {{"rows", w.rows()}, {"cols", w.cols()}, {"nnz", w.nonZeros()}};
   nlohmann::json report = nlohmann::json::parse(rig.report_json, nullptr, false);
@@ -174,7 +172,8 @@ Rig RigFromBytes(const std::string& bytes, const std::string& where) {
   if (hlen <= 0 || static_cast<size_t>(hlen) > bytes.size() - nl - 1) throw bad("truncated header");
   nlohmann::json h = nlohmann::json::parse(bytes.substr(nl + 1, hlen), nullptr, false);
   if (h.is_discarded() || !h.is_object()) throw bad("header is not JSON");
-  if (h.value("format", std::string()) != "facerig.rig") throw bad("header format is not facerig.rig");
+  if (h.value("format", std::string()) != "facerig.rig")
+    throw bad("header format is not facerig.rig");
   if (!h.contains("version") || !h["version"].is_number_integer() || h["version"] != 1)
     throw bad("unsupported rig version");
   const std::string blob = bytes.substr(nl + 1 + hlen);

@@ -31,8 +31,7 @@ Segmentation SegmentMesh(const Mesh& mesh, const Features& features,
   // Corners are the mesh positions of the feature vertices (features.json may be stale).
   RowMatrixX3d pos(fv.size(), 3);
   for (size_t i = 0; i < fv.size(); ++i) pos.row(i) = mesh.V.row(fv[i]);
-  const std::vector<SegmentPlanes> planes =
-      ComputeSegmentPlanes(pos, out.triangles, out.neighbors);
+  const std::vector<SegmentPlanes> planes = ComputeSegmentPlanes(pos, out.triangles, out.neighbors);
   const PlaneSegmentation geo =
       SegmentByPlanes(mesh, pos, out.triangles, planes, sm.vertex_cell, options.region);
   PathSegmentation topo;

@@ -24,8 +24,8 @@ struct AStarScratch {
   explicit AStarScratch(int n) : g(n), parent(n), stamp(n, 0) {}
 };
 
-std::vector<int> AStar(const SurfaceGraph& graph, int from, int to,
-                       const std::vector<bool>& region, AStarScratch& sc) {
+std::vector<int> AStar(const SurfaceGraph& graph, int from, int to, const std::vector<bool>& region,
+                       AStarScratch& sc) {
   const Mesh& mesh = *graph.mesh;
   const int nv = mesh.num_vertices();
   if (from < 0 || to < 0 || from >= nv || to >= nv) return {};
@@ -106,10 +106,11 @@ PathSegmentation SegmentByPaths(const Mesh& mesh, const SurfaceGraph& graph,
   // Seed: walk greedily from the first corner towards the centroid of the three features.
   std::vector<int> seed(ns, -1);
   for (int s = 0; s < ns; ++s) {
-    const Eigen::Vector3d centroid = (mesh.V.row(features[triangles(s, 0)]) +
-                                      mesh.V.row(features[triangles(s, 1)]) +
-                                      mesh.V.row(features[triangles(s, 2)])).transpose() /
-                                     3.0;
+    const Eigen::Vector3d centroid =
+        (mesh.V.row(features[triangles(s, 0)]) + mesh.V.row(features[triangles(s, 1)]) +
+         mesh.V.row(features[triangles(s, 2)]))
+            .transpose() /
+        3.0;
     int v = features[triangles(s, 0)];
     double dv = (mesh.V.row(v).transpose() - centroid).norm();
     for (int step = 0; step < nv; ++step) {

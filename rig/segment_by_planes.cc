@@ -29,8 +29,8 @@ std::vector<SegmentPlanes> ComputeSegmentPlanes(const RowMatrixX3d& corners,
     const Eigen::Vector3d b = corners.row(triangles(s, 1)).transpose();
     const Eigen::Vector3d c = corners.row(triangles(s, 2)).transpose();
     const Eigen::Vector3d n = (b - a).cross(c - a);
-    const double scale = std::max({(b - a).squaredNorm(), (c - a).squaredNorm(),
-                                   (c - b).squaredNorm()});
+    const double scale =
+        std::max({(b - a).squaredNorm(), (c - a).squaredNorm(), (c - b).squaredNorm()});
     if (!(n.norm() > 1e-9 * scale) || scale <= 0.0) {
       out[s].degenerate = true;
       continue;
@@ -62,9 +62,8 @@ std::vector<SegmentPlanes> ComputeSegmentPlanes(const RowMatrixX3d& corners,
     sp.apex_at_infinity = !ApexFromPlanes(p, sp.side_normal, &apex);
     if (!sp.apex_at_infinity) {
       // A far apex is numerically an orthogonal projection; treat it as such.
-      const double size = std::sqrt(std::max({(p[1] - p[0]).squaredNorm(),
-                                              (p[2] - p[0]).squaredNorm(),
-                                              (p[2] - p[1]).squaredNorm()}));
+      const double size = std::sqrt(std::max(
+          {(p[1] - p[0]).squaredNorm(), (p[2] - p[0]).squaredNorm(), (p[2] - p[1]).squaredNorm()}));
       if ((apex - p[0]).norm() > 1e6 * size) {
         sp.apex_at_infinity = true;
       } else {
@@ -154,10 +153,9 @@ PlaneSegmentation SegmentByPlanes(const Mesh& mesh, const RowMatrixX3d& corners,
     if ((!region.empty() && !region[v]) || vertex_cell[v] < 0) continue;
     const Eigen::Vector3d p = mesh.V.row(v).transpose();
     for (int s : candidates[vertex_cell[v]]) {
-      const double m =
-          PyramidMargin(planes[s], corners.row(triangles(s, 0)).transpose(),
-                        corners.row(triangles(s, 1)).transpose(),
-                        corners.row(triangles(s, 2)).transpose(), p);
+      const double m = PyramidMargin(planes[s], corners.row(triangles(s, 0)).transpose(),
+                                     corners.row(triangles(s, 1)).transpose(),
+                                     corners.row(triangles(s, 2)).transpose(), p);
       if (m >= 0.0) ++out.containing[v];
       if (m > out.best_margin[v]) {
         out.best_margin[v] = m;
@@ -167,10 +165,9 @@ PlaneSegmentation SegmentByPlanes(const Mesh& mesh, const RowMatrixX3d& corners,
     if (out.best_margin[v] >= 0.0) out.vertex_segment[v] = out.best_segment[v];
     double local = -std::numeric_limits<double>::infinity();
     for (int s : incident[vertex_cell[v]]) {
-      const double m =
-          PyramidMargin(planes[s], corners.row(triangles(s, 0)).transpose(),
-                        corners.row(triangles(s, 1)).transpose(),
-                        corners.row(triangles(s, 2)).transpose(), p);
+      const double m = PyramidMargin(planes[s], corners.row(triangles(s, 0)).transpose(),
+                                     corners.row(triangles(s, 1)).transpose(),
+                                     corners.row(triangles(s, 2)).transpose(), p);
       if (m > local) {
         local = m;
         out.local_segment[v] = s;

@@ -61,8 +61,7 @@ RowMatrixX3i ComputeTriangleNeighbors(const RowMatrixX3i& triangles) {
   return nb;
 }
 
-TriangleQuality ComputeTriangleQuality(const RowMatrixX3d& points,
-                                       const RowMatrixX3i& triangles) {
+TriangleQuality ComputeTriangleQuality(const RowMatrixX3d& points, const RowMatrixX3i& triangles) {
   TriangleQuality q;
   q.triangles = static_cast<int>(triangles.rows());
   if (q.triangles == 0) return q;
@@ -151,8 +150,8 @@ SegmentationMesh BuildSegmentationMesh(const Mesh& mesh, const std::vector<int>&
     std::array<int, 3> key = c;
     std::sort(key.begin(), key.end());
     if (index.count(key)) continue;
-    const auto ang = Angles(pts.row(c[0]).transpose(), pts.row(c[1]).transpose(),
-                            pts.row(c[2]).transpose());
+    const auto ang =
+        Angles(pts.row(c[0]).transpose(), pts.row(c[1]).transpose(), pts.row(c[2]).transpose());
     index[key] = static_cast<int>(cand.size());
     cand.push_back({c, f, *std::min_element(ang.begin(), ang.end())});
   }

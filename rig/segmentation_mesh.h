@@ -21,9 +21,7 @@ struct SegmentationMeshOptions {
   /// this multiple of its chord are dropped: such an edge goes round an opening (a mouth
   /// corner) and its chord would bridge it.
   double max_detour = 1.5;
-  bool Check() const {
-    return min_angle_deg >= 0.0 && min_angle_deg < 60.0 && max_detour >= 1.0;
-  }
+  bool Check() const { return min_angle_deg >= 0.0 && min_angle_deg < 60.0 && max_detour >= 1.0; }
 };
 
 /// Shape statistics of a triangle set (angles in degrees, lengths in mm).

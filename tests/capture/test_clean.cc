@@ -2,11 +2,11 @@
 // injected defects (ground truth known analytically) and on the real ICT-FaceKit face.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <filesystem>
-#include <nlohmann/json.hpp>
-#include <array>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <random>
 
 #include "capture/clean_mesh.h"
@@ -122,7 +122,8 @@ DefectScan MakeDefectScan() {
   // Three one-triangle fins on interior edges, one two-triangle fin.
   for (int k = 0; k < 3; ++k) {
     const int a = GridAt(10.0 * k, -50), b = a + 1;
-    const int p = AddVertex(m, 0.5 * (m.V.row(a) + m.V.row(b)).transpose() + Eigen::Vector3d(0, 0, 5));
+    const int p =
+        AddVertex(m, 0.5 * (m.V.row(a) + m.V.row(b)).transpose() + Eigen::Vector3d(0, 0, 5));
     AddFace(m, a, b, p);
   }
   {
@@ -150,8 +151,10 @@ DefectScan MakeDefectScan() {
     const int first = 2 * ((90 - 1) * (kN - 1) + 60);  // a face row well inside
     for (int k = 0; k < 40; ++k) {
       const Eigen::RowVector3i f = m.F.row(first + 2 * k);
-      if (k % 2 == 0) AddFace(m, f[1], f[2], f[0]);
-      else AddFace(m, f[0], f[2], f[1]);
+      if (k % 2 == 0)
+        AddFace(m, f[1], f[2], f[0]);
+      else
+        AddFace(m, f[0], f[2], f[1]);
     }
   }
   // Degenerate faces: five with a repeated index, three of zero area (a new vertex in the
@@ -272,7 +275,8 @@ TEST_F(CleanDefects, SpikesAreGone) {
   double longest = 0;
   for (const auto& loop : loops)
     for (size_t i = 0; i < loop.size(); ++i)
-      longest = std::max(longest, (clean_->V.row(loop[i]) - clean_->V.row(loop[(i + 1) % loop.size()])).norm());
+      longest = std::max(
+          longest, (clean_->V.row(loop[i]) - clean_->V.row(loop[(i + 1) % loop.size()])).norm());
   EXPECT_LT(longest, 1.5);
   for (int i : {20, 60, 100}) EXPECT_EQ(report_->new_from_old[GridIndex(i, 0)], -1);
 }
@@ -284,7 +288,8 @@ TEST_F(CleanDefects, FilledPatchesAreFairAndColoured) {
     const double x = clean_->V(v, 0), y = clean_->V(v, 1);
     worst = std::max(worst, std::abs(clean_->V(v, 2) - Height(x, y)));
     const Eigen::Vector3d c = Colour(x, y);
-    for (int k = 0; k < 3; ++k) worst_colour = std::max(worst_colour, std::abs(clean_->C(v, k) - c[k]));
+    for (int k = 0; k < 3; ++k)
+      worst_colour = std::max(worst_colour, std::abs(clean_->C(v, k) - c[k]));
   }
   std::cout << "filled vertices: " << report_->filled_vertices.size() << ", worst deviation "
             << worst << " mm, worst colour error " << worst_colour << "\n";
@@ -346,8 +351,7 @@ TEST(Clean, BadInputIsRejected) {
   fins.V.resize(10, 3);
   fins.V.row(0) << 0, 0, 0;
   fins.V.row(1) << 1, 0, 0;
-  for (int k = 0; k < 8; ++k)
-    fins.V.row(2 + k) << 0.5, std::cos(k * 0.7), std::sin(k * 0.7);
+  for (int k = 0; k < 8; ++k) fins.V.row(2 + k) << 0.5, std::cos(k * 0.7), std::sin(k * 0.7);
   fins.F.resize(8, 3);
   for (int k = 0; k < 8; ++k) fins.F.row(k) << 0, 1, 2 + k;
   try {
@@ -484,13 +488,54 @@ TEST(FillHoles, LaplacianAndNoFairingAlsoClose) {
     EXPECT_EQ(s.boundary_loops, 1);
     EXPECT_EQ(s.nonmanifold_edges + s.nonmanifold_vertices, 0);
     double worst = 0;
-    for (int v : r.new_vertices) worst = std::max(worst, std::abs(m.V(v, 2) - Height(m.V(v, 0), m.V(v, 1))));
+    for (int v : r.new_vertices)
+      worst = std::max(worst, std::abs(m.V(v, 2) - Height(m.V(v, 0), m.V(v, 1))));
     // A bi-Laplacian patch follows the curvature; the flat refinement does not.
     if (fairing == Fairing::kBiLaplacian) {
       EXPECT_LT(worst, 0.1);
     } else if (fairing == Fairing::kLaplacian) {
       EXPECT_LT(worst, 0.5);
     }
+  }
+}
+
+TEST(Clean, RandomDamageAlwaysGivesOneManifoldComponent) {
+  for (int seed = 1; seed <= 6; ++seed) {
+    std::mt19937 rng(seed);
+    Mesh m = Grid(70, 70, 1.0, -35, -35);
+    std::uniform_real_distribution<double> pos(-36, 36), radius(0.5, 4.0), unit(0, 1);
+    // Holes anywhere, overlapping each other and the border.
+    for (int h = 0; h < 25; ++h) CutHole(m, pos(rng), pos(rng), radius(rng));
+    std::uniform_int_distribution<int> face(0, m.num_faces() - 1);
+    const int nf = m.num_faces();
+    for (int k = 0; k < 30; ++k) {
+      const int f = face(rng) % nf;
+      const double u = unit(rng);
+      if (u < 0.3) {  // fin
+        const int p = AddVertex(m, m.V.row(m.F(f, 0)).transpose() + Eigen::Vector3d(0, 0, 2));
+        AddFace(m, m.F(f, 0), m.F(f, 1), p);
+      } else if (u < 0.6) {  // duplicate, reversed
+        AddFace(m, m.F(f, 0), m.F(f, 2), m.F(f, 1));
+      } else if (u < 0.8) {  // bow-tie on a corner
+        const int p = AddVertex(m, m.V.row(m.F(f, 2)).transpose() + Eigen::Vector3d(1, 0, 3));
+        const int q = AddVertex(m, m.V.row(m.F(f, 2)).transpose() + Eigen::Vector3d(0, 1, 3));
+        AddFace(m, m.F(f, 2), p, q);
+      } else {  // flipped face
+        std::swap(m.F(f, 1), m.F(f, 2));
+      }
+    }
+    const CleanReport r = CleanMesh(m);
+    const TopologyStats s = ComputeTopologyStats(m);
+    EXPECT_EQ(s.components, 1) << "seed " << seed;
+    EXPECT_EQ(s.nonmanifold_edges + s.nonmanifold_vertices, 0) << "seed " << seed;
+    EXPECT_EQ(s.degenerate_faces, 0) << "seed " << seed;
+    EXPECT_EQ(s.duplicate_faces, 0) << "seed " << seed;
+    EXPECT_EQ(s.isolated_vertices, 0) << "seed " << seed;
+    EXPECT_NO_THROW(ToTriMesh(m)) << "seed " << seed;
+    EXPECT_EQ(r.holes_found, r.holes_filled + r.holes_left_too_large + r.holes_left_failed);
+    EXPECT_EQ(s.boundary_loops, 1 + r.holes_left_too_large + r.holes_left_failed)
+        << "seed " << seed;
+    EXPECT_GT(m.num_vertices(), 4000) << "seed " << seed;
   }
 }
 
@@ -505,8 +550,8 @@ Mesh Sphere(double r, int rings, int segments) {
     const double theta = M_PI * ring / rings;
     for (int s = 0; s < segments; ++s) {
       const double phi = 2 * M_PI * s / segments;
-      m.V.row(at(ring, s)) << r * std::sin(theta) * std::cos(phi), r * std::sin(theta) * std::sin(phi),
-          r * std::cos(theta);
+      m.V.row(at(ring, s)) << r * std::sin(theta) * std::cos(phi),
+          r * std::sin(theta) * std::sin(phi), r * std::cos(theta);
     }
   }
   std::vector<std::array<int, 3>> faces;
@@ -529,7 +574,8 @@ TEST(FillHoles, ClosedSurfaceWithHolesIsClosed) {
   for (int f = 0; f < m.num_faces(); ++f) {
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
     for (int k = 0; k < 3; ++k) c += m.V.row(m.F(f, k)).transpose() / 3.0;
-    remove[f] = (c - Eigen::Vector3d(40, 0, 0)).norm() < 4 || (c - Eigen::Vector3d(0, 40, 0)).norm() < 3;
+    remove[f] =
+        (c - Eigen::Vector3d(40, 0, 0)).norm() < 4 || (c - Eigen::Vector3d(0, 40, 0)).norm() < 3;
   }
   RemoveFaces(m, remove);
   RemoveUnreferencedVertices(m);
@@ -547,7 +593,8 @@ TEST(FillHoles, ClosedSurfaceWithHolesIsClosed) {
 
 // The ICT-FaceKit face area (vertices 0..9408 of the generic neutral), in mm.
 Mesh IctFace() {
-  const std::string path = std::string(FACERIG_SHARED_DATA) + "/ict-facekit/generic_neutral_mesh.obj";
+  const std::string path =
+      std::string(FACERIG_SHARED_DATA) + "/ict-facekit/generic_neutral_mesh.obj";
   if (!std::filesystem::exists(path)) return Mesh();
   ReadMeshOptions ro;
   ro.scale = 10.0;  // cm -> mm
@@ -583,12 +630,15 @@ TEST(Clean, IctFaceHolesAreFilledOnTheSurface) {
   std::vector<double> clearance(original.num_vertices(), 1e300);
   for (int v = 0; v < original.num_vertices(); ++v)
     for (int b = 0; b < original.num_vertices(); ++b)
-      if (boundary[b]) clearance[v] = std::min(clearance[v], (original.V.row(v) - original.V.row(b)).norm());
+      if (boundary[b])
+        clearance[v] = std::min(clearance[v], (original.V.row(v) - original.V.row(b)).norm());
   int c0 = 0, c1 = -1;
   for (int v = 0; v < original.num_vertices(); ++v)
     if (clearance[v] > clearance[c0]) c0 = v;
   for (int v = 0; v < original.num_vertices(); ++v)
-    if ((original.V.row(v) - original.V.row(c0)).norm() > 40 && (c1 < 0 || clearance[v] > clearance[c1])) c1 = v;
+    if ((original.V.row(v) - original.V.row(c0)).norm() > 40 &&
+        (c1 < 0 || clearance[v] > clearance[c1]))
+      c1 = v;
   ASSERT_GE(c1, 0);
   ASSERT_GT(clearance[c1], 10.0);
   Mesh holed = original;
@@ -596,7 +646,8 @@ TEST(Clean, IctFaceHolesAreFilledOnTheSurface) {
   for (int f = 0; f < holed.num_faces(); ++f) {
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
     for (int k = 0; k < 3; ++k) c += holed.V.row(holed.F(f, k)).transpose() / 3.0;
-    remove[f] = (c - holed.V.row(c0).transpose()).norm() < 5.0 || (c - holed.V.row(c1).transpose()).norm() < 5.0;
+    remove[f] = (c - holed.V.row(c0).transpose()).norm() < 5.0 ||
+                (c - holed.V.row(c1).transpose()).norm() < 5.0;
   }
   RemoveFaces(holed, remove);
   // The face's edges are 2-4 mm: the rims of these 10 mm cuts span up to about 16 mm.
@@ -608,7 +659,8 @@ TEST(Clean, IctFaceHolesAreFilledOnTheSurface) {
   ASSERT_FALSE(r.filled_vertices.empty());
   const MeshDistanceQuery query(original, 10.0);
   double worst = 0;
-  for (int v : r.filled_vertices) worst = std::max(worst, query.Distance(holed.V.row(v).transpose()));
+  for (int v : r.filled_vertices)
+    worst = std::max(worst, query.Distance(holed.V.row(v).transpose()));
   std::cout << "ICT: " << r.filled_vertices.size() << " filled vertices, worst distance to the "
             << "original surface " << worst << " mm\n";
   EXPECT_LT(worst, 0.5);

@@ -31,7 +31,7 @@ fs::path TempDir(const std::string& name) {
   return dir;
 }
 
-Result Run(const std::string& args) {
+Result RunFacerig(const std::string& args) {
   const fs::path dir = fs::path(FACERIG_TEST_TMP) / "cli";
   fs::create_directories(dir);
   const std::string out = (dir / "stdout.txt").string(), err = (dir / "stderr.txt").string();
@@ -56,21 +56,21 @@ void Write(const fs::path& p, const std::string& text) {
 }
 
 TEST(Cli, HelpAndVersion) {
-  Result r = Run("--help");
+  Result r = RunFacerig("--help");
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_NE(r.out.find("info"), std::string::npos);
-  r = Run("--version");
+  r = RunFacerig("--version");
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_EQ(r.out, std::string("facerig ") + FACERIG_VERSION + "\n");
-  r = Run("info --help");
+  r = RunFacerig("info --help");
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_NE(r.out.find("file"), std::string::npos);
 }
 
 TEST(Cli, BadUsageExitsTwo) {
-  EXPECT_EQ(Run("").exit_code, 2);
-  EXPECT_EQ(Run("no-such-command").exit_code, 2);
-  const Result r = Run("info");  // missing the required file
+  EXPECT_EQ(RunFacerig("").exit_code, 2);
+  EXPECT_EQ(RunFacerig("no-such-command").exit_code, 2);
+  const Result r = RunFacerig("info");  // missing the required file
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(Lines(r.err), 1);
   EXPECT_EQ(r.err.rfind("facerig info: error: ", 0), 0u) << r.err;
@@ -79,7 +79,7 @@ TEST(Cli, BadUsageExitsTwo) {
 TEST(Cli, InfoOnAGoodMesh) {
   const fs::path dir = TempDir("info_good");
   Write(dir / "tri.obj", "v 0 0 0\nv 10 0 0\nv 0 10 0\nv 10 10 0\nf 1 2 4 3\n");
-  const Result r = Run("info " + (dir / "tri.obj").string());
+  const Result r = RunFacerig("info " + (dir / "tri.obj").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["topology"]["vertices"], 4);
@@ -104,7 +104,7 @@ TEST(Cli, MalformedInputsGiveOneErrorLine) {
   Write(dir / "wrong.json", "{\"format\": 3}");
   for (const std::string name : {"nan.obj", "range.obj", "empty.ply", "bad_header.ply",
                                  "truncated.ply", "mesh.xyz", "missing.ply", "wrong.json"}) {
-    const Result r = Run("info " + (dir / name).string());
+    const Result r = RunFacerig("info " + (dir / name).string());
     EXPECT_EQ(r.exit_code, 1) << name;
     EXPECT_EQ(Lines(r.err), 1) << name << ": " << r.err;
     EXPECT_EQ(r.err.rfind("facerig info: error: ", 0), 0u) << name << ": " << r.err;

@@ -20,8 +20,7 @@ inline Mesh HeightField(int nx, int ny, double h,
   Mesh m;
   m.V.resize((nx + 1) * (ny + 1), 3);
   for (int j = 0; j <= ny; ++j)
-    for (int i = 0; i <= nx; ++i)
-      m.V.row(j * (nx + 1) + i) << i * h, j * h, height(i * h, j * h);
+    for (int i = 0; i <= nx; ++i) m.V.row(j * (nx + 1) + i) << i * h, j * h, height(i * h, j * h);
   std::vector<Eigen::Vector3i> f;
   for (int j = 0; j < ny; ++j) {
     for (int i = 0; i < nx; ++i) {

@@ -1,7 +1,6 @@
 // Weight fitting: the Bézier method (eq. 4-5), the baselines, and the rig's invariants.
-#include <gtest/gtest.h>
-
 #include <ceres/gradient_checker.h>
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <map>
@@ -33,7 +32,13 @@ TEST(FitOptions, DefaultsAreValid) {
   o.prune = 1.5;
   EXPECT_FALSE(o.Check());
   const Mesh m = Bump(10);
-  EXPECT_THROW(FitRig(m, SampledFeatures(m, 8), nullptr, [] { FitOptions o; o.method = "magic"; return o; }()), InvalidInput);
+  EXPECT_THROW(FitRig(m, SampledFeatures(m, 8), nullptr,
+                      [] {
+                        FitOptions o;
+                        o.method = "magic";
+                        return o;
+                      }()),
+               InvalidInput);
 }
 
 TEST(BezierResidual, QuadraticMatchesHandComputation) {
@@ -44,8 +49,8 @@ TEST(BezierResidual, QuadraticMatchesHandComputation) {
   double res[3];
   ASSERT_TRUE(r(pab, pbc, pca, res));
   for (int i = 0; i < 3; ++i) {
-    const double expected = offset[i] + 2 * 0.2 * 0.3 * pab[i] + 2 * 0.3 * 0.5 * pbc[i] +
-                            2 * 0.5 * 0.2 * pca[i];
+    const double expected =
+        offset[i] + 2 * 0.2 * 0.3 * pab[i] + 2 * 0.3 * 0.5 * pbc[i] + 2 * 0.5 * 0.2 * pca[i];
     EXPECT_NEAR(res[i], expected, 1e-14);
   }
 }
@@ -79,18 +84,20 @@ TEST(BezierResidual, GradientChecker) {
   const double p0[3] = {1, 2, 3}, p1[3] = {0.5, -1, 2}, p2[3] = {3, 1, 0};
   const double* params[3] = {p0, p1, p2};
   ceres::NumericDiffOptions nd;
-  ceres::GradientChecker gc(q.get(), static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), nd);
+  ceres::GradientChecker gc(q.get(),
+                            static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), nd);
   ceres::GradientChecker::ProbeResults results;
   EXPECT_TRUE(gc.Probe(params, 1e-9, &results)) << results.error_log;
-  std::unique_ptr<ceres::CostFunction> c(CubicBezierResidual::Create(
-      Eigen::Vector3d(0.2, 0.2, 0.6), Eigen::Vector3d(0.0, 0.1, 0.2)));
+  std::unique_ptr<ceres::CostFunction> c(
+      CubicBezierResidual::Create(Eigen::Vector3d(0.2, 0.2, 0.6), Eigen::Vector3d(0.0, 0.1, 0.2)));
   double cp[7][3];
   const double* cparams[7];
   for (int k = 0; k < 7; ++k) {
     for (int i = 0; i < 3; ++i) cp[k][i] = std::sin(k + 3.0 * i);
     cparams[k] = cp[k];
   }
-  ceres::GradientChecker gc3(c.get(), static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), nd);
+  ceres::GradientChecker gc3(c.get(),
+                             static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), nd);
   EXPECT_TRUE(gc3.Probe(cparams, 1e-9, &results)) << results.error_log;
   std::unique_ptr<ceres::CostFunction> prior(
       ControlPointPrior::Create(Eigen::Vector3d(1, 2, 3), 0.25));
@@ -174,8 +181,9 @@ TEST_P(EveryMethod, TranslationExactFeaturesExactRowsSumToOne) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, EveryMethod,
-                         ::testing::Values("bezier2", "bezier2-smooth", "bezier3", "nearest", "barycentric", "rbf",
-                                           "biharmonic", "triharmonic", "hessian"));
+                         ::testing::Values("bezier2", "bezier2-smooth", "bezier3", "nearest",
+                                           "barycentric", "rbf", "biharmonic", "triharmonic",
+                                           "hessian"));
 
 TEST(Bezier, FitsTheNeutralSurface) {
   const Case& c = BumpCase();
@@ -193,7 +201,8 @@ TEST(Bezier, FitsTheNeutralSurface) {
   for (int v = 0; v < c.mesh.num_vertices(); ++v) {
     if (params[v].segment < 0) continue;
     Eigen::Vector3d x = Eigen::Vector3d::Zero();
-    for (int k = 0; k < 3; ++k) x += params[v].bary[k] * corners.row(c.seg.triangles(params[v].segment, k)).transpose();
+    for (int k = 0; k < 3; ++k)
+      x += params[v].bary[k] * corners.row(c.seg.triangles(params[v].segment, k)).transpose();
     flat += (x - c.mesh.V.row(v).transpose()).squaredNorm();
     ++n;
   }

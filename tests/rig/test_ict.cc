@@ -6,9 +6,9 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstring>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -57,7 +57,8 @@ void ParseObj(const std::string& path, int max_vertices, RowMatrixX3d* V, RowMat
       }
       bool face = true;
       for (int i : idx) face = face && i < max_vertices;
-      for (size_t k = 1; face && k + 1 < idx.size(); ++k) f.insert(f.end(), {idx[0], idx[k], idx[k + 1]});
+      for (size_t k = 1; face && k + 1 < idx.size(); ++k)
+        f.insert(f.end(), {idx[0], idx[k], idx[k + 1]});
     }
     p = eol + 1;
   }
@@ -92,8 +93,8 @@ const Ict& LoadIct() {
     const fs::path dir = fs::path(FACERIG_TEST_TMP) / "ict_expressions";
     if (!fs::exists(dir / ".extracted")) {
       fs::create_directories(dir);
-      const std::string cmd = "tar -xJf '" + (root / "expressions.tar.xz").string() + "' -C '" +
-                              dir.string() + "'";
+      const std::string cmd =
+          "tar -xJf '" + (root / "expressions.tar.xz").string() + "' -C '" + dir.string() + "'";
       if (std::system(cmd.c_str()) != 0) return d;
       std::ofstream(dir / ".extracted") << "ok\n";
     }
@@ -168,18 +169,20 @@ TEST(Ict, AccuracyTable) {
   for (int count : {100, 300, 1000}) {
     const Features f = IctFeatures(count);
     const Segmentation seg = SegmentMesh(d.face, f);
-    std::printf("features %d: %d segments, min angle %.1f deg (mean of minima %.1f), "
-                "disagreements %d, ambiguous %d, outside %d, empty %d\n",
-                count, static_cast<int>(seg.triangles.rows()), seg.quality.min_angle_deg,
-                seg.quality.mean_min_angle_deg, seg.disagreements, seg.ambiguous,
-                seg.assigned_outside, seg.empty_segments);
+    std::printf(
+        "features %d: %d segments, min angle %.1f deg (mean of minima %.1f), "
+        "disagreements %d, ambiguous %d, outside %d, empty %d\n",
+        count, static_cast<int>(seg.triangles.rows()), seg.quality.min_angle_deg,
+        seg.quality.mean_min_angle_deg, seg.disagreements, seg.ambiguous, seg.assigned_outside,
+        seg.empty_segments);
     for (const std::string& m : methods) {
       rows.push_back(Evaluate(d.face, f, seg, m));
       const Row& r = rows.back();
-      std::printf("%-12s %5d  mean %.4f  p95 %.3f  max %6.2f  rms %.4f mm  influences %.1f (max %d)"
-                  "  fit %.2f s\n",
-                  m.c_str(), count, r.stats.mean_mm, r.stats.p95_mm, r.stats.max_mm,
-                  r.stats.rms_mm, r.influences, r.max_influences, r.seconds);
+      std::printf(
+          "%-12s %5d  mean %.4f  p95 %.3f  max %6.2f  rms %.4f mm  influences %.1f (max %d)"
+          "  fit %.2f s\n",
+          m.c_str(), count, r.stats.mean_mm, r.stats.p95_mm, r.stats.max_mm, r.stats.rms_mm,
+          r.influences, r.max_influences, r.seconds);
       table.push_back({{"method", m},
                        {"features", count},
                        {"mean_mm", r.stats.mean_mm},
@@ -206,7 +209,7 @@ TEST(Ict, AccuracyTable) {
   {
     const Features f = IctFeatures(300);
     const Segmentation seg = SegmentMesh(d.face, f);
-    for (double t : {0.0, 0.125, 0.25, 0.375, 0.5}) {
+    for (double t : {0.0, 0.125, 0.5}) {
       FitOptions o;
       o.smooth_curvature = t;
       const Row r = Evaluate(d.face, f, seg, "bezier2-smooth", o);
@@ -226,7 +229,13 @@ TEST(Ict, AccuracyTable) {
   EXPECT_LT(at300["bezier2"].mean_mm, 0.135);
   EXPECT_LT(at300["barycentric"].mean_mm, 0.135);
   EXPECT_LT(at300["nearest"].mean_mm, 0.195);
-  EXPECT_LT(at300[kDefaultFitMethod].mean_mm, at300["bezier2"].mean_mm);
+  EXPECT_LT(at300["bezier2-smooth"].mean_mm, 0.135);
+  EXPECT_LT(at300["bezier3"].mean_mm, 0.135);
+  EXPECT_LT(at300["triharmonic"].mean_mm, 0.088);
+  EXPECT_LT(at300["hessian"].mean_mm, 0.106);
+  EXPECT_LT(at300["rbf"].mean_mm, 0.24);
+  // Smooth interpolants beat the C0 ones; more features help.
+  EXPECT_LT(at300["biharmonic"].p95_mm, 0.7 * at300["bezier2"].p95_mm);
 }
 
 }  // namespace

@@ -87,11 +87,9 @@ TEST(SegmentationMesh, BadInputThrows) {
 
 TEST(Planes, ApexOfThreePlanesEq1) {
   Eigen::Vector3d apex;
-  ASSERT_TRUE(ApexFromPlanes({Eigen::Vector3d(1, 5, 7), Eigen::Vector3d(-3, 2, 9),
-                              Eigen::Vector3d(4, 4, 3)},
-                             {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(),
-                              Eigen::Vector3d::UnitZ()},
-                             &apex));
+  ASSERT_TRUE(ApexFromPlanes(
+      {Eigen::Vector3d(1, 5, 7), Eigen::Vector3d(-3, 2, 9), Eigen::Vector3d(4, 4, 3)},
+      {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()}, &apex));
   EXPECT_NEAR((apex - Eigen::Vector3d(1, 2, 3)).norm(), 0.0, 1e-12);
   // Oblique planes: the apex lies on all three.
   const std::array<Eigen::Vector3d, 3> p = {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 0, 0),
@@ -102,15 +100,14 @@ TEST(Planes, ApexOfThreePlanesEq1) {
   ASSERT_TRUE(ApexFromPlanes(p, n, &apex));
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(n[k].dot(apex - p[k]), 0.0, 1e-12);
   // Three planes parallel to one line (a prism): no apex.
-  EXPECT_FALSE(ApexFromPlanes(p,
-                              {Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(-1, -1, 0).normalized(),
-                               Eigen::Vector3d(1, 0, 0)},
-                              &apex));
+  EXPECT_FALSE(ApexFromPlanes(
+      p,
+      {Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(-1, -1, 0).normalized(), Eigen::Vector3d(1, 0, 0)},
+      &apex));
 }
 
 TEST(Planes, ProjectionAndBarycentricsEq2Eq3) {
-  const RowMatrixX3d corners =
-      (RowMatrixX3d(3, 3) << 0, 0, 0, 10, 0, 0, 0, 10, 0).finished();
+  const RowMatrixX3d corners = (RowMatrixX3d(3, 3) << 0, 0, 0, 10, 0, 0, 0, 10, 0).finished();
   const RowMatrixX3i tri = (RowMatrixX3i(1, 3) << 0, 1, 2).finished();
   const RowMatrixX3i nb = RowMatrixX3i::Constant(1, 3, -1);
   const std::vector<SegmentPlanes> planes = ComputeSegmentPlanes(corners, tri, nb);
@@ -139,8 +136,8 @@ TEST(Planes, ProjectionAndBarycentricsEq2Eq3) {
   const RowMatrixX3d line = (RowMatrixX3d(3, 3) << 0, 0, 0, 1, 0, 0, 2, 0, 0).finished();
   const auto deg = ComputeSegmentPlanes(line, tri, nb);
   EXPECT_TRUE(deg[0].degenerate);
-  const Eigen::Vector3d dbc = Barycentrics(deg[0], line.row(0), line.row(1), line.row(2),
-                                           Eigen::Vector3d(1.9, 0.1, 0));
+  const Eigen::Vector3d dbc =
+      Barycentrics(deg[0], line.row(0), line.row(1), line.row(2), Eigen::Vector3d(1.9, 0.1, 0));
   EXPECT_NEAR(dbc[2], 1.0, 1e-12);
 }
 

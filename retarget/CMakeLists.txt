@@ -1,0 +1,13 @@
+# tinygltf (Debian libtinygltf-dev) is used header-only: its implementation is compiled in
+# export_gltf.cc, so the shared libtinygltf is not linked.
+find_file(FACERIG_TINY_GLTF_H tiny_gltf.h)
+if(NOT FACERIG_TINY_GLTF_H)
+  message(FATAL_ERROR "tiny_gltf.h not found: install libtinygltf-dev")
+endif()
+facerig_add_library(NAME retarget
+  SOURCES
+    correspond.cc
+    transfer_motion.cc
+    export_gltf.cc
+  DEPS
+    facerig::rig facerig::landmarks facerig::core nlohmann_json::nlohmann_json)

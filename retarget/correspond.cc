@@ -1,0 +1,438 @@
+#include "retarget/correspond.h"
+
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "core/errors.h"
+
+namespace facerig {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Closest point on triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5).
+Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                  const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+  const double denom = 1.0 / (va + vb + vc);
+  return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+Eigen::Vector3d FaceNormal(const Mesh& m, int f) {
+  const Eigen::Vector3d a = m.V.row(m.F(f, 0)), b = m.V.row(m.F(f, 1)), c = m.V.row(m.F(f, 2));
+  const Eigen::Vector3d n = (b - a).cross(c - a);
+  const double len = n.norm();
+  return len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------
+// RBF warp
+
+Eigen::Vector3d RbfWarp::Apply(const Eigen::Vector3d& x) const {
+  Eigen::Vector3d y = affine.topRows<3>().transpose() * x + affine.row(3).transpose();
+  for (Eigen::Index i = 0; i < centers.rows(); ++i) {
+    const double r = (x - centers.row(i).transpose()).norm();
+    y += r * weights.row(i).transpose();
+  }
+  return y;
+}
+
+Eigen::Matrix3d RbfWarp::Jacobian(const Eigen::Vector3d& x) const {
+  Eigen::Matrix3d J = affine.topRows<3>().transpose();
+  for (Eigen::Index i = 0; i < centers.rows(); ++i) {
+    const Eigen::Vector3d d = x - centers.row(i).transpose();
+    const double r = d.norm();
+    if (r < 1e-12) continue;  // |x| is not differentiable at a centre; its subgradient 0
+    J += weights.row(i).transpose() * (d / r).transpose();
+  }
+  return J;
+}
+
+RbfWarp FitRbfWarp(const RowMatrixX3d& source, const RowMatrixX3d& target,
+                   const std::vector<double>& regularization) {
+  const int n = static_cast<int>(source.rows());
+  if (n < 4 || target.rows() != n)
+    throw InvalidInput("RBF warp needs >= 4 source/target point pairs of equal count, got " +
+                       std::to_string(n) + " and " + std::to_string(target.rows()) +
+                       ", FitRbfWarp; give more landmarks");
+  if (!(regularization.size() == 1 || static_cast<int>(regularization.size()) == n))
+    throw InvalidInput("RBF regularisation must have 1 or #centres entries, FitRbfWarp");
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n + 4, n + 4);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) A(i, j) = (source.row(i) - source.row(j)).norm();
+    const double lambda = regularization.size() == 1 ? regularization[0] : regularization[i];
+    if (!(lambda >= 0) || !std::isfinite(lambda))
+      throw InvalidInput("RBF regularisation must be finite and >= 0, FitRbfWarp");
+    A(i, i) += lambda;
+    A.block<1, 3>(i, n) = source.row(i);
+    A(i, n + 3) = 1.0;
+  }
+  A.block(n, 0, 4, n) = A.block(0, n, n, 4).transpose();
+  Eigen::MatrixXd b = Eigen::MatrixXd::Zero(n + 4, 3);
+  b.topRows(n) = target;
+  Eigen::FullPivLU<Eigen::MatrixXd> lu(A);
+  if (lu.rank() < n + 4)
+    throw SolverError("RBF warp system is singular (coplanar or repeated landmarks), "
+                      "FitRbfWarp; give landmarks that span 3-D");
+  const Eigen::MatrixXd x = lu.solve(b);
+  if (!x.allFinite()) throw SolverError("RBF warp solution is not finite, FitRbfWarp");
+  RbfWarp w;
+  w.centers = source;
+  w.weights = x.topRows(n);
+  w.affine = x.bottomRows(4);
+  return w;
+}
+
+// ---------------------------------------------------------------------------------------
+// SurfaceLocator
+
+SurfaceLocator::SurfaceLocator(const Mesh& mesh) : mesh_(mesh) {
+  if (mesh.num_faces() == 0 || mesh.num_vertices() == 0)
+    throw InvalidInput("surface has no faces, SurfaceLocator; give a triangle mesh");
+  const auto [lo, hi] = BoundingBox(mesh);
+  double edge = 0;
+  for (int f = 0; f < mesh.num_faces(); ++f)
+    edge += (mesh.V.row(mesh.F(f, 0)) - mesh.V.row(mesh.F(f, 1))).norm();
+  edge /= mesh.num_faces();
+  const Eigen::Vector3d ext = (hi - lo).cwiseMax(1e-9);
+  // About 2 mean edges per cell, at most ~2M cells.
+  cell_ = std::max(2.0 * edge, 1e-9);
+  while ((ext / cell_).array().ceil().prod() > 2e6) cell_ *= 1.5;
+  origin_ = lo;
+  for (int k = 0; k < 3; ++k) dims_[k] = std::max(1, static_cast<int>(std::ceil(ext[k] / cell_)));
+  const size_t ncell = static_cast<size_t>(dims_.x()) * dims_.y() * dims_.z();
+  std::vector<int> count(ncell + 1, 0);
+  auto cell_range = [&](int f, Eigen::Vector3i& c0, Eigen::Vector3i& c1) {
+    Eigen::Vector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)),
+                    c = mesh.V.row(mesh.F(f, 2));
+    const Eigen::Vector3d mn = a.cwiseMin(b).cwiseMin(c), mx = a.cwiseMax(b).cwiseMax(c);
+    for (int k = 0; k < 3; ++k) {
+      c0[k] = std::clamp(static_cast<int>(std::floor((mn[k] - origin_[k]) / cell_)), 0,
+                         dims_[k] - 1);
+      c1[k] = std::clamp(static_cast<int>(std::floor((mx[k] - origin_[k]) / cell_)), 0,
+                         dims_[k] - 1);
+    }
+  };
+  Eigen::Vector3i c0, c1;
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<int> fill;
+    if (pass == 1) {
+      cell_offset_.assign(ncell + 1, 0);
+      for (size_t i = 0; i < ncell; ++i) cell_offset_[i + 1] = cell_offset_[i] + count[i];
+      cell_faces_.resize(cell_offset_[ncell]);
+      fill.assign(cell_offset_.begin(), cell_offset_.end() - 1);
+    }
+    for (int f = 0; f < mesh.num_faces(); ++f) {
+      cell_range(f, c0, c1);
+      for (int z = c0.z(); z <= c1.z(); ++z)
+        for (int y = c0.y(); y <= c1.y(); ++y)
+          for (int x = c0.x(); x <= c1.x(); ++x) {
+            const int ci = CellIndex(x, y, z);
+            if (pass == 0)
+              ++count[ci];
+            else
+              cell_faces_[fill[ci]++] = f;
+          }
+    }
+  }
+}
+
+SurfaceLocator::Hit SurfaceLocator::Closest(const Eigen::Vector3d& p, double max_distance) const {
+  Hit best;
+  double best_d2 = max_distance < kInf ? max_distance * max_distance : kInf;
+  Eigen::Vector3i pc;
+  for (int k = 0; k < 3; ++k)
+    pc[k] = static_cast<int>(std::floor((p[k] - origin_[k]) / cell_));
+  // Distance from p to the grid box, so that rings start where cells exist.
+  const int max_ring = dims_.maxCoeff() + std::max({std::abs(pc.x()), std::abs(pc.y()),
+                                                    std::abs(pc.z())}) + 1;
+  for (int r = 0; r <= max_ring; ++r) {
+    // Every point in ring r is at least (r - 1) * cell away from p.
+    const double lower = (r - 1) * cell_;
+    if (lower > 0 && lower * lower > best_d2) break;
+    for (int z = pc.z() - r; z <= pc.z() + r; ++z) {
+      if (z < 0 || z >= dims_.z()) continue;
+      for (int y = pc.y() - r; y <= pc.y() + r; ++y) {
+        if (y < 0 || y >= dims_.y()) continue;
+        const bool shell_yz = std::abs(z - pc.z()) == r || std::abs(y - pc.y()) == r;
+        for (int x = pc.x() - r; x <= pc.x() + r; ++x) {
+          if (x < 0 || x >= dims_.x()) continue;
+          if (!shell_yz && std::abs(x - pc.x()) != r) continue;
+          const int ci = CellIndex(x, y, z);
+          for (int i = cell_offset_[ci]; i < cell_offset_[ci + 1]; ++i) {
+            const int f = cell_faces_[i];
+            const Eigen::Vector3d q = ClosestOnTriangle(
+                p, mesh_.V.row(mesh_.F(f, 0)), mesh_.V.row(mesh_.F(f, 1)),
+                mesh_.V.row(mesh_.F(f, 2)));
+            const double d2 = (q - p).squaredNorm();
+            if (d2 < best_d2 || (best.face < 0 && d2 <= best_d2)) {
+              best_d2 = d2;
+              best.face = f;
+              best.point = q;
+            }
+          }
+        }
+      }
+    }
+  }
+  if (best.face >= 0) best.distance = std::sqrt(best_d2);
+  return best;
+}
+
+// ---------------------------------------------------------------------------------------
+// Correspond
+
+bool CorrespondOptions::Check() const {
+  return landmark_regularization >= 0 && std::isfinite(landmark_regularization) &&
+         icp_iterations >= 0 && icp_iterations <= 100 && icp_regularization >= 0 &&
+         std::isfinite(icp_regularization) && max_distance > 0 && max_normal_angle_deg > 0 &&
+         max_normal_angle_deg <= 180 && min_landmarks >= 4;
+}
+
+Eigen::Vector3d Correspondence::Map(const Eigen::Vector3d& x) const {
+  return warp.Apply(similarity.Apply(x));
+}
+
+Eigen::Matrix3d Correspondence::MapJacobian(const Eigen::Vector3d& x) const {
+  return warp.Jacobian(similarity.Apply(x)) * (similarity.scale * similarity.rotation);
+}
+
+namespace {
+
+struct Placement {
+  int face = -1;
+  Eigen::Vector3d point;
+  double distance = 0;
+  std::string reason;
+};
+
+// Vertex normals and incident-face lists of the actor (for the warped normal and the side probe).
+std::vector<std::vector<int>> VertexFaces(const Mesh& m) {
+  std::vector<std::vector<int>> vf(m.num_vertices());
+  for (int f = 0; f < m.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) vf[m.F(f, k)].push_back(f);
+  return vf;
+}
+
+}  // namespace
+
+Correspondence Correspond(const Mesh& actor, const Features& actor_features,
+                          const LandmarkSet& actor_landmarks, const Mesh& target,
+                          const LandmarkSet& target_landmarks,
+                          const CorrespondOptions& options) {
+  if (!options.Check())
+    throw InvalidInput("correspond options out of range, Correspond; check max_distance > 0, "
+                       "0 < max_normal_angle_deg <= 180, min_landmarks >= 4");
+  ValidateMesh(actor, "actor mesh");
+  ValidateMesh(target, "target mesh");
+  ValidateFeatures(actor_features, actor, "actor features");
+  if (actor_features.size() == 0)
+    throw InvalidInput("actor has no features, Correspond; run `sample` on the actor first");
+
+  Correspondence out;
+  // Shared landmarks by name.
+  std::vector<Eigen::Vector3d> src, dst;
+  for (const Landmark& a : actor_landmarks.landmarks) {
+    if (!a.found()) continue;
+    const Landmark* b = target_landmarks.Find(a.name);
+    if (!b) continue;
+    if (std::find(out.landmark_names.begin(), out.landmark_names.end(), a.name) !=
+        out.landmark_names.end())
+      continue;
+    out.landmark_names.push_back(a.name);
+    src.push_back(a.position);
+    dst.push_back(b->position);
+  }
+  const int n = static_cast<int>(src.size());
+  if (n < options.min_landmarks)
+    throw InvalidInput("only " + std::to_string(n) + " landmarks are shared by actor and target (" +
+                       std::to_string(options.min_landmarks) +
+                       " needed), Correspond; detect or place more landmarks on both meshes");
+  Eigen::Matrix3Xd S(3, n), D(3, n);
+  for (int i = 0; i < n; ++i) {
+    S.col(i) = src[i];
+    D.col(i) = dst[i];
+  }
+  const Eigen::Matrix4d T = Eigen::umeyama(S, D, options.allow_scale);
+  const Eigen::Matrix3d sR = T.topLeftCorner<3, 3>();
+  out.similarity.scale = options.allow_scale ? std::cbrt(sR.determinant()) : 1.0;
+  if (!(out.similarity.scale > 0) || !std::isfinite(out.similarity.scale))
+    throw SolverError("landmark similarity is degenerate, Correspond; check the landmarks");
+  out.similarity.rotation = sR / out.similarity.scale;
+  out.similarity.translation = T.topRightCorner<3, 1>();
+  RowMatrixX3d aligned(n, 3), goal(n, 3);
+  double ss = 0;
+  for (int i = 0; i < n; ++i) {
+    aligned.row(i) = out.similarity.Apply(src[i]).transpose();
+    goal.row(i) = dst[i].transpose();
+    ss += (aligned.row(i) - goal.row(i)).squaredNorm();
+  }
+  out.similarity_rms = std::sqrt(ss / n);
+  out.warp = FitRbfWarp(aligned, goal, {options.landmark_regularization});
+
+  const SurfaceLocator locator(target);
+  const RowMatrixX3d anormals = ComputeVertexNormals(actor);
+  const auto actor_vf = VertexFaces(actor);
+  const int nf = actor_features.size();
+  const double cos_limit = std::cos(options.max_normal_angle_deg * M_PI / 180.0);
+
+  std::vector<Placement> place(nf);
+  auto project_all = [&]() {
+    for (int k = 0; k < nf; ++k) {
+      const Feature& f = actor_features.items[k];
+      const Eigen::Vector3d x = actor.V.row(f.vertex);
+      const Eigen::Vector3d y = out.Map(x);
+      Placement& p = place[k];
+      p = Placement{};
+      const SurfaceLocator::Hit hit = locator.Closest(y, options.max_distance);
+      if (hit.face < 0) {
+        p.reason = "distance";
+        continue;
+      }
+      p.face = hit.face;
+      p.point = hit.point;
+      p.distance = hit.distance;
+      // Normal agreement: warped actor normal (inverse-transpose of the Jacobian).
+      const Eigen::Vector3d an = anormals.row(f.vertex);
+      if (an.squaredNorm() > 0) {
+        const Eigen::Matrix3d J = out.MapJacobian(x);
+        Eigen::Vector3d wn = J.inverse().transpose() * an;
+        if (wn.norm() > 0 && wn.allFinite()) {
+          wn.normalize();
+          if (FaceNormal(target, hit.face).dot(wn) < cos_limit) p.reason = "normal";
+        }
+      }
+    }
+  };
+  project_all();
+
+  // Optional non-rigid ICP: accepted projections become regularised centres.
+  for (int it = 0; it < options.icp_iterations; ++it) {
+    std::vector<int> ok;
+    for (int k = 0; k < nf; ++k)
+      if (place[k].face >= 0 && place[k].reason.empty()) ok.push_back(k);
+    RowMatrixX3d s2(n + ok.size(), 3), d2(n + ok.size(), 3);
+    std::vector<double> reg(n + ok.size(), options.landmark_regularization);
+    s2.topRows(n) = aligned;
+    d2.topRows(n) = goal;
+    for (size_t i = 0; i < ok.size(); ++i) {
+      const Eigen::Vector3d x = actor.V.row(actor_features.items[ok[i]].vertex);
+      s2.row(n + i) = out.similarity.Apply(x).transpose();
+      d2.row(n + i) = place[ok[i]].point.transpose();
+      reg[n + i] = options.icp_regularization;
+    }
+    // Centres too close to a landmark make the system ill-posed; a regularised centre is fine.
+    out.warp = FitRbfWarp(s2, d2, reg);
+    project_all();
+  }
+
+  // Snap to vertices.
+  std::vector<int> owner(target.num_vertices(), -1);
+  out.target_features.mesh_vertices = target.num_vertices();
+  out.target_features.mesh_sha256 = MeshChecksum(target);
+  double sum_proj = 0, sum_snap = 0;
+  for (int k = 0; k < nf; ++k) {
+    const Feature& f = actor_features.items[k];
+    Placement& p = place[k];
+    if (p.face < 0 || !p.reason.empty()) {
+      out.unplaced_ids.push_back(f.id);
+      out.unplaced_reasons.push_back(p.reason.empty() ? "distance" : p.reason);
+      continue;
+    }
+    // Side probe: the warped centroid of the actor's incident faces picks the side of a
+    // seam of co-located vertices.
+    std::vector<int> candidates;
+    if (!actor_vf[f.vertex].empty()) {
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (int af : actor_vf[f.vertex])
+        c += (actor.V.row(actor.F(af, 0)) + actor.V.row(actor.F(af, 1)) +
+              actor.V.row(actor.F(af, 2)))
+                 .transpose() /
+             3.0;
+      c /= static_cast<double>(actor_vf[f.vertex].size());
+      const Eigen::Vector3d x = actor.V.row(f.vertex);
+      // Halfway to the centroid keeps the probe near the feature.
+      const SurfaceLocator::Hit probe =
+          locator.Closest(out.Map(0.5 * (x + c)), options.max_distance);
+      if (probe.face >= 0)
+        for (int j = 0; j < 3; ++j) candidates.push_back(target.F(probe.face, j));
+    }
+    for (int j = 0; j < 3; ++j) candidates.push_back(target.F(p.face, j));
+    // Nearest free candidate; earlier (probe-side) candidates win ties.
+    int best = -1;
+    double best_d = kInf;
+    for (int v : candidates) {
+      if (owner[v] >= 0) continue;
+      const double d = (target.V.row(v).transpose() - p.point).norm();
+      if (d < best_d - 1e-9 * (1.0 + best_d)) {
+        best_d = d;
+        best = v;
+      }
+    }
+    if (best < 0) {
+      out.unplaced_ids.push_back(f.id);
+      out.unplaced_reasons.push_back("duplicate");
+      continue;
+    }
+    owner[best] = k;
+    Feature t;
+    t.id = f.id;
+    t.vertex = best;
+    t.position = target.V.row(best).transpose();
+    t.landmark = f.landmark;
+    out.target_features.items.push_back(t);
+    out.actor_index.push_back(k);
+    sum_proj += p.distance;
+    sum_snap += best_d;
+    out.max_projection_distance = std::max(out.max_projection_distance, p.distance);
+    out.max_snap_distance = std::max(out.max_snap_distance, best_d);
+  }
+  const int placed = out.target_features.size();
+  if (placed == 0)
+    throw InvalidInput("no actor feature could be placed on the target, Correspond; check the "
+                       "landmarks (names, frames) and max_distance");
+  out.mean_projection_distance = sum_proj / placed;
+  out.mean_snap_distance = sum_snap / placed;
+  return out;
+}
+
+std::string CorrespondenceReportJson(const Correspondence& c) {
+  nlohmann::json j;
+  j["placed"] = c.target_features.size();
+  j["unplaced"] = c.unplaced_ids.size();
+  nlohmann::json un = nlohmann::json::array();
+  for (size_t i = 0; i < c.unplaced_ids.size(); ++i)
+    un.push_back({{"id", c.unplaced_ids[i]}, {"reason", c.unplaced_reasons[i]}});
+  j["unplaced_features"] = un;
+  j["landmarks"] = c.landmark_names;
+  j["similarity"] = {{"scale", c.similarity.scale}, {"rms", c.similarity_rms}};
+  j["projection_distance"] = {{"mean", c.mean_projection_distance},
+                              {"max", c.max_projection_distance}};
+  j["snap_distance"] = {{"mean", c.mean_snap_distance}, {"max", c.max_snap_distance}};
+  return j.dump();
+}
+
+}  // namespace facerig

@@ -1,0 +1,146 @@
+// Stage `correspond`: place the actor's feature points on a target character's mesh (any
+// topology, resolution, units or orientation) from corresponding named landmarks.
+//
+// Method:
+//  1. Similarity (Umeyama): target ~ s R actor + t from the landmarks both sets name.
+//  2. Landmark-driven thin-plate RBF warp in 3-D (kernel phi(r) = r, plus an affine part),
+//     interpolating the similarity-aligned actor landmarks onto the target landmarks
+//     (as in expression cloning).
+//  3. Optional non-rigid ICP refinement (`icp_iterations`): the warped actor features are
+//     projected onto the target, the accepted projections become extra (regularised) RBF
+//     centres, and the warp is refitted; repeated.
+//  4. Each warped actor feature is projected onto the target surface (exact closest point on
+//     the triangles, uniform-grid accelerated). A feature is not placed when the projection is
+//     farther than `max_distance` or the surface normal there turns away from the warped actor
+//     normal by more than `max_normal_angle_deg`; the vertex is the nearest vertex of the hit
+//     triangle (co-located duplicate vertices, e.g. a closed mouth slit, are disambiguated by
+//     the side of the actor's surface the feature lies on), and two features never share a
+//     vertex (the later one takes the next-nearest free vertex of the triangle or is dropped).
+//
+// Frames and units: the actor's positions are in the actor mesh's frame, the target's in the
+// target mesh's; the warp maps actor -> target, so distances in the options are target units
+// (millimetres for facerig meshes).
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "core/mesh.h"
+#include "landmarks/features_io.h"
+#include "landmarks/landmarks_io.h"
+
+namespace facerig {
+
+/// Thin-plate RBF warp in 3-D: y = A^T [x;1] + sum_i w_i |x - c_i| (kernel phi(r) = r).
+struct RbfWarp {
+  /// #C by 3 centres (in the warp's input frame) and #C by 3 kernel weights.
+  RowMatrixX3d centers;
+  RowMatrixX3d weights;
+  /// 4 by 3 affine part: rows 0..2 linear (y += x^T A.topRows(3)), row 3 translation.
+  Eigen::Matrix<double, 4, 3> affine = Eigen::Matrix<double, 4, 3>::Zero();
+
+  Eigen::Vector3d Apply(const Eigen::Vector3d& x) const;
+  /// 3 by 3 Jacobian dy/dx at x.
+  Eigen::Matrix3d Jacobian(const Eigen::Vector3d& x) const;
+};
+
+/// Fits the warp through `source` -> `target` (#C by 3 each, #C >= 4 non-coplanar points).
+/// `regularization` (>= 0, per centre or one value for all; 0 = exact interpolation) is added
+/// to the kernel diagonal. Throws InvalidInput on bad shapes, SolverError if singular.
+RbfWarp FitRbfWarp(const RowMatrixX3d& source, const RowMatrixX3d& target,
+                   const std::vector<double>& regularization);
+
+/// Similarity target = scale * rotation * actor + translation.
+struct Similarity {
+  double scale = 1.0;
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+  Eigen::Vector3d Apply(const Eigen::Vector3d& x) const {
+    return scale * (rotation * x) + translation;
+  }
+};
+
+/// Closest-point queries on a triangle mesh (uniform grid over the triangles' boxes).
+class SurfaceLocator {
+ public:
+  /// Keeps a reference to `mesh`, which must outlive the locator and not change.
+  explicit SurfaceLocator(const Mesh& mesh);
+  struct Hit {
+    int face = -1;  ///< -1 when nothing lies within the search radius
+    Eigen::Vector3d point = Eigen::Vector3d::Zero();
+    double distance = 0.0;
+  };
+  /// Closest surface point within `max_distance` (+inf = anywhere).
+  Hit Closest(const Eigen::Vector3d& p, double max_distance) const;
+
+ private:
+  const Mesh& mesh_;
+  Eigen::Vector3d origin_;
+  double cell_ = 1.0;
+  Eigen::Vector3i dims_;
+  std::vector<int> cell_offset_, cell_faces_;
+  int CellIndex(int x, int y, int z) const { return (z * dims_.y() + y) * dims_.x() + x; }
+};
+
+struct CorrespondOptions {
+  /// Allow a global scale in the similarity (off: rigid, e.g. when both are known in mm).
+  bool allow_scale = true;
+  /// RBF kernel regularisation for the landmark centres (0 = interpolate exactly).
+  double landmark_regularization = 0.0;
+  /// Non-rigid ICP rounds after the landmark warp (0 = off) and the regularisation of the
+  /// ICP centres (larger = smoother, less pulled onto the surface).
+  int icp_iterations = 0;
+  double icp_regularization = 50.0;
+  /// A feature whose warped position lies farther than this from the target surface is not
+  /// placed (target units, mm).
+  double max_distance = 10.0;
+  /// ... or where the target normal differs from the warped actor normal by more than this.
+  double max_normal_angle_deg = 75.0;
+  /// At least this many landmark names must be shared (>= 4).
+  int min_landmarks = 6;
+  bool Check() const;
+};
+
+struct Correspondence {
+  /// Target features: same ids as the actor's (placed ones only, in actor order), vertex =
+  /// nearest target vertex of the projection, position = that vertex's position; landmark
+  /// names carried over. mesh_vertices / mesh_sha256 are the target mesh's.
+  Features target_features;
+  /// For each target feature, the index into the actor's feature list.
+  std::vector<int> actor_index;
+  /// Ids of actor features that could not be placed, and why ("distance", "normal",
+  /// "duplicate").
+  std::vector<int> unplaced_ids;
+  std::vector<std::string> unplaced_reasons;
+  /// Names of the landmarks used.
+  std::vector<std::string> landmark_names;
+  /// The actor -> target map: warp(similarity(x)).
+  Similarity similarity;
+  RbfWarp warp;
+  /// RMS landmark residual after the similarity alone (target units).
+  double similarity_rms = 0.0;
+  /// Distance from each warped actor feature (placed ones) to its projection: mean / max.
+  double mean_projection_distance = 0.0;
+  double max_projection_distance = 0.0;
+  /// Distance from the projection to the chosen vertex: mean / max.
+  double mean_snap_distance = 0.0;
+  double max_snap_distance = 0.0;
+
+  /// Full actor -> target map and its 3 by 3 Jacobian (actor frame -> target frame).
+  Eigen::Vector3d Map(const Eigen::Vector3d& x) const;
+  Eigen::Matrix3d MapJacobian(const Eigen::Vector3d& x) const;
+};
+
+/// Places the actor's features on the target. Landmarks are matched by name (found ones
+/// only). Throws InvalidInput on bad options, invalid meshes/features, or fewer than
+/// `min_landmarks` shared landmarks; SolverError if the warp cannot be solved.
+Correspondence Correspond(const Mesh& actor, const Features& actor_features,
+                          const LandmarkSet& actor_landmarks, const Mesh& target,
+                          const LandmarkSet& target_landmarks,
+                          const CorrespondOptions& options = {});
+
+/// Summary of a correspondence as JSON text (counts, residuals, unplaced ids) for reports.
+std::string CorrespondenceReportJson(const Correspondence& c);
+
+}  // namespace facerig

@@ -1,0 +1,108 @@
+// Stage `retarget`: drive the target's rig with the actor's feature motion.
+//
+// Motion file, facerig.motion (JSON, version 1):
+//   {"format":"facerig.motion","version":1,"units":"mm","features":F,
+//    "ids":[k0,k1,...]                        optional: the F feature ids, in column order
+//    "frames":[{"name":"frame_0000","positions":[[x,y,z], ... F rows]}, ...]}
+// Positions are absolute feature positions (mm) in the actor's frame, in the order of the
+// actor's features.json (or of "ids" when given). Displacements are taken against the actor's
+// neutral feature positions. "units" must be "mm". The reader rejects another format or
+// version, a row count that differs from "features", non-finite values, and an empty or
+// missing "frames"/"name".
+//
+// Transfer (eq. 6 states of the target rig, #Ft by 3 feature displacements per frame):
+//   direct: d_target = R d_actor  (R = rotation of the actor->target similarity: the actor's
+//           displacements unchanged in size, only re-expressed in the target's orientation);
+//   local:  d_target = J_k d_actor (J_k = 3 by 3 local map of the correspondence at the
+//           feature: the Jacobian of the actor->target warp (LocalFrame::kWarpJacobian), or
+//           the least-squares similarity of the feature's neighbourhood
+//           (kNeighbourSimilarity), so a small-mouthed character gets a smaller mouth motion).
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "core/mesh.h"
+#include "landmarks/features_io.h"
+#include "retarget/correspond.h"
+#include "rig/rig.h"
+
+namespace facerig {
+
+/// A sequence of actor feature positions.
+struct Motion {
+  /// Feature ids of the columns (empty = the actor feature order, unnamed).
+  std::vector<int> ids;
+  std::vector<std::string> frame_names;
+  /// Per frame, #F by 3 absolute positions (mm).
+  std::vector<RowMatrixX3d> frames;
+  int num_features() const { return frames.empty() ? static_cast<int>(ids.size())
+                                                   : static_cast<int>(frames[0].rows()); }
+  int num_frames() const { return static_cast<int>(frames.size()); }
+};
+
+/// Throws InvalidInput naming the first inconsistency (`where` names the source).
+void ValidateMotion(const Motion& motion, const std::string& where);
+std::string MotionToJsonText(const Motion& motion);
+Motion MotionFromJsonText(const std::string& text, const std::string& where);
+/// Atomic write; IoError on failure.
+void WriteMotion(const std::string& path, const Motion& motion);
+/// IoError if missing, InvalidInput if malformed.
+Motion ReadMotion(const std::string& path);
+
+/// Motion from a sequence of actor meshes of the actor neutral's topology: reads only the
+/// feature vertices. Throws InvalidInput if a mesh's vertex count differs from
+/// `actor_features.mesh_vertices` (or, when that is 0, from the largest feature vertex) or the
+/// names and meshes differ in count.
+Motion MotionFromMeshes(const Features& actor_features, const std::vector<Mesh>& meshes,
+                        const std::vector<std::string>& names);
+
+enum class TransferMode { kDirect, kLocal };
+/// "direct" / "local"; throws InvalidInput otherwise.
+TransferMode ParseTransferMode(const std::string& name);
+std::string TransferModeName(TransferMode mode);
+enum class LocalFrame { kWarpJacobian, kNeighbourSimilarity };
+
+struct TransferOptions {
+  TransferMode mode = TransferMode::kLocal;
+  LocalFrame local_frame = LocalFrame::kWarpJacobian;
+  /// kNeighbourSimilarity: number of nearest actor features (by rest distance) used.
+  int neighbours = 12;
+  bool Check() const;
+};
+
+/// Per target feature (in the target rig's feature order): the actor feature it copies and
+/// the 3 by 3 map applied to its displacement.
+struct FeatureTransfer {
+  std::vector<int> actor_index;
+  std::vector<Eigen::Matrix3d> maps;
+  /// Target rig features without an actor counterpart (kept still), by rig feature index.
+  std::vector<int> unmatched;
+  int num_target_features() const { return static_cast<int>(actor_index.size()); }
+  /// #Ft by 3 target displacements from #Fa by 3 actor displacements.
+  RowMatrixX3d Apply(const RowMatrixX3d& actor_displacements) const;
+};
+
+/// Builds the transfer for `target_rig` (its feature_ids are matched to actor feature ids).
+/// Throws InvalidInput on bad options or when no rig feature has an actor counterpart.
+FeatureTransfer BuildFeatureTransfer(const Correspondence& correspondence, const Mesh& actor,
+                                     const Features& actor_features, const Rig& target_rig,
+                                     const TransferOptions& options = {});
+
+/// #Fa by 3 actor displacements of every frame (positions minus actor neutral positions).
+/// Motion columns follow motion.ids when given (matched to actor ids), else actor order.
+/// Throws InvalidInput on a feature count or id mismatch.
+std::vector<RowMatrixX3d> ActorDisplacements(const Motion& motion,
+                                             const Features& actor_features);
+
+/// The retargeted target meshes' vertex positions per frame (#Vt by 3, eq. 6) and the
+/// target feature displacements they come from.
+struct RetargetResult {
+  std::vector<RowMatrixX3d> feature_displacements;
+  std::vector<std::string> frame_names;
+};
+RetargetResult RetargetMotion(const FeatureTransfer& transfer, const Motion& motion,
+                              const Features& actor_features);
+
+}  // namespace facerig

@@ -1,0 +1,297 @@
+#include <gtest/gtest.h>
+
+#include <tiny_gltf.h>  // implementation lives in facerig::retarget (export_gltf.cc)
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "core/errors.h"
+#include "core/mesh_io.h"
+#include "retarget/export_gltf.h"
+#include "retarget_test_util.h"
+#include "rig/weight_matrix.h"
+
+namespace facerig {
+namespace {
+
+const std::string kTmp = std::string(FACERIG_TEST_TMP) + "/retarget_export";
+
+// A hand-made rig: inverse-distance weights to the nearest features, 6 influences for most
+// vertices and 10 for every 7th (which the skin must truncate to 8).
+struct TestRig {
+  Rig rig;
+  std::vector<RowMatrixX3d> disp;
+  std::vector<std::string> names;
+  int expected_truncated = 0;
+};
+
+const TestRig& GetTestRig() {
+  static const TestRig t = [] {
+    TestRig t;
+    const SynthFace face = GenerateSynthFace(BuiltinIdentity(0), {}, testing::SynthOptions(2000, 64));
+    const Features f = testing::SynthFeatures(face, 30);
+    Rig& r = t.rig;
+    r.method = "test-idw";
+    r.rest = face.mesh;
+    r.rest_sha256 = MeshChecksum(r.rest);
+    for (const Feature& x : f.items) {
+      r.feature_ids.push_back(x.id);
+      r.feature_vertices.push_back(x.vertex);
+    }
+    std::vector<WeightTriplet> tri;
+    std::vector<bool> is_feature(r.rest.num_vertices(), false);
+    for (int v : r.feature_vertices) is_feature[v] = true;
+    for (int v = 0; v < r.rest.num_vertices(); ++v) {
+      std::vector<std::pair<double, int>> d;
+      for (int k = 0; k < f.size(); ++k)
+        d.emplace_back((r.rest.V.row(v) - r.rest.V.row(r.feature_vertices[k])).norm(), k);
+      const int n = v % 7 == 0 ? 10 : 6;
+      std::partial_sort(d.begin(), d.begin() + n, d.end());
+      for (int i = 0; i < n; ++i) tri.emplace_back(v, d[i].second, 1.0 / (d[i].first + 1.0));
+      if (v % 7 == 0 && !is_feature[v]) ++t.expected_truncated;
+    }
+    r.weights = PinFeatures(PruneAndNormalize(WeightsFromTriplets(r.rest.num_vertices(), f.size(), tri), 0.0),
+                            r.feature_vertices);
+    for (int fr = 0; fr < 4; ++fr) {
+      RowMatrixX3d d(f.size(), 3);
+      for (int k = 0; k < f.size(); ++k)
+        d.row(k) << std::sin(0.3 * k + fr), 0.5 * std::cos(0.2 * k * fr), fr == 0 ? 0.0 : 0.25 * fr;
+      if (fr == 0) d.setZero();  // a neutral frame: an all-zero morph target
+      t.disp.push_back(d);
+      t.names.push_back("frame_" + std::to_string(fr));
+    }
+    return t;
+  }();
+  return t;
+}
+
+bool AcceptImage(tinygltf::Image*, const int, std::string*, std::string*, int, int,
+                 const unsigned char*, int size, void*) {
+  return size > 0;
+}
+
+tinygltf::Model Load(const std::string& path) {
+  tinygltf::TinyGLTF loader;
+  loader.SetImageLoader(AcceptImage, nullptr);
+  tinygltf::Model m;
+  std::string err, warn;
+  const bool ok = path.size() > 4 && path.substr(path.size() - 4) == ".glb"
+                      ? loader.LoadBinaryFromFile(&m, &err, &warn, path)
+                      : loader.LoadASCIIFromFile(&m, &err, &warn, path);
+  EXPECT_TRUE(ok) << err;
+  EXPECT_TRUE(err.empty()) << err;
+  return m;
+}
+
+template <typename T>
+std::vector<T> Read(const tinygltf::Model& m, int accessor, int comps) {
+  const tinygltf::Accessor& a = m.accessors.at(accessor);
+  std::vector<T> out(a.count * comps, T(0));
+  if (a.bufferView >= 0) {
+    const tinygltf::BufferView& v = m.bufferViews[a.bufferView];
+    std::memcpy(out.data(), m.buffers[v.buffer].data.data() + v.byteOffset + a.byteOffset,
+                out.size() * sizeof(T));
+  }
+  if (a.sparse.isSparse) {
+    const auto& iv = m.bufferViews[a.sparse.indices.bufferView];
+    const auto& vv = m.bufferViews[a.sparse.values.bufferView];
+    const auto* idx = reinterpret_cast<const uint32_t*>(m.buffers[iv.buffer].data.data() +
+                                                        iv.byteOffset);
+    const auto* val = reinterpret_cast<const T*>(m.buffers[vv.buffer].data.data() + vv.byteOffset);
+    for (int i = 0; i < a.sparse.count; ++i)
+      for (int c = 0; c < comps; ++c) out[idx[i] * comps + c] = val[i * comps + c];
+  }
+  return out;
+}
+
+// Runs the Khronos glTF-Validator; returns false (with a reason) when it cannot run.
+bool Validate(const std::string& file, int* rc, std::string* why) {
+  const std::string npm = FACERIG_NPM_DIR;
+  const std::string module = npm + "/node_modules/gltf-validator";
+  if (std::system("node --version > /dev/null 2>&1") != 0) {
+    *why = "node is not installed";
+    return false;
+  }
+  if (!std::filesystem::exists(module)) {
+    const std::string cmd = "timeout 180 npm install --prefix '" + npm +
+                            "' gltf-validator > '" + npm + ".install.log' 2>&1";
+    std::filesystem::create_directories(npm);
+    if (std::system(cmd.c_str()) != 0 || !std::filesystem::exists(module)) {
+      *why = "npm install gltf-validator failed (no network?), see " + npm + ".install.log";
+      return false;
+    }
+  }
+  const std::string log = file + ".validator.txt";
+  const std::string cmd = "NODE_PATH='" + npm + "/node_modules' node '" +
+                          FACERIG_GLTF_VALIDATOR_JS + "' '" + file + "' > '" + log + "' 2>&1";
+  const int status = std::system(cmd.c_str());
+  *rc = WEXITSTATUS(status);
+  std::ifstream in(log);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::printf("glTF-Validator %s: %s", std::filesystem::path(file).filename().c_str(),
+              ss.str().c_str());
+  if (*rc == 2) {
+    *why = "validator could not run: " + ss.str();
+    return false;
+  }
+  return true;
+}
+
+TEST(ExportGltf, SkinGlbParsesBackAndReproducesEquation6) {
+  const TestRig& t = GetTestRig();
+  std::filesystem::create_directories(kTmp);
+  const std::string path = kTmp + "/skin.glb";
+  const GltfExportStats st = ExportAnimationGltf(path, t.rig, t.disp, t.names);
+  EXPECT_EQ(st.joints, t.rig.num_features() + 1);
+  EXPECT_EQ(st.truncated_vertices, t.expected_truncated);
+  EXPECT_GT(t.expected_truncated, 100);
+  EXPECT_EQ(st.frames, 4);
+  const tinygltf::Model m = Load(path);
+  ASSERT_EQ(m.meshes.size(), 1u);
+  const tinygltf::Primitive& p = m.meshes[0].primitives.at(0);
+  const int nv = t.rig.num_vertices();
+  EXPECT_EQ(m.accessors[p.attributes.at("POSITION")].count, static_cast<size_t>(nv));
+  EXPECT_EQ(m.accessors[p.indices].count, static_cast<size_t>(3 * t.rig.rest.num_faces()));
+  ASSERT_TRUE(p.attributes.count("JOINTS_1") && p.attributes.count("WEIGHTS_1"));
+  EXPECT_TRUE(p.attributes.count("TEXCOORD_0") && p.attributes.count("COLOR_0"));
+  EXPECT_EQ(m.images.size(), 1u);
+  ASSERT_EQ(m.skins.size(), 1u);
+  const tinygltf::Skin& skin = m.skins[0];
+  EXPECT_EQ(skin.joints.size(), static_cast<size_t>(t.rig.num_features() + 1));
+  EXPECT_EQ(m.accessors[skin.inverseBindMatrices].count, skin.joints.size());
+  ASSERT_EQ(m.animations.size(), 1u);
+  EXPECT_EQ(m.animations[0].channels.size(), static_cast<size_t>(t.rig.num_features()));
+  for (const auto& s : m.animations[0].samplers) {
+    EXPECT_EQ(m.accessors[s.input].count, 4u);
+    EXPECT_EQ(m.accessors[s.output].count, 4u);
+  }
+  // Linear blend skinning from the file's data at frame 2 vs eq. (6) on untruncated vertices.
+  const auto pos = Read<float>(m, p.attributes.at("POSITION"), 3);
+  const auto j0 = Read<uint16_t>(m, p.attributes.at("JOINTS_0"), 4);
+  const auto j1 = Read<uint16_t>(m, p.attributes.at("JOINTS_1"), 4);
+  const auto w0 = Read<float>(m, p.attributes.at("WEIGHTS_0"), 4);
+  const auto w1 = Read<float>(m, p.attributes.at("WEIGHTS_1"), 4);
+  const auto ibm = Read<float>(m, skin.inverseBindMatrices, 16);
+  const int frame = 2;
+  std::vector<Eigen::Vector3d> joint_t(skin.joints.size(), Eigen::Vector3d::Zero());
+  for (const auto& ch : m.animations[0].channels) {
+    const auto out = Read<float>(m, m.animations[0].samplers[ch.sampler].output, 3);
+    const int j = static_cast<int>(std::find(skin.joints.begin(), skin.joints.end(),
+                                             ch.target_node) - skin.joints.begin());
+    joint_t[j] = Eigen::Vector3d(out[3 * frame], out[3 * frame + 1], out[3 * frame + 2]);
+  }
+  const RowMatrixX3d truth = t.rig.Apply(t.disp[frame]);
+  double worst = 0;
+  int checked = 0;
+  for (int v = 0; v < nv; ++v) {
+    if (v % 7 == 0) continue;
+    Eigen::Vector3d x(pos[3 * v], pos[3 * v + 1], pos[3 * v + 2]), y = Eigen::Vector3d::Zero();
+    double wsum = 0;
+    for (int i = 0; i < 8; ++i) {
+      const int j = i < 4 ? j0[4 * v + i] : j1[4 * v + i - 4];
+      const double w = i < 4 ? w0[4 * v + i] : w1[4 * v + i - 4];
+      const Eigen::Vector3d bind(ibm[16 * j + 12], ibm[16 * j + 13], ibm[16 * j + 14]);
+      y += w * (x + joint_t[j] + bind);
+      wsum += w;
+    }
+    EXPECT_NEAR(wsum, 1.0, 1e-6);
+    worst = std::max(worst, (y / 0.001 - truth.row(v).transpose()).norm());
+    ++checked;
+  }
+  EXPECT_GT(checked, nv / 2);
+  EXPECT_LT(worst, 1e-3);  // mm, float precision
+}
+
+TEST(ExportGltf, MorphGltfWithSparseTargetsAndWeightsAnimation) {
+  const TestRig& t = GetTestRig();
+  std::filesystem::create_directories(kTmp);
+  const std::string path = kTmp + "/morphs.gltf";
+  GltfExportOptions o;
+  o.mode = GltfAnimation::kMorphs;
+  const GltfExportStats st = ExportAnimationGltf(path, t.rig, t.disp, t.names, o);
+  EXPECT_EQ(st.morph_targets, 4);
+  const tinygltf::Model m = Load(path);
+  ASSERT_EQ(m.meshes.size(), 1u);
+  const auto& p = m.meshes[0].primitives[0];
+  ASSERT_EQ(p.targets.size(), 4u);
+  EXPECT_EQ(m.skins.size(), 0u);
+  ASSERT_EQ(m.animations.size(), 1u);
+  ASSERT_EQ(m.animations[0].samplers.size(), 1u);
+  EXPECT_EQ(m.accessors[m.animations[0].samplers[0].input].count, 4u);
+  EXPECT_EQ(m.accessors[m.animations[0].samplers[0].output].count, 16u);
+  EXPECT_EQ(m.animations[0].channels[0].target_path, "weights");
+  const int a3 = p.targets[3].at("POSITION");
+  EXPECT_TRUE(m.accessors[a3].sparse.isSparse);
+  EXPECT_EQ(m.accessors[p.targets[0].at("POSITION")].sparse.count, 1);  // neutral frame
+  const auto d3 = Read<float>(m, a3, 3);
+  const RowMatrixX3d truth = t.rig.Apply(t.disp[3]) - t.rig.rest.V;
+  double worst = 0;
+  for (int v = 0; v < t.rig.num_vertices(); ++v)
+    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(d3[3 * v + c] / 0.001 - truth(v, c)));
+  EXPECT_LT(worst, 1e-3);
+  ASSERT_TRUE(m.meshes[0].extras.Has("targetNames"));
+  EXPECT_EQ(m.meshes[0].extras.Get("targetNames").Get(2).Get<std::string>(), "frame_2");
+}
+
+TEST(ExportGltf, NamedBlendshapesAndValidator) {
+  const TestRig& t = GetTestRig();
+  std::filesystem::create_directories(kTmp);
+  const std::string path = kTmp + "/blendshapes.glb";
+  std::vector<RowMatrixX3d> shapes;
+  const std::vector<std::string> names = {"jawOpen", "mouthSmileLeft", "browInnerUp"};
+  for (int i = 1; i <= 3; ++i) shapes.push_back(t.rig.Apply(t.disp[i]));
+  const GltfExportStats st = ExportBlendshapesGltf(path, t.rig.rest, shapes, names);
+  EXPECT_EQ(st.morph_targets, 3);
+  const tinygltf::Model m = Load(path);
+  ASSERT_EQ(m.meshes.size(), 1u);
+  EXPECT_EQ(m.meshes[0].primitives[0].targets.size(), 3u);
+  EXPECT_EQ(m.meshes[0].weights.size(), 3u);
+  const auto& tn = m.meshes[0].extras.Get("targetNames");
+  ASSERT_EQ(tn.ArrayLen(), 3u);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(tn.Get(i).Get<std::string>(), names[i]);
+  EXPECT_EQ(m.animations.size(), 0u);
+  EXPECT_THROW(ExportBlendshapesGltf(kTmp + "/x.fbx", t.rig.rest, shapes, names), InvalidInput);
+  EXPECT_THROW(ExportBlendshapesGltf(kTmp + "/x.glb", t.rig.rest, shapes, {"a"}), InvalidInput);
+
+  // Every file this suite writes, through the Khronos validator.
+  ExportAnimationGltf(kTmp + "/v_skin.glb", t.rig, t.disp, t.names);
+  GltfExportOptions o;
+  o.mode = GltfAnimation::kMorphs;
+  ExportAnimationGltf(kTmp + "/v_morphs.gltf", t.rig, t.disp, t.names, o);
+  o.max_influences = 4;
+  o.mode = GltfAnimation::kSkin;
+  ExportAnimationGltf(kTmp + "/v_skin4.gltf", t.rig, t.disp, t.names, o);
+  for (const std::string f : {"/v_skin.glb", "/v_morphs.gltf", "/v_skin4.gltf", "/blendshapes.glb"}) {
+    int rc = -1;
+    std::string why;
+    if (!Validate(kTmp + f, &rc, &why)) GTEST_SKIP() << "glTF-Validator unavailable: " << why;
+    EXPECT_EQ(rc, 0) << f << " has validator errors (see " << kTmp + f << ".validator.txt)";
+  }
+}
+
+TEST(ExportGltf, MeshSequenceKeepsFrameNames) {
+  const TestRig& t = GetTestRig();
+  const std::string dir = kTmp + "/seq";
+  std::filesystem::remove_all(dir);
+  const auto paths = ExportMeshSequence(dir, t.rig, t.disp, t.names, "ply");
+  ASSERT_EQ(paths.size(), 4u);
+  for (int f = 0; f < 4; ++f) {
+    EXPECT_EQ(std::filesystem::path(paths[f]).filename().string(), t.names[f] + ".ply");
+    const Mesh back = ReadMesh(paths[f]);
+    ASSERT_EQ(back.num_vertices(), t.rig.num_vertices());
+    EXPECT_LT((back.V - t.rig.Apply(t.disp[f])).cwiseAbs().maxCoeff(), 1e-4);
+    EXPECT_EQ(back.F, t.rig.rest.F);
+  }
+  const auto obj = ExportMeshSequence(dir + "_obj", t.rig, t.disp, t.names, "obj");
+  EXPECT_TRUE(std::filesystem::exists(obj[3]));
+  EXPECT_EQ(ReadMesh(obj[3]).num_vertices(), t.rig.num_vertices());
+  EXPECT_THROW(ExportMeshSequence(dir, t.rig, t.disp, t.names, "fbx"), InvalidInput);
+  EXPECT_THROW(ExportMeshSequence(dir, t.rig, t.disp, {"a/b", "c", "d", "e"}, "ply"),
+               InvalidInput);
+}
+
+}  // namespace
+}  // namespace facerig

@@ -1,0 +1,151 @@
+// End to end on synthetic faces: actor = identity 0, target = identity 3 at another resolution
+// (other topology); the truth is the same expression weights generated on the target.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdio>
+
+#include "retarget/correspond.h"
+#include "retarget/transfer_motion.h"
+#include "retarget_test_util.h"
+#include "rig/fit_rig.h"
+
+namespace facerig {
+namespace {
+
+using testing::SynthFeatures;
+using testing::SynthOptions;
+using testing::TruthLandmarks;
+
+constexpr int kActorResolution = 6000;
+constexpr int kTargetResolution = 9000;
+constexpr int kFeatures = 300;
+
+struct Setup {
+  SynthFace actor, target;
+  Features actor_features;
+  Correspondence corr;
+  Rig target_rig;
+  std::vector<ExpressionWeights> expressions;
+  Motion motion;
+  std::vector<RowMatrixX3d> truth;  // target vertex positions per expression
+};
+
+const Setup& GetSetup() {
+  static const Setup s = [] {
+    const auto t0 = std::chrono::steady_clock::now();
+    Setup s;
+    s.actor = GenerateSynthFace(BuiltinIdentity(0), {}, SynthOptions(kActorResolution));
+    s.target = GenerateSynthFace(BuiltinIdentity(3), {}, SynthOptions(kTargetResolution));
+    s.actor_features = SynthFeatures(s.actor, kFeatures);
+    s.corr = Correspond(s.actor.mesh, s.actor_features, TruthLandmarks(s.actor), s.target.mesh,
+                        TruthLandmarks(s.target));
+    const auto t1 = std::chrono::steady_clock::now();
+    s.target_rig = FitRig(s.target.mesh, s.corr.target_features, nullptr, FitOptions{});
+    const auto t2 = std::chrono::steady_clock::now();
+    s.expressions = {{{"jaw_open", 0.5}},
+                     {{"smile_l", 1.0}, {"smile_r", 1.0}},
+                     {{"pucker", 0.8}},
+                     {{"brow_raise", 1.0}},
+                     {{"blink_l", 1.0}},
+                     {{"cheek_puff", 0.7}},
+                     {{"mouth_left", 0.8}, {"sneer_r", 0.5}}};
+    std::vector<Mesh> frames;
+    std::vector<std::string> names;
+    for (size_t e = 0; e < s.expressions.size(); ++e) {
+      frames.push_back(MakeFace(BuiltinIdentity(0), s.expressions[e], SynthOptions(kActorResolution)));
+      names.push_back("expr_" + std::to_string(e));
+      s.truth.push_back(
+          MakeFace(BuiltinIdentity(3), s.expressions[e], SynthOptions(kTargetResolution)).V);
+    }
+    s.motion = MotionFromMeshes(s.actor_features, frames, names);
+    const auto t3 = std::chrono::steady_clock::now();
+    std::printf("setup: correspond %.2f s, FitRig %.2f s (%d target vertices, %d features, "
+                "method %s), expressions %.2f s\n",
+                std::chrono::duration<double>(t1 - t0).count(),
+                std::chrono::duration<double>(t2 - t1).count(), s.target.mesh.num_vertices(),
+                s.target_rig.num_features(), s.target_rig.method.c_str(),
+                std::chrono::duration<double>(t3 - t2).count());
+    return s;
+  }();
+  return s;
+}
+
+struct Errors {
+  double mean = 0, p95 = 0, max_mean = 0;
+};
+
+// Mean vertex error (mm) per expression, averaged; p95 over all vertices of all expressions.
+Errors Evaluate(const Setup& s, const std::vector<RowMatrixX3d>& target_disp) {
+  Errors e;
+  std::vector<double> all;
+  for (size_t f = 0; f < target_disp.size(); ++f) {
+    const RowMatrixX3d V = s.target_rig.Apply(target_disp[f]);
+    const Eigen::VectorXd err = (V - s.truth[f]).rowwise().norm();
+    e.mean += err.mean() / target_disp.size();
+    e.max_mean = std::max(e.max_mean, err.mean());
+    all.insert(all.end(), err.data(), err.data() + err.size());
+  }
+  std::sort(all.begin(), all.end());
+  e.p95 = all[static_cast<size_t>(0.95 * (all.size() - 1))];
+  return e;
+}
+
+TEST(RetargetSynth, CorrespondencePlacesAlmostEveryFeature) {
+  const Setup& s = GetSetup();
+  std::printf("correspondence: %s\n", CorrespondenceReportJson(s.corr).c_str());
+  EXPECT_GE(s.corr.target_features.size(), kFeatures - 3);
+  EXPECT_LT(s.corr.mean_projection_distance, 3.0);
+  EXPECT_LT(s.corr.similarity_rms, 15.0);
+}
+
+TEST(RetargetSynth, LocalTransferBeatsDirectAndMeetsTolerance) {
+  const Setup& s = GetSetup();
+  // Oracle: the target's own feature displacements through its rig (the rig's limit).
+  std::vector<RowMatrixX3d> oracle;
+  for (const RowMatrixX3d& T : s.truth) {
+    RowMatrixX3d d(s.target_rig.num_features(), 3);
+    for (int k = 0; k < s.target_rig.num_features(); ++k)
+      d.row(k) = T.row(s.target_rig.feature_vertices[k]) -
+                 s.target.mesh.V.row(s.target_rig.feature_vertices[k]);
+    oracle.push_back(d);
+  }
+  const Errors eo = Evaluate(s, oracle);
+  TransferOptions direct;
+  direct.mode = TransferMode::kDirect;
+  const Errors ed = Evaluate(
+      s, RetargetMotion(BuildFeatureTransfer(s.corr, s.actor.mesh, s.actor_features, s.target_rig,
+                                             direct),
+                        s.motion, s.actor_features)
+             .feature_displacements);
+  const Errors el = Evaluate(
+      s, RetargetMotion(BuildFeatureTransfer(s.corr, s.actor.mesh, s.actor_features, s.target_rig),
+                        s.motion, s.actor_features)
+             .feature_displacements);
+  TransferOptions nb;
+  nb.local_frame = LocalFrame::kNeighbourSimilarity;
+  const Errors en = Evaluate(
+      s, RetargetMotion(BuildFeatureTransfer(s.corr, s.actor.mesh, s.actor_features, s.target_rig,
+                                             nb),
+                        s.motion, s.actor_features)
+             .feature_displacements);
+  // Doing nothing (the neutral target) for scale.
+  std::vector<RowMatrixX3d> zero(s.truth.size(), RowMatrixX3d::Zero(s.target_rig.num_features(), 3));
+  const Errors ez = Evaluate(s, zero);
+  std::printf("retarget identity 0 (%d v) -> identity 3 (%d v), %zu expressions, mean / p95 / "
+              "worst-expression mean (mm):\n"
+              "  neutral (no motion)  %.3f / %.3f / %.3f\n"
+              "  oracle features      %.3f / %.3f / %.3f\n"
+              "  direct               %.3f / %.3f / %.3f\n"
+              "  local (jacobian)     %.3f / %.3f / %.3f\n"
+              "  local (neighbours)   %.3f / %.3f / %.3f\n",
+              s.actor.mesh.num_vertices(), s.target.mesh.num_vertices(), s.truth.size(), ez.mean,
+              ez.p95, ez.max_mean, eo.mean, eo.p95, eo.max_mean, ed.mean, ed.p95, ed.max_mean,
+              el.mean, el.p95, el.max_mean, en.mean, en.p95, en.max_mean);
+  EXPECT_LT(el.mean, ed.mean);
+  EXPECT_LT(el.mean, 0.5 * ez.mean);
+  EXPECT_LT(el.mean, 1.0);
+}
+
+}  // namespace
+}  // namespace facerig
