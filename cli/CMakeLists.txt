@@ -1,15 +1,13 @@
 # The command implementations live in a library so tests call them in-process.
-set(FACERIG_CLI_DEPS facerig::core)
-foreach(module fixtures capture landmarks rig retarget)
-  if(TARGET facerig::${module})
-    list(APPEND FACERIG_CLI_DEPS facerig::${module})
-  endif()
-endforeach()
+set(FACERIG_CLI_DEPS facerig::core facerig::fixtures facerig::capture facerig::landmarks facerig::rig)
 facerig_add_library(NAME cli
   SOURCES
     cli_common.cc
     cmd_info.cc
     cmd_synth.cc
+    cmd_capture.cc
+    cmd_landmarks.cc
+    cmd_rig.cc
     cmd_demo.cc
   DEPS ${FACERIG_CLI_DEPS} CLI11::CLI11)
 add_executable(facerig main.cc)

@@ -1,66 +1,236 @@
 // `facerig demo`: every stage that exists, on the built-in synthetic faces.
+//
+// Two tracks, each scored against the synthetic ground truth:
+//  - scan: the actor's structured-light capture -> capture -> clean -> landmarks; reports the
+//    reconstruction's surface distance and the landmark errors;
+//  - rig: the actor's mesh (known topology, so its expressions are exact truth) -> clean ->
+//    landmarks -> sample -> segment -> fit -> reconstruct every expression from its features
+//    -> eval.
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "capture/clean_mesh.h"
+#include "capture/structured_light_capture.h"
+#include "capture/surface_distance.h"
 #include "cli/cli_common.h"
 #include "cli/commands.h"
 #include "core/atomic_file.h"
+#include "core/camera.h"
+#include "core/errors.h"
+#include "core/landmark_names.h"
 #include "core/mesh_io.h"
 #include "core/preview.h"
 #include "core/progress.h"
 #include "core/topology.h"
 #include "fixtures/synth_dataset.h"
 #include "fixtures/synthface.h"
+#include "landmarks/detect_fiducials.h"
+#include "landmarks/expressive_region.h"
+#include "landmarks/features_io.h"
+#include "landmarks/landmarks_io.h"
+#include "landmarks/preview.h"
+#include "landmarks/sample_features.h"
+#include "rig/evaluate.h"
+#include "rig/fit_rig.h"
+#include "rig/reconstruct.h"
+#include "rig/rig.h"
+#include "rig/segment.h"
+#include "rig/segments_io.h"
 
 namespace facerig {
 namespace {
 
+namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 double Seconds(Clock::time_point since) {
   return std::chrono::duration<double>(Clock::now() - since).count();
 }
 
+std::string Path(const std::string& dir, const std::string& name) {
+  return (fs::path(dir) / name).string();
+}
+
+// Landmark errors (mm) against the synthetic ground truth, by name.
+nlohmann::json LandmarkErrors(const std::vector<Landmark>& found,
+                              const std::vector<GroundTruthLandmark>& truth) {
+  nlohmann::json j = nlohmann::json::object();
+  double sum = 0, worst = 0;
+  int n = 0, missing = 0;
+  for (const auto& gt : truth) {
+    const Landmark* hit = nullptr;
+    for (const auto& l : found)
+      if (l.name == gt.name && l.found()) hit = &l;
+    if (!hit) {
+      j["per_landmark_mm"][gt.name] = nullptr;
+      ++missing;
+      continue;
+    }
+    const double e = (hit->position - gt.position).norm();
+    j["per_landmark_mm"][gt.name] = e;
+    sum += e;
+    worst = std::max(worst, e);
+    ++n;
+  }
+  j["mean_mm"] = n ? sum / n : 0.0;
+  j["max_mm"] = worst;
+  j["missing"] = missing;
+  return j;
+}
+
+void Stage(nlohmann::json& report, const std::string& name, Clock::time_point t0,
+           nlohmann::json details = nlohmann::json::object()) {
+  details["stage"] = name;
+  details["seconds"] = Seconds(t0);
+  LogInfo("demo: " + name + " (" + std::to_string(Seconds(t0)).substr(0, 5) + " s)");
+  report["stages"].push_back(details);
+}
+
 }  // namespace
 
 void RunDemoImpl(const std::string& out) {
-  namespace fs = std::filesystem;
+  const auto start = Clock::now();
   MakeDirectories(out);
   nlohmann::json report;
   report["format"] = "facerig.report";
   report["version"] = 1;
 
-  // Stage 1: the synthetic actor (identity 0) with its expressions and captures.
+  // synth: the actor (built-in identity 0) with its expressions and rendered captures.
   auto t0 = Clock::now();
   SynthDatasetOptions synth;
   synth.identity_index = 0;
-  synth.face.resolution = 50000;
-  const std::string actor_dir = (fs::path(out) / "actor").string();
-  LogInfo("demo: synth -> " + actor_dir);
+  synth.face.resolution = 30000;
+  const std::string actor_dir = Path(out, "actor");
   WriteSynthDataset(actor_dir, synth);
-  report["stages"].push_back({{"stage", "synth"}, {"out", actor_dir}, {"seconds", Seconds(t0)}});
+  const SynthFace truth = GenerateSynthFace(BuiltinIdentity(0), {}, synth.face);
+  Stage(report, "synth", t0, {{"out", actor_dir}});
 
-  // Preview: neutral and one expression, read back from the files the stage wrote.
+  // Preview of the actor: neutral and two expressions.
+  {
+    const Mesh smile = ReadMesh(Path(actor_dir, "expressions/smile_l.ply"));
+    const Mesh jaw = ReadMesh(Path(actor_dir, "expressions/jaw_open.ply"));
+    PreviewOptions po;
+    const PinholeCamera cam = FramingCamera(truth.mesh, po);
+    WriteImageAtomically(Path(out, "preview_synth.png"),
+                         SideBySide({RenderPreview(truth.mesh, po, &cam),
+                                     RenderPreview(smile, po, &cam), RenderPreview(jaw, po, &cam)},
+                                    {"neutral", "smile_l", "jaw_open"}));
+  }
+
+  // ---- scan track -------------------------------------------------------------------------
+  const std::string scan_dir = Path(out, "scan");
+  MakeDirectories(scan_dir);
   t0 = Clock::now();
-  const Mesh neutral = ReadMesh((fs::path(actor_dir) / "neutral.ply").string());
-  const Mesh smile = ReadMesh((fs::path(actor_dir) / "expressions" / "smile_l.ply").string());
-  const Mesh jaw = ReadMesh((fs::path(actor_dir) / "expressions" / "jaw_open.ply").string());
-  PreviewOptions po;
-  const PinholeCamera cam = FramingCamera(neutral, po);
-  const cv::Mat preview =
-      SideBySide({RenderPreview(neutral, po, &cam), RenderPreview(smile, po, &cam),
-                  RenderPreview(jaw, po, &cam)},
-                 {"neutral", "smile_l", "jaw_open"});
-  const std::string preview_path = (fs::path(out) / "preview_synth.png").string();
-  WriteImageAtomically(preview_path, preview);
-  report["stages"].push_back({{"stage", "preview"},
-                              {"out", preview_path},
-                              {"seconds", Seconds(t0)},
-                              {"actor", ToJson(ComputeTopologyStats(neutral))}});
+  Mesh scan = CaptureStructuredLight(Path(actor_dir, "captures/structured_light"));
+  WriteMesh(Path(scan_dir, "scan.ply"), scan);
+  Stage(report, "capture (structured light)", t0,
+        {{"out", Path(scan_dir, "scan.ply")}, {"vertices", scan.num_vertices()}});
 
-  WriteTextFileAtomically((fs::path(out) / "report.json").string(), report.dump(2) + "\n");
-  LogInfo("demo: wrote " + out + "/report.json");
+  t0 = Clock::now();
+  CleanOptions clean_options;
+  clean_options.target_vertices = 60000;  // keep the demo quick; scans decimate well
+  const CleanReport scan_clean = CleanMesh(scan, clean_options);
+  WriteMesh(Path(scan_dir, "clean.ply"), scan);
+  WriteTextFileAtomically(Path(scan_dir, "clean_report.json"), ToJson(scan_clean).dump(2));
+  WriteImageAtomically(Path(scan_dir, "clean.png"), RenderPreview(scan));
+  const SurfaceDistanceReport dist = MeasureSurfaceDistance(scan, truth.mesh, {});
+  Stage(report, "clean (scan)", t0,
+        {{"out", Path(scan_dir, "clean.ply")},
+         {"vertices", scan.num_vertices()},
+         {"holes_filled", scan_clean.holes_filled},
+         {"distance_to_truth_mm", {{"median", dist.median_mm}, {"p95", dist.p95_mm}}}});
+
+  t0 = Clock::now();
+  DetectLandmarksReport scan_lm_report;
+  const std::vector<Landmark> scan_lm = DetectLandmarks(scan, {}, &scan_lm_report);
+  WriteLandmarks(Path(scan_dir, "landmarks.json"), MakeLandmarkSet(scan, scan_lm));
+  WriteLandmarkPreview(Path(scan_dir, "landmarks.png"), scan, scan_lm_report.frame, scan_lm);
+  Stage(report, "landmarks (scan)", t0,
+        {{"out", Path(scan_dir, "landmarks.json")},
+         {"error_vs_truth", LandmarkErrors(scan_lm, truth.landmarks)}});
+
+  // ---- rig track --------------------------------------------------------------------------
+  const std::string rig_dir = Path(out, "rig");
+  MakeDirectories(rig_dir);
+  t0 = Clock::now();
+  Mesh actor = truth.mesh;
+  const CleanReport actor_clean = CleanMesh(actor, {});
+  if (actor.num_vertices() != truth.mesh.num_vertices()) {
+    throw SolverError("cleaning changed the synthetic actor's vertex count, demo; report a bug");
+  }
+  WriteMesh(Path(rig_dir, "actor.ply"), actor);
+  Stage(report, "clean (actor mesh)", t0, {{"holes_filled", actor_clean.holes_filled}});
+
+  t0 = Clock::now();
+  DetectLandmarksReport lm_report;
+  const std::vector<Landmark> landmarks = DetectLandmarks(actor, {}, &lm_report);
+  WriteLandmarks(Path(rig_dir, "landmarks.json"), MakeLandmarkSet(actor, landmarks));
+  WriteLandmarkPreview(Path(rig_dir, "landmarks.png"), actor, lm_report.frame, landmarks);
+  Stage(report, "landmarks", t0,
+        {{"out", Path(rig_dir, "landmarks.json")},
+         {"error_vs_truth", LandmarkErrors(landmarks, truth.landmarks)}});
+
+  t0 = Clock::now();
+  std::vector<int> seeds;
+  std::vector<std::string> names;
+  for (const auto& l : landmarks) {
+    if (!l.found() || std::find(seeds.begin(), seeds.end(), l.vertex) != seeds.end()) continue;
+    seeds.push_back(l.vertex);
+    names.push_back(l.name);
+  }
+  SampleFeaturesOptions sample_options;
+  sample_options.count = 300;
+  SamplingStats stats;
+  const Features features =
+      SampleFeatures(actor, seeds, names, {}, sample_options, &stats);
+  WriteFeatures(Path(rig_dir, "features.json"), features);
+  Stage(report, "sample", t0,
+        {{"features", stats.count},
+         {"mean_spacing_mm", stats.mean_spacing_mm},
+         {"coverage_radius_mm", stats.coverage_radius_mm}});
+
+  t0 = Clock::now();
+  const Segmentation seg = SegmentMesh(actor, features, {});
+  WriteSegmentation(Path(rig_dir, "segments.json"), seg, features);
+  Stage(report, "segment", t0,
+        {{"segments", seg.triangles.rows()}, {"disagreements", seg.disagreements}});
+
+  t0 = Clock::now();
+  const Rig rig = FitRig(actor, features, &seg, {});
+  WriteRig(Path(rig_dir, "actor.rig"), rig);
+  Stage(report, "fit", t0, {{"method", rig.method}, {"weights", rig.weights.nonZeros()}});
+
+  t0 = Clock::now();
+  std::vector<Mesh> frames;
+  std::vector<std::string> frame_names;
+  for (const auto& name : ExpressionNames()) {
+    frames.push_back(ReadMesh(Path(actor_dir, "expressions/" + name + ".ply")));
+    frame_names.push_back(name);
+  }
+  const EvalReport eval = EvaluateRig(rig, frames, frame_names);
+  const nlohmann::json eval_json = EvalReportToJson(eval);
+  WriteTextFileAtomically(Path(rig_dir, "eval.json"), eval_json.dump(2));
+  if (eval.worst_frame >= 0) {
+    const Motion m = MotionFromMeshes(rig, {frames[eval.worst_frame]}, {"worst"});
+    Mesh shown = Reconstruct(rig, m).front();
+    shown.C = HeatmapColors(eval.worst_errors, 2.0, EvaluationMask(rig));
+    shown.texture = cv::Mat();
+    WriteImageAtomically(Path(rig_dir, "heatmap.png"),
+                         SideBySide({RenderPreview(shown)},
+                                    {frame_names[eval.worst_frame] + " error, 0-2 mm"}));
+  }
+  Stage(report, "reconstruct + eval", t0, {{"summary", eval_json["summary"]}});
+
+  report["total_seconds"] = Seconds(start);
+  WriteTextFileAtomically(Path(out, "report.json"), report.dump(2) + "\n");
+  const auto& s = eval_json["summary"];
+  std::printf(
+      "demo: rig error over %zu expressions: mean %.3f mm, p95 %.3f mm, max %.3f mm; "
+      "scan median distance %.3f mm; %.1f s in all; report %s\n",
+      frames.size(), s.value("mean_mm", 0.0), s.value("p95_mm", 0.0), s.value("max_mm", 0.0),
+      dist.median_mm, Seconds(start), Path(out, "report.json").c_str());
 }
 
 int RunDemo(int argc, char** argv) {

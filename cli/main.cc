@@ -11,6 +11,15 @@ namespace facerig {
 const std::vector<CommandEntry>& Commands() {
   static const std::vector<CommandEntry> commands = {
       {"synth", "write built-in synthetic faces, landmarks and camera captures", RunSynth},
+      {"capture", "reconstruct a coloured face mesh from stereo, structured light, multi-view, "
+                  "COLMAP or points", RunCapture},
+      {"clean", "fix scan defects: islands, non-manifold elements, spikes, holes", RunClean},
+      {"landmarks", "find fiducial landmarks (curvature, colour, dlib 68 points)", RunLandmarks},
+      {"sample", "sample dense evenly spaced feature points", RunSample},
+      {"segment", "segmentation mesh over the features, vertex-to-segment map", RunSegment},
+      {"fit", "fit the rig: per-vertex weights over the features", RunFit},
+      {"reconstruct", "apply a rig to feature motion, one mesh per frame", RunReconstruct},
+      {"eval", "compare a rig's reconstruction with ground-truth meshes", RunEval},
       {"info", "print a JSON summary of a mesh or facerig file", RunInfo},
       {"demo", "run every stage on the built-in synthetic faces", RunDemo},
   };

@@ -3,6 +3,7 @@ facerig_add_library(NAME landmarks
   SOURCES
     features_io.cc
     sample_features.cc
+    expressive_region.cc
     face_frame.cc
     curvature.cc
     detect_fiducials.cc

@@ -11,3 +11,5 @@ facerig_add_library(NAME retarget
     export_gltf.cc
   DEPS
     facerig::rig facerig::landmarks facerig::core nlohmann_json::nlohmann_json)
+target_compile_definitions(facerig_retarget PUBLIC
+  TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE)

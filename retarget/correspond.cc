@@ -86,7 +86,9 @@ RbfWarp FitRbfWarp(const RowMatrixX3d& source, const RowMatrixX3d& target,
     const double lambda = regularization.size() == 1 ? regularization[0] : regularization[i];
     if (!(lambda >= 0) || !std::isfinite(lambda))
       throw InvalidInput("RBF regularisation must be finite and >= 0, FitRbfWarp");
-    A(i, i) += lambda;
+    // phi(r) = r is conditionally negative definite: smoothing subtracts lambda (the same as
+    // adding it for the conditionally positive definite kernel -r).
+    A(i, i) -= lambda;
     A.block<1, 3>(i, n) = source.row(i);
     A(i, n + 3) = 1.0;
   }
@@ -224,7 +226,7 @@ namespace {
 
 struct Placement {
   int face = -1;
-  Eigen::Vector3d point;
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
   double distance = 0;
   std::string reason;
 };
@@ -387,7 +389,7 @@ Correspondence Correspond(const Mesh& actor, const Features& actor_features,
     for (int v : candidates) {
       if (owner[v] >= 0) continue;
       const double d = (target.V.row(v).transpose() - p.point).norm();
-      if (d < best_d - 1e-9 * (1.0 + best_d)) {
+      if (best < 0 || d < best_d - 1e-9 * (1.0 + best_d)) {
         best_d = d;
         best = v;
       }

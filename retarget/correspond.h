@@ -46,8 +46,8 @@ struct RbfWarp {
 };
 
 /// Fits the warp through `source` -> `target` (#C by 3 each, #C >= 4 non-coplanar points).
-/// `regularization` (>= 0, per centre or one value for all; 0 = exact interpolation) is added
-/// to the kernel diagonal. Throws InvalidInput on bad shapes, SolverError if singular.
+/// `regularization` (>= 0, per centre or one value for all; 0 = exact interpolation) smooths
+/// the fit (larger = closer to the affine part; units: mm of residual per unit weight). Throws InvalidInput on bad shapes, SolverError if singular.
 RbfWarp FitRbfWarp(const RowMatrixX3d& source, const RowMatrixX3d& target,
                    const std::vector<double>& regularization);
 

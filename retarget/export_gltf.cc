@@ -1,9 +1,8 @@
-// The one translation unit with the tinygltf implementation (images are written as PNG
-// bytes we encode with OpenCV, so tinygltf's stb image code is left out).
+// The one translation unit with the tinygltf implementation. Images are PNG bytes encoded
+// with OpenCV, so tinygltf's stb image code is left out: TINYGLTF_NO_STB_IMAGE(_WRITE) and
+// TINYGLTF_NO_EXTERNAL_IMAGE are PUBLIC definitions of facerig_retarget (retarget/CMakeLists),
+// so that every includer of tiny_gltf.h sees the same declarations.
 #define TINYGLTF_IMPLEMENTATION
-#define TINYGLTF_NO_STB_IMAGE
-#define TINYGLTF_NO_STB_IMAGE_WRITE
-#define TINYGLTF_NO_EXTERNAL_IMAGE
 #include <tiny_gltf.h>
 
 #include "retarget/export_gltf.h"

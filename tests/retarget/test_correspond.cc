@@ -118,7 +118,8 @@ TEST(Correspond, ReportsUnplacedFeaturesAndRejectsBadInput) {
   SynthFace b = GenerateSynthFace(BuiltinIdentity(2), {}, SynthOptions(3000));
   // Cut away the target's forehead: actor features there find no surface.
   std::vector<bool> keep(b.mesh.num_faces());
-  for (int f = 0; f < b.mesh.num_faces(); ++f) keep[f] = b.mesh.V(b.mesh.F(f, 0), 1) < 50;
+  for (int f = 0; f < b.mesh.num_faces(); ++f) keep[f] = b.mesh.V(b.mesh.F(f, 0), 1) < 50 && b.mesh.V(b.mesh.F(f, 1), 1) < 50 &&
+              b.mesh.V(b.mesh.F(f, 2), 1) < 50;
   std::vector<int> old_from_new;
   const Mesh cut = SubMesh(b.mesh, keep, &old_from_new);
   std::vector<int> new_from_old(b.mesh.num_vertices(), -1);

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
-#include <tiny_gltf.h>  // implementation lives in facerig::retarget (export_gltf.cc)
+// The implementation and its configuration macros come from facerig::retarget.
+#include <tiny_gltf.h>
 
 #include <cstdio>
 #include <cstdlib>

@@ -21,7 +21,7 @@ constexpr int kActorResolution = 6000;
 constexpr int kTargetResolution = 9000;
 constexpr int kFeatures = 300;
 
-struct Setup {
+struct SynthSetup {
   SynthFace actor, target;
   Features actor_features;
   Correspondence corr;
@@ -31,15 +31,19 @@ struct Setup {
   std::vector<RowMatrixX3d> truth;  // target vertex positions per expression
 };
 
-const Setup& GetSetup() {
-  static const Setup s = [] {
+// `scale` shrinks the target about the origin (a smaller character: its truth is the scaled
+// expression, since every expression is defined relative to the face's own size).
+SynthSetup MakeSetup(double scale, const CorrespondOptions& co = {}) {
+  {
     const auto t0 = std::chrono::steady_clock::now();
-    Setup s;
+    SynthSetup s;
     s.actor = GenerateSynthFace(BuiltinIdentity(0), {}, SynthOptions(kActorResolution));
     s.target = GenerateSynthFace(BuiltinIdentity(3), {}, SynthOptions(kTargetResolution));
+    s.target.mesh.V *= scale;
+    for (auto& l : s.target.landmarks) l.position *= scale;
     s.actor_features = SynthFeatures(s.actor, kFeatures);
     s.corr = Correspond(s.actor.mesh, s.actor_features, TruthLandmarks(s.actor), s.target.mesh,
-                        TruthLandmarks(s.target));
+                        TruthLandmarks(s.target), co);
     const auto t1 = std::chrono::steady_clock::now();
     s.target_rig = FitRig(s.target.mesh, s.corr.target_features, nullptr, FitOptions{});
     const auto t2 = std::chrono::steady_clock::now();
@@ -56,7 +60,7 @@ const Setup& GetSetup() {
       frames.push_back(MakeFace(BuiltinIdentity(0), s.expressions[e], SynthOptions(kActorResolution)));
       names.push_back("expr_" + std::to_string(e));
       s.truth.push_back(
-          MakeFace(BuiltinIdentity(3), s.expressions[e], SynthOptions(kTargetResolution)).V);
+          scale * MakeFace(BuiltinIdentity(3), s.expressions[e], SynthOptions(kTargetResolution)).V);
     }
     s.motion = MotionFromMeshes(s.actor_features, frames, names);
     const auto t3 = std::chrono::steady_clock::now();
@@ -67,16 +71,33 @@ const Setup& GetSetup() {
                 s.target_rig.num_features(), s.target_rig.method.c_str(),
                 std::chrono::duration<double>(t3 - t2).count());
     return s;
+  }
+}
+
+const SynthSetup& GetSetup() {
+  static const SynthSetup s = MakeSetup(1.0);
+  return s;
+}
+const SynthSetup& GetIcpSetup() {
+  static const SynthSetup s = [] {
+    CorrespondOptions o;
+    o.icp_iterations = 2;
+    return MakeSetup(1.0, o);
   }();
+  return s;
+}
+const SynthSetup& GetSmallSetup() {
+  static const SynthSetup s = MakeSetup(0.7);
   return s;
 }
 
 struct Errors {
   double mean = 0, p95 = 0, max_mean = 0;
+  double moving_mean = 0;  ///< over vertices the truth moves by more than 0.2 mm
 };
 
 // Mean vertex error (mm) per expression, averaged; p95 over all vertices of all expressions.
-Errors Evaluate(const Setup& s, const std::vector<RowMatrixX3d>& target_disp) {
+Errors Evaluate(const SynthSetup& s, const std::vector<RowMatrixX3d>& target_disp) {
   Errors e;
   std::vector<double> all;
   for (size_t f = 0; f < target_disp.size(); ++f) {
@@ -84,6 +105,12 @@ Errors Evaluate(const Setup& s, const std::vector<RowMatrixX3d>& target_disp) {
     const Eigen::VectorXd err = (V - s.truth[f]).rowwise().norm();
     e.mean += err.mean() / target_disp.size();
     e.max_mean = std::max(e.max_mean, err.mean());
+    const Eigen::VectorXd moved = (s.truth[f] - s.target.mesh.V).rowwise().norm();
+    double sum = 0;
+    int n = 0;
+    for (Eigen::Index v = 0; v < moved.size(); ++v)
+      if (moved[v] > 0.2) sum += err[v], ++n;
+    e.moving_mean += (n ? sum / n : 0.0) / target_disp.size();
     all.insert(all.end(), err.data(), err.data() + err.size());
   }
   std::sort(all.begin(), all.end());
@@ -92,15 +119,18 @@ Errors Evaluate(const Setup& s, const std::vector<RowMatrixX3d>& target_disp) {
 }
 
 TEST(RetargetSynth, CorrespondencePlacesAlmostEveryFeature) {
-  const Setup& s = GetSetup();
+  const SynthSetup& s = GetSetup();
   std::printf("correspondence: %s\n", CorrespondenceReportJson(s.corr).c_str());
   EXPECT_GE(s.corr.target_features.size(), kFeatures - 3);
   EXPECT_LT(s.corr.mean_projection_distance, 3.0);
   EXPECT_LT(s.corr.similarity_rms, 15.0);
 }
 
-TEST(RetargetSynth, LocalTransferBeatsDirectAndMeetsTolerance) {
-  const Setup& s = GetSetup();
+struct AllErrors {
+  Errors neutral, oracle, direct, local, neighbours;
+};
+
+AllErrors RunAll(const SynthSetup& s, const char* label) {
   // Oracle: the target's own feature displacements through its rig (the rig's limit).
   std::vector<RowMatrixX3d> oracle;
   for (const RowMatrixX3d& T : s.truth) {
@@ -132,19 +162,40 @@ TEST(RetargetSynth, LocalTransferBeatsDirectAndMeetsTolerance) {
   // Doing nothing (the neutral target) for scale.
   std::vector<RowMatrixX3d> zero(s.truth.size(), RowMatrixX3d::Zero(s.target_rig.num_features(), 3));
   const Errors ez = Evaluate(s, zero);
-  std::printf("retarget identity 0 (%d v) -> identity 3 (%d v), %zu expressions, mean / p95 / "
-              "worst-expression mean (mm):\n"
-              "  neutral (no motion)  %.3f / %.3f / %.3f\n"
-              "  oracle features      %.3f / %.3f / %.3f\n"
-              "  direct               %.3f / %.3f / %.3f\n"
-              "  local (jacobian)     %.3f / %.3f / %.3f\n"
-              "  local (neighbours)   %.3f / %.3f / %.3f\n",
-              s.actor.mesh.num_vertices(), s.target.mesh.num_vertices(), s.truth.size(), ez.mean,
-              ez.p95, ez.max_mean, eo.mean, eo.p95, eo.max_mean, ed.mean, ed.p95, ed.max_mean,
-              el.mean, el.p95, el.max_mean, en.mean, en.p95, en.max_mean);
-  EXPECT_LT(el.mean, ed.mean);
-  EXPECT_LT(el.mean, 0.5 * ez.mean);
-  EXPECT_LT(el.mean, 1.0);
+  std::printf("%s: identity 0 (%d v) -> identity 3 (%d v), %zu expressions; mean all vertices "
+              "/ mean moving vertices / p95 all / worst-expression mean (mm):\n",
+              label, s.actor.mesh.num_vertices(), s.target.mesh.num_vertices(), s.truth.size());
+  const std::pair<const char*, const Errors*> rows[] = {{"neutral (no motion)", &ez},
+      {"oracle features", &eo}, {"direct", &ed}, {"local (jacobian)", &el},
+      {"local (neighbours)", &en}};
+  for (const auto& [name, e] : rows)
+    std::printf("  %-20s %.3f / %.3f / %.3f / %.3f\n", name, e->mean, e->moving_mean, e->p95,
+                e->max_mean);
+  return {ez, eo, ed, el, en};
+}
+
+TEST(RetargetSynth, LocalTransferMeetsToleranceOnAnotherIdentity) {
+  const AllErrors e = RunAll(GetSetup(), "same scale");
+  EXPECT_LT(e.local.mean, 0.5);  // the target over the whole face
+  EXPECT_LT(e.local.moving_mean, 0.25 * e.neutral.moving_mean);
+  EXPECT_LE(e.local.moving_mean, 1.1 * e.direct.moving_mean);
+}
+
+TEST(RetargetSynth, IcpRefinementPlacesFeaturesOnTheSurface) {
+  const SynthSetup& s = GetIcpSetup();
+  std::printf("correspondence with 2 ICP rounds: %s\n", CorrespondenceReportJson(s.corr).c_str());
+  const AllErrors e = RunAll(s, "same scale, ICP x2");
+  // The refined warp lies closer to the target surface than the landmark-only warp.
+  EXPECT_LT(s.corr.mean_projection_distance, 0.5 * GetSetup().corr.mean_projection_distance);
+  EXPECT_LT(e.local.mean, 0.5);
+}
+
+TEST(RetargetSynth, LocalTransferScalesMotionForASmallerCharacter) {
+  const AllErrors e = RunAll(GetSmallSetup(), "target scaled 0.7");
+  EXPECT_LT(e.local.mean, 0.5);
+  // Direct keeps the actor's (larger) motion; local scales it down.
+  EXPECT_LT(e.local.moving_mean, 0.7 * e.direct.moving_mean);
+  EXPECT_LT(e.neighbours.moving_mean, 0.7 * e.direct.moving_mean);
 }
 
 }  // namespace
