@@ -1,5 +1,5 @@
 # The command implementations live in a library so tests call them in-process.
-set(FACERIG_CLI_DEPS facerig::core facerig::fixtures facerig::capture facerig::landmarks facerig::rig)
+set(FACERIG_CLI_DEPS facerig::core facerig::fixtures facerig::capture facerig::landmarks facerig::rig facerig::retarget)
 facerig_add_library(NAME cli
   SOURCES
     cli_common.cc
@@ -8,6 +8,7 @@ facerig_add_library(NAME cli
     cmd_capture.cc
     cmd_landmarks.cc
     cmd_rig.cc
+    cmd_retarget.cc
     cmd_demo.cc
   DEPS ${FACERIG_CLI_DEPS} CLI11::CLI11)
 add_executable(facerig main.cc)

@@ -27,6 +27,8 @@ int RunSegment(int argc, char** argv);
 int RunFit(int argc, char** argv);
 int RunReconstruct(int argc, char** argv);
 int RunEval(int argc, char** argv);
+int RunCorrespond(int argc, char** argv);
+int RunRetarget(int argc, char** argv);
 int RunInfo(int argc, char** argv);
 int RunDemo(int argc, char** argv);
 

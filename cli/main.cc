@@ -20,6 +20,9 @@ const std::vector<CommandEntry>& Commands() {
       {"fit", "fit the rig: per-vertex weights over the features", RunFit},
       {"reconstruct", "apply a rig to feature motion, one mesh per frame", RunReconstruct},
       {"eval", "compare a rig's reconstruction with ground-truth meshes", RunEval},
+      {"correspond", "place the actor's features on a target face", RunCorrespond},
+      {"retarget", "drive the target's rig with the actor's motion; export glTF or meshes",
+       RunRetarget},
       {"info", "print a JSON summary of a mesh or facerig file", RunInfo},
       {"demo", "run every stage on the built-in synthetic faces", RunDemo},
   };

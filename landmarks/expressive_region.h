@@ -9,9 +9,12 @@
 namespace facerig {
 
 struct ExpressiveRegionOptions {
-  /// Geodesic margin (mm) around the landmarks, > 0. The default reaches the forehead above the
-  /// brows, the cheeks and the chin from the 15 fiducials of an adult face.
-  double margin_mm = 35.0;
+  /// Geodesic margin (mm) around the landmarks, > 0. The default reaches the whole face of an
+  /// adult (forehead, cheeks, jaw angle, under the chin) from the 15 fiducials, and leaves out
+  /// the back of the head, the ears and the neck of a full-head scan. Smaller margins leave
+  /// parts of the moving face without features (on the synthetic faces 35 mm gave 3 mm mean
+  /// error on jaw_open against 0.3 mm at 80 mm).
+  double margin_mm = 80.0;
   bool Check() const { return margin_mm > 0 && margin_mm < 1e6; }
 };
 

@@ -97,8 +97,9 @@ RbfWarp FitRbfWarp(const RowMatrixX3d& source, const RowMatrixX3d& target,
   b.topRows(n) = target;
   Eigen::FullPivLU<Eigen::MatrixXd> lu(A);
   if (lu.rank() < n + 4)
-    throw SolverError("RBF warp system is singular (coplanar or repeated landmarks), "
-                      "FitRbfWarp; give landmarks that span 3-D");
+    throw SolverError(
+        "RBF warp system is singular (coplanar or repeated landmarks), "
+        "FitRbfWarp; give landmarks that span 3-D");
   const Eigen::MatrixXd x = lu.solve(b);
   if (!x.allFinite()) throw SolverError("RBF warp solution is not finite, FitRbfWarp");
   RbfWarp w;
@@ -132,10 +133,10 @@ SurfaceLocator::SurfaceLocator(const Mesh& mesh) : mesh_(mesh) {
                     c = mesh.V.row(mesh.F(f, 2));
     const Eigen::Vector3d mn = a.cwiseMin(b).cwiseMin(c), mx = a.cwiseMax(b).cwiseMax(c);
     for (int k = 0; k < 3; ++k) {
-      c0[k] = std::clamp(static_cast<int>(std::floor((mn[k] - origin_[k]) / cell_)), 0,
-                         dims_[k] - 1);
-      c1[k] = std::clamp(static_cast<int>(std::floor((mx[k] - origin_[k]) / cell_)), 0,
-                         dims_[k] - 1);
+      c0[k] =
+          std::clamp(static_cast<int>(std::floor((mn[k] - origin_[k]) / cell_)), 0, dims_[k] - 1);
+      c1[k] =
+          std::clamp(static_cast<int>(std::floor((mx[k] - origin_[k]) / cell_)), 0, dims_[k] - 1);
     }
   };
   Eigen::Vector3i c0, c1;
@@ -166,11 +167,10 @@ SurfaceLocator::Hit SurfaceLocator::Closest(const Eigen::Vector3d& p, double max
   Hit best;
   double best_d2 = max_distance < kInf ? max_distance * max_distance : kInf;
   Eigen::Vector3i pc;
-  for (int k = 0; k < 3; ++k)
-    pc[k] = static_cast<int>(std::floor((p[k] - origin_[k]) / cell_));
+  for (int k = 0; k < 3; ++k) pc[k] = static_cast<int>(std::floor((p[k] - origin_[k]) / cell_));
   // Distance from p to the grid box, so that rings start where cells exist.
-  const int max_ring = dims_.maxCoeff() + std::max({std::abs(pc.x()), std::abs(pc.y()),
-                                                    std::abs(pc.z())}) + 1;
+  const int max_ring =
+      dims_.maxCoeff() + std::max({std::abs(pc.x()), std::abs(pc.y()), std::abs(pc.z())}) + 1;
   for (int r = 0; r <= max_ring; ++r) {
     // Every point in ring r is at least (r - 1) * cell away from p.
     const double lower = (r - 1) * cell_;
@@ -186,9 +186,9 @@ SurfaceLocator::Hit SurfaceLocator::Closest(const Eigen::Vector3d& p, double max
           const int ci = CellIndex(x, y, z);
           for (int i = cell_offset_[ci]; i < cell_offset_[ci + 1]; ++i) {
             const int f = cell_faces_[i];
-            const Eigen::Vector3d q = ClosestOnTriangle(
-                p, mesh_.V.row(mesh_.F(f, 0)), mesh_.V.row(mesh_.F(f, 1)),
-                mesh_.V.row(mesh_.F(f, 2)));
+            const Eigen::Vector3d q =
+                ClosestOnTriangle(p, mesh_.V.row(mesh_.F(f, 0)), mesh_.V.row(mesh_.F(f, 1)),
+                                  mesh_.V.row(mesh_.F(f, 2)));
             const double d2 = (q - p).squaredNorm();
             if (d2 < best_d2 || (best.face < 0 && d2 <= best_d2)) {
               best_d2 = d2;
@@ -243,11 +243,11 @@ std::vector<std::vector<int>> VertexFaces(const Mesh& m) {
 
 Correspondence Correspond(const Mesh& actor, const Features& actor_features,
                           const LandmarkSet& actor_landmarks, const Mesh& target,
-                          const LandmarkSet& target_landmarks,
-                          const CorrespondOptions& options) {
+                          const LandmarkSet& target_landmarks, const CorrespondOptions& options) {
   if (!options.Check())
-    throw InvalidInput("correspond options out of range, Correspond; check max_distance > 0, "
-                       "0 < max_normal_angle_deg <= 180, min_landmarks >= 4");
+    throw InvalidInput(
+        "correspond options out of range, Correspond; check max_distance > 0, "
+        "0 < max_normal_angle_deg <= 180, min_landmarks >= 4");
   ValidateMesh(actor, "actor mesh");
   ValidateMesh(target, "target mesh");
   ValidateFeatures(actor_features, actor, "actor features");
@@ -414,8 +414,9 @@ Correspondence Correspond(const Mesh& actor, const Features& actor_features,
   }
   const int placed = out.target_features.size();
   if (placed == 0)
-    throw InvalidInput("no actor feature could be placed on the target, Correspond; check the "
-                       "landmarks (names, frames) and max_distance");
+    throw InvalidInput(
+        "no actor feature could be placed on the target, Correspond; check the "
+        "landmarks (names, frames) and max_distance");
   out.mean_projection_distance = sum_proj / placed;
   out.mean_snap_distance = sum_snap / placed;
   return out;

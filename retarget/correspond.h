@@ -6,7 +6,8 @@
 //  2. Landmark-driven thin-plate RBF warp in 3-D (kernel phi(r) = r, plus an affine part),
 //     interpolating the similarity-aligned actor landmarks onto the target landmarks
 //     (as in expression cloning).
-//  3. Optional non-rigid ICP refinement (`icp_iterations`): the warped actor features are
+//  3. Non-rigid ICP refinement (`icp_iterations`, default 2, 0 = off): the warped actor features
+//  are
 //     projected onto the target, the accepted projections become extra (regularised) RBF
 //     centres, and the warp is refitted; repeated.
 //  4. Each warped actor feature is projected onto the target surface (exact closest point on
@@ -47,7 +48,8 @@ struct RbfWarp {
 
 /// Fits the warp through `source` -> `target` (#C by 3 each, #C >= 4 non-coplanar points).
 /// `regularization` (>= 0, per centre or one value for all; 0 = exact interpolation) smooths
-/// the fit (larger = closer to the affine part; units: mm of residual per unit weight). Throws InvalidInput on bad shapes, SolverError if singular.
+/// the fit (larger = closer to the affine part; units: mm of residual per unit weight). Throws
+/// InvalidInput on bad shapes, SolverError if singular.
 RbfWarp FitRbfWarp(const RowMatrixX3d& source, const RowMatrixX3d& target,
                    const std::vector<double>& regularization);
 
@@ -89,8 +91,10 @@ struct CorrespondOptions {
   /// RBF kernel regularisation for the landmark centres (0 = interpolate exactly).
   double landmark_regularization = 0.0;
   /// Non-rigid ICP rounds after the landmark warp (0 = off) and the regularisation of the
-  /// ICP centres (larger = smoother, less pulled onto the surface).
-  int icp_iterations = 0;
+  /// ICP centres (larger = smoother, less pulled onto the surface). On synthetic faces two
+  /// rounds bring the mean warp-to-surface distance from ~1.6 to ~0.4 mm and place features
+  /// near the border that the landmark warp alone leaves more than max_distance away.
+  int icp_iterations = 2;
   double icp_regularization = 50.0;
   /// A feature whose warped position lies farther than this from the target surface is not
   /// placed (target units, mm).

@@ -3,9 +3,9 @@
 // TINYGLTF_NO_EXTERNAL_IMAGE are PUBLIC definitions of facerig_retarget (retarget/CMakeLists),
 // so that every includer of tiny_gltf.h sees the same declarations.
 #define TINYGLTF_IMPLEMENTATION
-#include <tiny_gltf.h>
-
 #include "retarget/export_gltf.h"
+
+#include <tiny_gltf.h>
 
 #include <algorithm>
 #include <cmath>
@@ -54,8 +54,7 @@ class Builder {
   }
 
   // Float accessor of `count` elements of `comps` components (type), with min/max.
-  int AddFloats(const std::vector<float>& data, int type, int comps, int target,
-                bool minmax) {
+  int AddFloats(const std::vector<float>& data, int type, int comps, int target, bool minmax) {
     const int view = AddView(data.data(), data.size() * sizeof(float), target);
     tinygltf::Accessor a;
     a.bufferView = view;
@@ -294,8 +293,9 @@ GltfExportStats ExportAnimationGltf(const std::string& path, const Rig& rig,
                                     const std::vector<std::string>& frame_names,
                                     const GltfExportOptions& o) {
   if (!o.Check())
-    throw InvalidInput("glTF export options out of range, ExportAnimationGltf; fps > 0, "
-                       "scale > 0, 1 <= max_influences <= 8");
+    throw InvalidInput(
+        "glTF export options out of range, ExportAnimationGltf; fps > 0, "
+        "scale > 0, 1 <= max_influences <= 8");
   bool binary = true;
   CheckPath(path, &binary);
   rig.Validate("glTF export rig");
@@ -370,8 +370,7 @@ GltfExportStats ExportAnimationGltf(const std::string& path, const Rig& rig,
     prim.attributes["WEIGHTS_0"] = b.AddFloats(w0, TINYGLTF_TYPE_VEC4, 4, kArrayBuffer, false);
     if (two_sets) {
       prim.attributes["JOINTS_1"] = b.AddUShort4(j1);
-      prim.attributes["WEIGHTS_1"] =
-          b.AddFloats(w1, TINYGLTF_TYPE_VEC4, 4, kArrayBuffer, false);
+      prim.attributes["WEIGHTS_1"] = b.AddFloats(w1, TINYGLTF_TYPE_VEC4, 4, kArrayBuffer, false);
     }
     // Joints: root (static, at the origin) + one per feature.
     const RowMatrixX3d rest = rig.FeatureRestPositions();
@@ -385,8 +384,22 @@ GltfExportStats ExportAnimationGltf(const std::string& path, const Rig& rig,
     skin.joints.push_back(root_index);
     std::vector<float> ibm;
     auto push_ibm = [&](const Eigen::Vector3d& t) {
-      const float mat[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, static_cast<float>(-t.x()),
-                             static_cast<float>(-t.y()), static_cast<float>(-t.z()), 1};
+      const float mat[16] = {1,
+                             0,
+                             0,
+                             0,
+                             0,
+                             1,
+                             0,
+                             0,
+                             0,
+                             0,
+                             1,
+                             0,
+                             static_cast<float>(-t.x()),
+                             static_cast<float>(-t.y()),
+                             static_cast<float>(-t.z()),
+                             1};
       ibm.insert(ibm.end(), mat, mat + 16);
     };
     push_ibm(Eigen::Vector3d::Zero());
@@ -472,8 +485,7 @@ GltfExportStats ExportBlendshapesGltf(const std::string& path, const Mesh& rest,
                                       const std::vector<RowMatrixX3d>& shapes,
                                       const std::vector<std::string>& names,
                                       const GltfExportOptions& o) {
-  if (!o.Check())
-    throw InvalidInput("glTF export options out of range, ExportBlendshapesGltf");
+  if (!o.Check()) throw InvalidInput("glTF export options out of range, ExportBlendshapesGltf");
   bool binary = true;
   CheckPath(path, &binary);
   ValidateMesh(rest, "blendshape rest mesh");
@@ -513,7 +525,8 @@ std::vector<std::string> ExportMeshSequence(const std::string& dir, const Rig& r
   CheckFrames(disp, frame_names, rig.num_features(), "ExportMeshSequence");
   for (const auto& n : frame_names)
     if (n.empty() || n.find('/') != std::string::npos || n == "." || n == "..")
-      throw InvalidInput("frame name \"" + n + "\" is not a file name, ExportMeshSequence; "
+      throw InvalidInput("frame name \"" + n +
+                         "\" is not a file name, ExportMeshSequence; "
                          "rename the frame");
   MakeDirectories(dir);
   std::vector<std::string> paths;

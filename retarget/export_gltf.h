@@ -60,8 +60,8 @@ struct GltfExportStats {
   int joints = 0;         ///< skin joints including the root (0 in morph mode)
   int morph_targets = 0;  ///< 0 in skin mode
   int frames = 0;
-  int truncated_vertices = 0;  ///< vertices that had more than max_influences weights
-  int negative_weights = 0;    ///< negative rig weights dropped (skin mode)
+  int truncated_vertices = 0;       ///< vertices that had more than max_influences weights
+  int negative_weights = 0;         ///< negative rig weights dropped (skin mode)
   double max_dropped_weight = 0.0;  ///< largest |weight| dropped by truncation
   long long bytes = 0;              ///< file size
 };

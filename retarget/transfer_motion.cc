@@ -14,9 +14,9 @@
 namespace facerig {
 
 // ---------------------------------------------------------------------------------------
-// Motion I/O
+// FeatureMotion I/O
 
-void ValidateMotion(const Motion& motion, const std::string& where) {
+void ValidateMotion(const FeatureMotion& motion, const std::string& where) {
   if (motion.frames.empty())
     throw InvalidInput("motion has no frames, " + where + "; give at least one frame");
   if (motion.frame_names.size() != motion.frames.size())
@@ -40,7 +40,7 @@ void ValidateMotion(const Motion& motion, const std::string& where) {
   }
 }
 
-std::string MotionToJsonText(const Motion& motion) {
+std::string MotionToJsonText(const FeatureMotion& motion) {
   ValidateMotion(motion, "MotionToJsonText");
   nlohmann::json j;
   j["format"] = "facerig.motion";
@@ -59,7 +59,7 @@ std::string MotionToJsonText(const Motion& motion) {
   return j.dump();
 }
 
-Motion MotionFromJsonText(const std::string& text, const std::string& where) {
+FeatureMotion MotionFromJsonText(const std::string& text, const std::string& where) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
@@ -78,7 +78,7 @@ Motion MotionFromJsonText(const std::string& text, const std::string& where) {
     if (!j.contains("features") || !j["features"].is_number_integer() || j["features"] < 1)
       throw InvalidInput("facerig.motion needs \"features\" >= 1, " + where);
     const int nf = j["features"].get<int>();
-    Motion m;
+    FeatureMotion m;
     if (j.contains("ids")) m.ids = j["ids"].get<std::vector<int>>();
     if (!j.contains("frames") || !j["frames"].is_array() || j["frames"].empty())
       throw InvalidInput("facerig.motion has no \"frames\", " + where);
@@ -87,8 +87,8 @@ Motion MotionFromJsonText(const std::string& text, const std::string& where) {
         throw InvalidInput("facerig.motion frame without \"name\", " + where);
       const auto& pos = fr.at("positions");
       if (!pos.is_array() || static_cast<int>(pos.size()) != nf)
-        throw InvalidInput("facerig.motion frame \"" + fr["name"].get<std::string>() +
-                           "\" has " + std::to_string(pos.is_array() ? pos.size() : 0) +
+        throw InvalidInput("facerig.motion frame \"" + fr["name"].get<std::string>() + "\" has " +
+                           std::to_string(pos.is_array() ? pos.size() : 0) +
                            " positions, expected " + std::to_string(nf) + ", " + where);
       RowMatrixX3d P(nf, 3);
       for (int r = 0; r < nf; ++r) {
@@ -110,22 +110,22 @@ Motion MotionFromJsonText(const std::string& text, const std::string& where) {
   }
 }
 
-void WriteMotion(const std::string& path, const Motion& motion) {
+void WriteMotion(const std::string& path, const FeatureMotion& motion) {
   WriteTextFileAtomically(path, MotionToJsonText(motion));
 }
 
-Motion ReadMotion(const std::string& path) {
+FeatureMotion ReadMotion(const std::string& path) {
   return MotionFromJsonText(ReadFileToString(path), path);
 }
 
-Motion MotionFromMeshes(const Features& actor_features, const std::vector<Mesh>& meshes,
+FeatureMotion MotionFromMeshes(const Features& actor_features, const std::vector<Mesh>& meshes,
                         const std::vector<std::string>& names) {
   if (meshes.size() != names.size())
     throw InvalidInput("motion meshes and names differ in count, MotionFromMeshes");
   int expected = actor_features.mesh_vertices;
   int max_vertex = -1;
   for (const Feature& f : actor_features.items) max_vertex = std::max(max_vertex, f.vertex);
-  Motion m;
+  FeatureMotion m;
   for (const Feature& f : actor_features.items) m.ids.push_back(f.id);
   for (size_t i = 0; i < meshes.size(); ++i) {
     const int nv = meshes[i].num_vertices();
@@ -232,13 +232,13 @@ FeatureTransfer BuildFeatureTransfer(const Correspondence& c, const Mesh& actor,
     t.maps.push_back(M);
   }
   if (matched == 0)
-    throw InvalidInput("no target rig feature id matches an actor feature id, "
-                       "BuildFeatureTransfer; fit the target rig with the corresponded features");
+    throw InvalidInput(
+        "no target rig feature id matches an actor feature id, "
+        "BuildFeatureTransfer; fit the target rig with the corresponded features");
   return t;
 }
 
-std::vector<RowMatrixX3d> ActorDisplacements(const Motion& motion,
-                                             const Features& actor_features) {
+std::vector<RowMatrixX3d> ActorDisplacements(const FeatureMotion& motion, const Features& actor_features) {
   ValidateMotion(motion, "motion");
   const int na = actor_features.size();
   // Column of each actor feature in the motion.
@@ -271,7 +271,7 @@ std::vector<RowMatrixX3d> ActorDisplacements(const Motion& motion,
   return out;
 }
 
-RetargetResult RetargetMotion(const FeatureTransfer& transfer, const Motion& motion,
+RetargetResult RetargetMotion(const FeatureTransfer& transfer, const FeatureMotion& motion,
                               const Features& actor_features) {
   RetargetResult r;
   for (const RowMatrixX3d& d : ActorDisplacements(motion, actor_features))

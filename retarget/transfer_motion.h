@@ -1,6 +1,6 @@
 // Stage `retarget`: drive the target's rig with the actor's feature motion.
 //
-// Motion file, facerig.motion (JSON, version 1):
+// FeatureMotion file, facerig.motion (JSON, version 1):
 //   {"format":"facerig.motion","version":1,"units":"mm","features":F,
 //    "ids":[k0,k1,...]                        optional: the F feature ids, in column order
 //    "frames":[{"name":"frame_0000","positions":[[x,y,z], ... F rows]}, ...]}
@@ -31,31 +31,32 @@
 namespace facerig {
 
 /// A sequence of actor feature positions.
-struct Motion {
+struct FeatureMotion {
   /// Feature ids of the columns (empty = the actor feature order, unnamed).
   std::vector<int> ids;
   std::vector<std::string> frame_names;
   /// Per frame, #F by 3 absolute positions (mm).
   std::vector<RowMatrixX3d> frames;
-  int num_features() const { return frames.empty() ? static_cast<int>(ids.size())
-                                                   : static_cast<int>(frames[0].rows()); }
+  int num_features() const {
+    return frames.empty() ? static_cast<int>(ids.size()) : static_cast<int>(frames[0].rows());
+  }
   int num_frames() const { return static_cast<int>(frames.size()); }
 };
 
 /// Throws InvalidInput naming the first inconsistency (`where` names the source).
-void ValidateMotion(const Motion& motion, const std::string& where);
-std::string MotionToJsonText(const Motion& motion);
-Motion MotionFromJsonText(const std::string& text, const std::string& where);
+void ValidateMotion(const FeatureMotion& motion, const std::string& where);
+std::string MotionToJsonText(const FeatureMotion& motion);
+FeatureMotion MotionFromJsonText(const std::string& text, const std::string& where);
 /// Atomic write; IoError on failure.
-void WriteMotion(const std::string& path, const Motion& motion);
+void WriteMotion(const std::string& path, const FeatureMotion& motion);
 /// IoError if missing, InvalidInput if malformed.
-Motion ReadMotion(const std::string& path);
+FeatureMotion ReadMotion(const std::string& path);
 
-/// Motion from a sequence of actor meshes of the actor neutral's topology: reads only the
+/// FeatureMotion from a sequence of actor meshes of the actor neutral's topology: reads only the
 /// feature vertices. Throws InvalidInput if a mesh's vertex count differs from
 /// `actor_features.mesh_vertices` (or, when that is 0, from the largest feature vertex) or the
 /// names and meshes differ in count.
-Motion MotionFromMeshes(const Features& actor_features, const std::vector<Mesh>& meshes,
+FeatureMotion MotionFromMeshes(const Features& actor_features, const std::vector<Mesh>& meshes,
                         const std::vector<std::string>& names);
 
 enum class TransferMode { kDirect, kLocal };
@@ -91,10 +92,9 @@ FeatureTransfer BuildFeatureTransfer(const Correspondence& correspondence, const
                                      const TransferOptions& options = {});
 
 /// #Fa by 3 actor displacements of every frame (positions minus actor neutral positions).
-/// Motion columns follow motion.ids when given (matched to actor ids), else actor order.
+/// FeatureMotion columns follow motion.ids when given (matched to actor ids), else actor order.
 /// Throws InvalidInput on a feature count or id mismatch.
-std::vector<RowMatrixX3d> ActorDisplacements(const Motion& motion,
-                                             const Features& actor_features);
+std::vector<RowMatrixX3d> ActorDisplacements(const FeatureMotion& motion, const Features& actor_features);
 
 /// The retargeted target meshes' vertex positions per frame (#Vt by 3, eq. 6) and the
 /// target feature displacements they come from.
@@ -102,7 +102,7 @@ struct RetargetResult {
   std::vector<RowMatrixX3d> feature_displacements;
   std::vector<std::string> frame_names;
 };
-RetargetResult RetargetMotion(const FeatureTransfer& transfer, const Motion& motion,
+RetargetResult RetargetMotion(const FeatureTransfer& transfer, const FeatureMotion& motion,
                               const Features& actor_features);
 
 }  // namespace facerig

@@ -112,4 +112,122 @@ TEST(Cli, MalformedInputsGiveOneErrorLine) {
   }
 }
 
+// The stage commands chained on a small synthetic face, scored against its expressions.
+TEST(Cli, StagesChainOnTheSyntheticFace) {
+  const fs::path dir = TempDir("chain");
+  const std::string d = dir.string();
+  Result r = RunFacerig("synth --out " + d + "/synth --no-captures --no-obj --resolution 8000 "
+                        "--texture-size 256 --expressions jaw_open,smile_l,brow_raise");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_TRUE(fs::exists(dir / "synth" / "landmarks_gt.json"));
+  r = RunFacerig("clean --in " + d + "/synth/neutral.ply --out " + d + "/clean.ply --report " + d +
+                 "/clean.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto clean = nlohmann::json::parse(Slurp(d + "/clean.json"));
+  EXPECT_EQ(clean["format"], "facerig.clean_report");
+  r = RunFacerig("landmarks --no-dlib --in " + d + "/clean.ply --out " + d + "/lm.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lm = nlohmann::json::parse(Slurp(d + "/lm.json"));
+  EXPECT_EQ(lm["format"], "facerig.landmarks");
+  EXPECT_EQ(lm["landmarks"].size(), 15u);
+  r = RunFacerig("sample --in " + d + "/clean.ply --landmarks " + d + "/lm.json --out " + d +
+                 "/features.json --count 120");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(Slurp(d + "/features.json"))["features"].size(), 120u);
+  r = RunFacerig("segment --in " + d + "/clean.ply --features " + d + "/features.json --out " + d +
+                 "/segments.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunFacerig("fit --in " + d + "/clean.ply --features " + d + "/features.json --segments " + d +
+                 "/segments.json --out " + d + "/face.rig");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunFacerig("info " + d + "/features.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["format"], "facerig.features");
+  r = RunFacerig("eval --rig " + d + "/face.rig --truth " + d + "/synth/expressions --heatmap " + d +
+                 "/heat.png");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto ev = nlohmann::json::parse(r.out);
+  EXPECT_EQ(ev["frames"].size(), 3u);
+  // Every frame is reconstructed from 120 features far better than "no motion" would be.
+  EXPECT_LT(ev["summary"]["mean_mm"].get<double>(), 0.5);
+  EXPECT_TRUE(fs::exists(dir / "heat.png"));
+  r = RunFacerig("reconstruct --rig " + d + "/face.rig --motion " + d + "/synth/expressions --out " +
+                 d + "/rec");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "rec" / "jaw_open.ply"));
+
+  // A rig applied to frames of another topology: exit 1, one line, nothing written.
+  Write(dir / "tiny.obj", "v 0 0 0\nv 10 0 0\nv 0 10 0\nf 1 2 3\n");
+  fs::create_directories(dir / "bad_frames");
+  fs::copy_file(dir / "tiny.obj", dir / "bad_frames" / "f0.obj");
+  r = RunFacerig("reconstruct --rig " + d + "/face.rig --motion " + d + "/bad_frames --out " + d +
+                 "/rec_bad");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "rec_bad" / "f0.ply"));
+  // Features of another mesh: rejected before anything is written.
+  r = RunFacerig("fit --in " + d + "/tiny.obj --features " + d + "/features.json --out " + d +
+                 "/bad.rig");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "bad.rig"));
+  // Output into a folder that does not exist.
+  r = RunFacerig("clean --in " + d + "/clean.ply --out " + d + "/no/such/dir/out.ply");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+}
+
+// correspond + retarget between two identities of different resolution, into glTF and meshes.
+TEST(Cli, RetargetsOntoAnotherIdentity) {
+  const fs::path dir = TempDir("retarget");
+  const std::string d = dir.string();
+  const std::string common = " --no-captures --no-obj --texture-size 256 --expressions jaw_open,smile_l";
+  ASSERT_EQ(RunFacerig("synth --out " + d + "/a --resolution 8000" + common).exit_code, 0);
+  ASSERT_EQ(RunFacerig("synth --out " + d + "/b --identity-index 3 --resolution 11000" + common)
+                .exit_code, 0);
+  // The synthetic ground-truth landmarks are a landmarks.json for neutral.ply.
+  const std::string alm = d + "/a/landmarks_gt.json", blm = d + "/b/landmarks_gt.json";
+  Result r = RunFacerig("sample --in " + d + "/a/neutral.ply --landmarks " + alm + " --out " + d +
+                        "/af.json --count 150");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_EQ(RunFacerig("fit --in " + d + "/a/neutral.ply --features " + d + "/af.json --out " + d +
+                       "/a.rig").exit_code, 0);
+  r = RunFacerig("correspond --source " + d + "/a/neutral.ply --source-features " + d +
+                 "/af.json --source-landmarks " + alm + " --target " + d +
+                 "/b/neutral.ply --target-landmarks " + blm + " --out " + d + "/bf.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto bf = nlohmann::json::parse(Slurp(d + "/bf.json"));
+  EXPECT_GE(bf["features"].size(), 140u);
+  ASSERT_EQ(RunFacerig("fit --in " + d + "/b/neutral.ply --features " + d + "/bf.json --out " + d +
+                       "/b.rig").exit_code, 0);
+  const std::string rt = "retarget --source-rig " + d + "/a.rig --target-rig " + d +
+                         "/b.rig --source-landmarks " + alm + " --target-landmarks " + blm +
+                         " --motion " + d + "/a/expressions --out ";
+  r = RunFacerig(rt + d + "/anim.glb");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_GT(fs::file_size(dir / "anim.glb"), 10000u);
+  r = RunFacerig(rt + d + "/seq/");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_TRUE(fs::exists(dir / "seq" / "jaw_open.ply"));
+  // The retargeted jaw_open on B is far closer to B's own jaw_open than B's neutral is.
+  r = RunFacerig("info " + d + "/seq/jaw_open.ply");
+  ASSERT_EQ(r.exit_code, 0);
+  const auto got = nlohmann::json::parse(r.out)["topology"];
+  const auto want =
+      nlohmann::json::parse(RunFacerig("info " + d + "/b/expressions/jaw_open.ply").out)["topology"];
+  const auto rest = nlohmann::json::parse(RunFacerig("info " + d + "/b/neutral.ply").out)["topology"];
+  const double got_min = got["bbox_min_mm"][1], want_min = want["bbox_min_mm"][1],
+               rest_min = rest["bbox_min_mm"][1];
+  EXPECT_LT(want_min, rest_min - 5.0);  // the chin drops
+  EXPECT_LT(std::abs(got_min - want_min), 0.25 * std::abs(rest_min - want_min));
+  // Motion with the wrong vertex count: exit 1, no output.
+  fs::create_directories(dir / "bad");
+  Write(dir / "bad" / "f.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  r = RunFacerig("retarget --source-rig " + d + "/a.rig --target-rig " + d + "/b.rig --motion " +
+                 d + "/bad --out " + d + "/bad.glb");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "bad.glb"));
+}
+
 }  // namespace

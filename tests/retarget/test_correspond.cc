@@ -104,9 +104,10 @@ TEST(Correspond, RecoversSimilarityAcrossResolutionUnitsAndOrientation) {
     worst = std::max(worst, e);
   }
   const double mean = sum / c.target_features.size();
-  std::printf("same identity, 4k -> 9k, cm + rotated: mean %.3f mm, max %.3f mm, "
-              "projection %.4f cm, snap %.4f cm\n",
-              mean, worst, c.mean_projection_distance, c.mean_snap_distance);
+  std::printf(
+      "same identity, 4k -> 9k, cm + rotated: mean %.3f mm, max %.3f mm, "
+      "projection %.4f cm, snap %.4f cm\n",
+      mean, worst, c.mean_projection_distance, c.mean_snap_distance);
   EXPECT_LT(mean, 1.5);  // about half an edge of the 9k mesh (~2.4 mm)
   EXPECT_LT(worst, 5.0);
   // Valid target features with distinct vertices.
@@ -118,7 +119,8 @@ TEST(Correspond, ReportsUnplacedFeaturesAndRejectsBadInput) {
   SynthFace b = GenerateSynthFace(BuiltinIdentity(2), {}, SynthOptions(3000));
   // Cut away the target's forehead: actor features there find no surface.
   std::vector<bool> keep(b.mesh.num_faces());
-  for (int f = 0; f < b.mesh.num_faces(); ++f) keep[f] = b.mesh.V(b.mesh.F(f, 0), 1) < 50 && b.mesh.V(b.mesh.F(f, 1), 1) < 50 &&
+  for (int f = 0; f < b.mesh.num_faces(); ++f)
+    keep[f] = b.mesh.V(b.mesh.F(f, 0), 1) < 50 && b.mesh.V(b.mesh.F(f, 1), 1) < 50 &&
               b.mesh.V(b.mesh.F(f, 2), 1) < 50;
   std::vector<int> old_from_new;
   const Mesh cut = SubMesh(b.mesh, keep, &old_from_new);

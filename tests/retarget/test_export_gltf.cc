@@ -31,7 +31,8 @@ struct TestRig {
 const TestRig& GetTestRig() {
   static const TestRig t = [] {
     TestRig t;
-    const SynthFace face = GenerateSynthFace(BuiltinIdentity(0), {}, testing::SynthOptions(2000, 64));
+    const SynthFace face =
+        GenerateSynthFace(BuiltinIdentity(0), {}, testing::SynthOptions(2000, 64));
     const Features f = testing::SynthFeatures(face, 30);
     Rig& r = t.rig;
     r.method = "test-idw";
@@ -53,8 +54,9 @@ const TestRig& GetTestRig() {
       for (int i = 0; i < n; ++i) tri.emplace_back(v, d[i].second, 1.0 / (d[i].first + 1.0));
       if (v % 7 == 0 && !is_feature[v]) ++t.expected_truncated;
     }
-    r.weights = PinFeatures(PruneAndNormalize(WeightsFromTriplets(r.rest.num_vertices(), f.size(), tri), 0.0),
-                            r.feature_vertices);
+    r.weights = PinFeatures(
+        PruneAndNormalize(WeightsFromTriplets(r.rest.num_vertices(), f.size(), tri), 0.0),
+        r.feature_vertices);
     for (int fr = 0; fr < 4; ++fr) {
       RowMatrixX3d d(f.size(), 3);
       for (int k = 0; k < f.size(); ++k)
@@ -98,8 +100,8 @@ std::vector<T> Read(const tinygltf::Model& m, int accessor, int comps) {
   if (a.sparse.isSparse) {
     const auto& iv = m.bufferViews[a.sparse.indices.bufferView];
     const auto& vv = m.bufferViews[a.sparse.values.bufferView];
-    const auto* idx = reinterpret_cast<const uint32_t*>(m.buffers[iv.buffer].data.data() +
-                                                        iv.byteOffset);
+    const auto* idx =
+        reinterpret_cast<const uint32_t*>(m.buffers[iv.buffer].data.data() + iv.byteOffset);
     const auto* val = reinterpret_cast<const T*>(m.buffers[vv.buffer].data.data() + vv.byteOffset);
     for (int i = 0; i < a.sparse.count; ++i)
       for (int c = 0; c < comps; ++c) out[idx[i] * comps + c] = val[i * comps + c];
@@ -116,8 +118,8 @@ bool Validate(const std::string& file, int* rc, std::string* why) {
     return false;
   }
   if (!std::filesystem::exists(module)) {
-    const std::string cmd = "timeout 180 npm install --prefix '" + npm +
-                            "' gltf-validator > '" + npm + ".install.log' 2>&1";
+    const std::string cmd = "timeout 180 npm install --prefix '" + npm + "' gltf-validator > '" +
+                            npm + ".install.log' 2>&1";
     std::filesystem::create_directories(npm);
     if (std::system(cmd.c_str()) != 0 || !std::filesystem::exists(module)) {
       *why = "npm install gltf-validator failed (no network?), see " + npm + ".install.log";
@@ -180,8 +182,8 @@ TEST(ExportGltf, SkinGlbParsesBackAndReproducesEquation6) {
   std::vector<Eigen::Vector3d> joint_t(skin.joints.size(), Eigen::Vector3d::Zero());
   for (const auto& ch : m.animations[0].channels) {
     const auto out = Read<float>(m, m.animations[0].samplers[ch.sampler].output, 3);
-    const int j = static_cast<int>(std::find(skin.joints.begin(), skin.joints.end(),
-                                             ch.target_node) - skin.joints.begin());
+    const int j = static_cast<int>(
+        std::find(skin.joints.begin(), skin.joints.end(), ch.target_node) - skin.joints.begin());
     joint_t[j] = Eigen::Vector3d(out[3 * frame], out[3 * frame + 1], out[3 * frame + 2]);
   }
   const RowMatrixX3d truth = t.rig.Apply(t.disp[frame]);
@@ -231,7 +233,8 @@ TEST(ExportGltf, MorphGltfWithSparseTargetsAndWeightsAnimation) {
   const RowMatrixX3d truth = t.rig.Apply(t.disp[3]) - t.rig.rest.V;
   double worst = 0;
   for (int v = 0; v < t.rig.num_vertices(); ++v)
-    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(d3[3 * v + c] / 0.001 - truth(v, c)));
+    for (int c = 0; c < 3; ++c)
+      worst = std::max(worst, std::abs(d3[3 * v + c] / 0.001 - truth(v, c)));
   EXPECT_LT(worst, 1e-3);
   ASSERT_TRUE(m.meshes[0].extras.Has("targetNames"));
   EXPECT_EQ(m.meshes[0].extras.Get("targetNames").Get(2).Get<std::string>(), "frame_2");
@@ -265,7 +268,8 @@ TEST(ExportGltf, NamedBlendshapesAndValidator) {
   o.max_influences = 4;
   o.mode = GltfAnimation::kSkin;
   ExportAnimationGltf(kTmp + "/v_skin4.gltf", t.rig, t.disp, t.names, o);
-  for (const std::string f : {"/v_skin.glb", "/v_morphs.gltf", "/v_skin4.gltf", "/blendshapes.glb"}) {
+  for (const std::string f :
+       {"/v_skin.glb", "/v_morphs.gltf", "/v_skin4.gltf", "/blendshapes.glb"}) {
     int rc = -1;
     std::string why;
     if (!Validate(kTmp + f, &rc, &why)) GTEST_SKIP() << "glTF-Validator unavailable: " << why;
@@ -290,8 +294,7 @@ TEST(ExportGltf, MeshSequenceKeepsFrameNames) {
   EXPECT_TRUE(std::filesystem::exists(obj[3]));
   EXPECT_EQ(ReadMesh(obj[3]).num_vertices(), t.rig.num_vertices());
   EXPECT_THROW(ExportMeshSequence(dir, t.rig, t.disp, t.names, "fbx"), InvalidInput);
-  EXPECT_THROW(ExportMeshSequence(dir, t.rig, t.disp, {"a/b", "c", "d", "e"}, "ply"),
-               InvalidInput);
+  EXPECT_THROW(ExportMeshSequence(dir, t.rig, t.disp, {"a/b", "c", "d", "e"}, "ply"), InvalidInput);
 }
 
 }  // namespace

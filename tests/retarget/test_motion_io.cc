@@ -11,8 +11,8 @@
 namespace facerig {
 namespace {
 
-Motion SmallMotion() {
-  Motion m;
+FeatureMotion SmallMotion() {
+  FeatureMotion m;
   m.ids = {4, 7, 9};
   for (int f = 0; f < 3; ++f) {
     RowMatrixX3d P(3, 3);
@@ -27,9 +27,9 @@ Motion SmallMotion() {
 TEST(MotionIo, RoundTripsExactly) {
   std::filesystem::create_directories(FACERIG_TEST_TMP);
   const std::string path = std::string(FACERIG_TEST_TMP) + "/motion_roundtrip.json";
-  const Motion m = SmallMotion();
+  const FeatureMotion m = SmallMotion();
   WriteMotion(path, m);
-  const Motion r = ReadMotion(path);
+  const FeatureMotion r = ReadMotion(path);
   ASSERT_EQ(r.num_frames(), 3);
   EXPECT_EQ(r.ids, m.ids);
   EXPECT_EQ(r.frame_names, m.frame_names);
@@ -55,12 +55,14 @@ TEST(MotionIo, RejectsBadInput) {
   EXPECT_THROW(MotionFromJsonText(with([](auto& j) { j["version"] = 2; }), "x"), InvalidInput);
   EXPECT_THROW(MotionFromJsonText(with([](auto& j) { j["units"] = "m"; }), "x"), InvalidInput);
   EXPECT_THROW(MotionFromJsonText(with([](auto& j) { j["features"] = 4; }), "x"), InvalidInput);
-  EXPECT_THROW(MotionFromJsonText(with([](auto& j) { j["frames"] = nlohmann::json::array(); }),
+  EXPECT_THROW(
+      MotionFromJsonText(with([](auto& j) { j["frames"] = nlohmann::json::array(); }), "x"),
+      InvalidInput);
+  EXPECT_THROW(MotionFromJsonText(with([](auto& j) {
+                                    j["frames"][1]["positions"][0] = {1, 2};
+                                  }),
                                   "x"),
                InvalidInput);
-  EXPECT_THROW(
-      MotionFromJsonText(with([](auto& j) { j["frames"][1]["positions"][0] = {1, 2}; }), "x"),
-      InvalidInput);
   EXPECT_THROW(
       MotionFromJsonText(with([](auto& j) { j["frames"][1]["positions"][0][0] = "a"; }), "x"),
       InvalidInput);
@@ -74,7 +76,7 @@ TEST(MotionIo, FromMeshesChecksVertexCountAndReadsFeatureVertices) {
   const SynthFace a = GenerateSynthFace(BuiltinIdentity(0), {}, testing::SynthOptions(2500));
   const Features f = testing::SynthFeatures(a, 40);
   const Mesh smile = MakeFace(BuiltinIdentity(0), {{"smile_l", 1.0}}, testing::SynthOptions(2500));
-  const Motion m = MotionFromMeshes(f, {a.mesh, smile}, {"neutral", "smile"});
+  const FeatureMotion m = MotionFromMeshes(f, {a.mesh, smile}, {"neutral", "smile"});
   ASSERT_EQ(m.num_frames(), 2);
   ASSERT_EQ(m.num_features(), 40);
   const auto d = ActorDisplacements(m, f);
@@ -86,7 +88,7 @@ TEST(MotionIo, FromMeshesChecksVertexCountAndReadsFeatureVertices) {
   EXPECT_THROW(MotionFromMeshes(f, {a.mesh, other}, {"a", "b"}), InvalidInput);
   EXPECT_THROW(MotionFromMeshes(f, {a.mesh}, {"a", "b"}), InvalidInput);
   // Ids that the actor lacks.
-  Motion bad = m;
+  FeatureMotion bad = m;
   bad.ids[0] = 100000;
   EXPECT_THROW(ActorDisplacements(bad, f), InvalidInput);
   EXPECT_THROW(ParseTransferMode("sideways"), InvalidInput);

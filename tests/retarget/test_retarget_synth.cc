@@ -27,7 +27,7 @@ struct SynthSetup {
   Correspondence corr;
   Rig target_rig;
   std::vector<ExpressionWeights> expressions;
-  Motion motion;
+  FeatureMotion motion;
   std::vector<RowMatrixX3d> truth;  // target vertex positions per expression
 };
 
@@ -57,19 +57,22 @@ SynthSetup MakeSetup(double scale, const CorrespondOptions& co = {}) {
     std::vector<Mesh> frames;
     std::vector<std::string> names;
     for (size_t e = 0; e < s.expressions.size(); ++e) {
-      frames.push_back(MakeFace(BuiltinIdentity(0), s.expressions[e], SynthOptions(kActorResolution)));
+      frames.push_back(
+          MakeFace(BuiltinIdentity(0), s.expressions[e], SynthOptions(kActorResolution)));
       names.push_back("expr_" + std::to_string(e));
       s.truth.push_back(
-          scale * MakeFace(BuiltinIdentity(3), s.expressions[e], SynthOptions(kTargetResolution)).V);
+          scale *
+          MakeFace(BuiltinIdentity(3), s.expressions[e], SynthOptions(kTargetResolution)).V);
     }
     s.motion = MotionFromMeshes(s.actor_features, frames, names);
     const auto t3 = std::chrono::steady_clock::now();
-    std::printf("setup: correspond %.2f s, FitRig %.2f s (%d target vertices, %d features, "
-                "method %s), expressions %.2f s\n",
-                std::chrono::duration<double>(t1 - t0).count(),
-                std::chrono::duration<double>(t2 - t1).count(), s.target.mesh.num_vertices(),
-                s.target_rig.num_features(), s.target_rig.method.c_str(),
-                std::chrono::duration<double>(t3 - t2).count());
+    std::printf(
+        "setup: correspond %.2f s, FitRig %.2f s (%d target vertices, %d features, "
+        "method %s), expressions %.2f s\n",
+        std::chrono::duration<double>(t1 - t0).count(),
+        std::chrono::duration<double>(t2 - t1).count(), s.target.mesh.num_vertices(),
+        s.target_rig.num_features(), s.target_rig.method.c_str(),
+        std::chrono::duration<double>(t3 - t2).count());
     return s;
   }
 }
@@ -78,10 +81,10 @@ const SynthSetup& GetSetup() {
   static const SynthSetup s = MakeSetup(1.0);
   return s;
 }
-const SynthSetup& GetIcpSetup() {
+const SynthSetup& GetNoIcpSetup() {
   static const SynthSetup s = [] {
     CorrespondOptions o;
-    o.icp_iterations = 2;
+    o.icp_iterations = 0;
     return MakeSetup(1.0, o);
   }();
   return s;
@@ -121,8 +124,8 @@ Errors Evaluate(const SynthSetup& s, const std::vector<RowMatrixX3d>& target_dis
 TEST(RetargetSynth, CorrespondencePlacesAlmostEveryFeature) {
   const SynthSetup& s = GetSetup();
   std::printf("correspondence: %s\n", CorrespondenceReportJson(s.corr).c_str());
-  EXPECT_GE(s.corr.target_features.size(), kFeatures - 3);
-  EXPECT_LT(s.corr.mean_projection_distance, 3.0);
+  EXPECT_GE(s.corr.target_features.size(), kFeatures - 2);
+  EXPECT_LT(s.corr.mean_projection_distance, 1.0);
   EXPECT_LT(s.corr.similarity_rms, 15.0);
 }
 
@@ -144,9 +147,9 @@ AllErrors RunAll(const SynthSetup& s, const char* label) {
   TransferOptions direct;
   direct.mode = TransferMode::kDirect;
   const Errors ed = Evaluate(
-      s, RetargetMotion(BuildFeatureTransfer(s.corr, s.actor.mesh, s.actor_features, s.target_rig,
-                                             direct),
-                        s.motion, s.actor_features)
+      s, RetargetMotion(
+             BuildFeatureTransfer(s.corr, s.actor.mesh, s.actor_features, s.target_rig, direct),
+             s.motion, s.actor_features)
              .feature_displacements);
   const Errors el = Evaluate(
       s, RetargetMotion(BuildFeatureTransfer(s.corr, s.actor.mesh, s.actor_features, s.target_rig),
@@ -155,19 +158,23 @@ AllErrors RunAll(const SynthSetup& s, const char* label) {
   TransferOptions nb;
   nb.local_frame = LocalFrame::kNeighbourSimilarity;
   const Errors en = Evaluate(
-      s, RetargetMotion(BuildFeatureTransfer(s.corr, s.actor.mesh, s.actor_features, s.target_rig,
-                                             nb),
-                        s.motion, s.actor_features)
-             .feature_displacements);
+      s,
+      RetargetMotion(BuildFeatureTransfer(s.corr, s.actor.mesh, s.actor_features, s.target_rig, nb),
+                     s.motion, s.actor_features)
+          .feature_displacements);
   // Doing nothing (the neutral target) for scale.
-  std::vector<RowMatrixX3d> zero(s.truth.size(), RowMatrixX3d::Zero(s.target_rig.num_features(), 3));
+  std::vector<RowMatrixX3d> zero(s.truth.size(),
+                                 RowMatrixX3d::Zero(s.target_rig.num_features(), 3));
   const Errors ez = Evaluate(s, zero);
-  std::printf("%s: identity 0 (%d v) -> identity 3 (%d v), %zu expressions; mean all vertices "
-              "/ mean moving vertices / p95 all / worst-expression mean (mm):\n",
-              label, s.actor.mesh.num_vertices(), s.target.mesh.num_vertices(), s.truth.size());
+  std::printf(
+      "%s: identity 0 (%d v) -> identity 3 (%d v), %zu expressions; mean all vertices "
+      "/ mean moving vertices / p95 all / worst-expression mean (mm):\n",
+      label, s.actor.mesh.num_vertices(), s.target.mesh.num_vertices(), s.truth.size());
   const std::pair<const char*, const Errors*> rows[] = {{"neutral (no motion)", &ez},
-      {"oracle features", &eo}, {"direct", &ed}, {"local (jacobian)", &el},
-      {"local (neighbours)", &en}};
+                                                        {"oracle features", &eo},
+                                                        {"direct", &ed},
+                                                        {"local (jacobian)", &el},
+                                                        {"local (neighbours)", &en}};
   for (const auto& [name, e] : rows)
     std::printf("  %-20s %.3f / %.3f / %.3f / %.3f\n", name, e->mean, e->moving_mean, e->p95,
                 e->max_mean);
@@ -182,11 +189,12 @@ TEST(RetargetSynth, LocalTransferMeetsToleranceOnAnotherIdentity) {
 }
 
 TEST(RetargetSynth, IcpRefinementPlacesFeaturesOnTheSurface) {
-  const SynthSetup& s = GetIcpSetup();
-  std::printf("correspondence with 2 ICP rounds: %s\n", CorrespondenceReportJson(s.corr).c_str());
-  const AllErrors e = RunAll(s, "same scale, ICP x2");
-  // The refined warp lies closer to the target surface than the landmark-only warp.
-  EXPECT_LT(s.corr.mean_projection_distance, 0.5 * GetSetup().corr.mean_projection_distance);
+  const SynthSetup& s = GetNoIcpSetup();
+  std::printf("correspondence without ICP: %s\n", CorrespondenceReportJson(s.corr).c_str());
+  const AllErrors e = RunAll(s, "same scale, no ICP");
+  // The default (ICP-refined) warp lies closer to the target surface than the landmark warp.
+  EXPECT_LT(GetSetup().corr.mean_projection_distance, 0.5 * s.corr.mean_projection_distance);
+  EXPECT_GE(GetSetup().corr.target_features.size(), s.corr.target_features.size());
   EXPECT_LT(e.local.mean, 0.5);
 }
 

@@ -1,0 +1,157 @@
+// `facerig correspond` and `facerig retarget`.
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "cli/cli_common.h"
+#include "cli/commands.h"
+#include "core/atomic_file.h"
+#include "core/errors.h"
+#include "core/mesh_io.h"
+#include "core/progress.h"
+#include "landmarks/detect_fiducials.h"
+#include "landmarks/features_io.h"
+#include "landmarks/landmarks_io.h"
+#include "retarget/correspond.h"
+#include "retarget/export_gltf.h"
+#include "retarget/transfer_motion.h"
+#include "rig/rig.h"
+
+namespace facerig {
+namespace fs = std::filesystem;
+
+namespace {
+
+// Landmarks from a file when given, else detected on the mesh (mm, all cues).
+LandmarkSet LandmarksFor(const Mesh& mesh, const std::string& path, const std::string& what) {
+  if (!path.empty()) {
+    LandmarkSet set = ReadLandmarks(path);
+    ValidateLandmarks(set, mesh, path);
+    return set;
+  }
+  LogInfo("detecting landmarks on the " + what, true);
+  DetectLandmarksOptions options;
+  options.mm_per_unit = 1.0;
+  return MakeLandmarkSet(mesh, DetectLandmarks(mesh, options));
+}
+
+// The features a rig was fitted with.
+Features RigFeatures(const Rig& rig) {
+  Features f = MakeFeatures(rig.rest, rig.feature_vertices);
+  for (int k = 0; k < f.size(); ++k) f.items[k].id = rig.feature_ids[k];
+  return f;
+}
+
+}  // namespace
+
+int RunCorrespond(int argc, char** argv) {
+  CLI::App app{"Place the actor's feature points on a target face (similarity + thin-plate warp "
+               "from corresponding landmarks, non-rigid ICP, projection onto the target)",
+               "facerig correspond"};
+  std::string source, source_features, source_lm, target, target_lm, out, report;
+  app.add_option("--source", source, "Actor mesh (mm)")->required();
+  app.add_option("--source-features", source_features, "Actor features.json")->required();
+  app.add_option("--source-landmarks", source_lm, "Actor landmarks.json (detected if absent)");
+  app.add_option("--target", target, "Target mesh (mm)")->required();
+  app.add_option("--target-landmarks", target_lm, "Target landmarks.json (detected if absent)");
+  app.add_option("--out", out, "Output target features.json (same feature ids)")->required();
+  app.add_option("--report", report, "Write the correspondence summary as JSON");
+  AddVerbosityFlags(app);
+  return RunCommand("correspond", app, argc, argv, [&] {
+    const Mesh actor = ReadMesh(source);
+    Features features = ReadFeatures(source_features);
+    ValidateFeatures(features, actor, source_features);
+    const Mesh tgt = ReadMesh(target);
+    const LandmarkSet alm = LandmarksFor(actor, source_lm, "actor");
+    const LandmarkSet tlm = LandmarksFor(tgt, target_lm, "target");
+    const Correspondence c = Correspond(actor, features, alm, tgt, tlm);
+    WriteFeatures(out, c.target_features);
+    if (!report.empty()) WriteTextFileAtomically(report, CorrespondenceReportJson(c) + "\n");
+    LogInfo("correspond: " + std::to_string(c.target_features.size()) + " features placed, " +
+            std::to_string(c.unplaced_ids.size()) + " not placed -> " + out);
+  });
+}
+
+int RunRetarget(int argc, char** argv) {
+  CLI::App app{"Drive the target's rig with the actor's feature motion and export the animation "
+               "(glTF 2.0 .glb/.gltf skin or morph targets, or a PLY/OBJ sequence into DIR/)",
+               "facerig retarget"};
+  std::string source_rig_path, target_rig_path, source_lm, target_lm, out, transfer = "local",
+                                                                         as = "skin",
+                                                                         format = "ply";
+  std::vector<std::string> motion_inputs;
+  GltfExportOptions gltf;
+  bool blendshapes = false;
+  app.add_option("--source-rig", source_rig_path, "Actor .rig")->required();
+  app.add_option("--target-rig", target_rig_path, "Target .rig (fitted on corresponded features)")
+      ->required();
+  app.add_option("--motion", motion_inputs,
+                 "facerig.motion JSON, or a folder / list of actor meshes (actor topology)")
+      ->required();
+  app.add_option("--source-landmarks", source_lm, "Actor landmarks.json (detected if absent)");
+  app.add_option("--target-landmarks", target_lm, "Target landmarks.json (detected if absent)");
+  app.add_option("--out", out, "Output .glb / .gltf, or a folder ending in / for a mesh sequence")
+      ->required();
+  app.add_option("--transfer", transfer, "local (scaled to the target's local frame) | direct")
+      ->check(CLI::IsMember({"local", "direct"}))
+      ->capture_default_str();
+  app.add_option("--as", as, "glTF animation: skin | morphs")
+      ->check(CLI::IsMember({"skin", "morphs"}))
+      ->capture_default_str();
+  app.add_flag("--blendshapes", blendshapes,
+               "Write each motion frame as a named morph target (a blendshape rig), no animation");
+  app.add_option("--fps", gltf.fps, "Frames per second")->capture_default_str();
+  app.add_option("--format", format, "Mesh sequence format: ply | obj")
+      ->check(CLI::IsMember({"ply", "obj"}))
+      ->capture_default_str();
+  AddVerbosityFlags(app);
+  return RunCommand("retarget", app, argc, argv, [&] {
+    const Rig source = ReadRig(source_rig_path);
+    const Rig target = ReadRig(target_rig_path);
+    const Features source_features = RigFeatures(source);
+
+    FeatureMotion motion;
+    if (motion_inputs.size() == 1 && fs::path(motion_inputs[0]).extension() == ".json") {
+      motion = ReadMotion(motion_inputs[0]);
+    } else {
+      const std::vector<std::string> files = ExpandMeshList(motion_inputs);
+      std::vector<Mesh> meshes;
+      std::vector<std::string> names;
+      for (const auto& f : files) {
+        meshes.push_back(ReadMesh(f));
+        names.push_back(FrameName(f));
+      }
+      motion = MotionFromMeshes(source_features, meshes, names);
+    }
+
+    const LandmarkSet alm = LandmarksFor(source.rest, source_lm, "actor");
+    const LandmarkSet tlm = LandmarksFor(target.rest, target_lm, "target");
+    const Correspondence c = Correspond(source.rest, source_features, alm, target.rest, tlm);
+    TransferOptions to;
+    to.mode = ParseTransferMode(transfer);
+    const FeatureTransfer ft = BuildFeatureTransfer(c, source.rest, source_features, target, to);
+    const RetargetResult result = RetargetMotion(ft, motion, source_features);
+
+    const bool to_dir = !out.empty() && (out.back() == '/' || fs::is_directory(out));
+    if (to_dir) {
+      ExportMeshSequence(out, target, result.feature_displacements, result.frame_names, format);
+    } else if (blendshapes) {
+      std::vector<RowMatrixX3d> shapes;
+      for (const auto& d : result.feature_displacements) shapes.push_back(target.Apply(d));
+      ExportBlendshapesGltf(out, target.rest, shapes, result.frame_names, gltf);
+    } else {
+      gltf.mode = as == "morphs" ? GltfAnimation::kMorphs : GltfAnimation::kSkin;
+      const GltfExportStats stats = ExportAnimationGltf(out, target, result.feature_displacements,
+                                                        result.frame_names, gltf);
+      if (stats.truncated_vertices > 0) {
+        LogInfo("retarget: " + std::to_string(stats.truncated_vertices) +
+                " vertices had more than " + std::to_string(gltf.max_influences) +
+                " influences (largest dropped weight " + std::to_string(stats.max_dropped_weight) +
+                "); use --as morphs for an exact animation");
+      }
+    }
+    LogInfo("retarget: " + std::to_string(result.frame_names.size()) + " frames (" + transfer +
+            ") -> " + out);
+  });
+}
+
+}  // namespace facerig
