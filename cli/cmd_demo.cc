@@ -7,6 +7,7 @@
 //    landmarks -> sample -> segment -> fit -> reconstruct every expression from its features
 //    -> eval.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -38,6 +39,9 @@
 #include "rig/rig.h"
 #include "rig/segment.h"
 #include "rig/segments_io.h"
+#include "retarget/correspond.h"
+#include "retarget/export_gltf.h"
+#include "retarget/transfer_motion.h"
 
 namespace facerig {
 namespace {
@@ -223,14 +227,93 @@ void RunDemoImpl(const std::string& out) {
   }
   Stage(report, "reconstruct + eval", t0, {{"summary", eval_json["summary"]}});
 
+  // ---- retarget track: onto a different built-in identity with another resolution -------
+  const std::string tgt_dir = Path(out, "target");
+  MakeDirectories(tgt_dir);
+  t0 = Clock::now();
+  SynthFaceOptions target_face = synth.face;
+  target_face.resolution = 24000;
+  const Identity target_identity = BuiltinIdentity(3);
+  const SynthFace target_truth = GenerateSynthFace(target_identity, {}, target_face);
+  Mesh target = target_truth.mesh;
+  WriteMesh(Path(tgt_dir, "target.ply"), target);
+  DetectLandmarksReport tlm_report;
+  const std::vector<Landmark> target_lm = DetectLandmarks(target, {}, &tlm_report);
+  const LandmarkSet target_set = MakeLandmarkSet(target, target_lm);
+  WriteLandmarks(Path(tgt_dir, "landmarks.json"), target_set);
+  const Correspondence corr =
+      Correspond(actor, features, MakeLandmarkSet(actor, landmarks), target, target_set);
+  WriteFeatures(Path(tgt_dir, "features.json"), corr.target_features);
+  const Rig target_rig = FitRig(target, corr.target_features, nullptr, {});
+  WriteRig(Path(tgt_dir, "target.rig"), target_rig);
+  Stage(report, "correspond + fit (target)", t0,
+        {{"identity", target_identity.name},
+         {"features_placed", corr.target_features.size()},
+         {"features_unplaced", corr.unplaced_ids.size()},
+         {"landmark_error_vs_truth", LandmarkErrors(target_lm, target_truth.landmarks)}});
+
+  t0 = Clock::now();
+  // A few seconds of motion: each expression eased in and out, 10 frames each at 30 fps.
+  FeatureMotion motion;
+  const RowMatrixX3d rest_features = features.positions();
+  std::vector<std::string> shown = {"smile_l", "jaw_open", "brow_raise", "pucker", "blink_r"};
+  std::vector<ExpressionWeights> truth_weights;
+  for (const auto& name : shown) {
+    const Mesh full = ReadMesh(Path(actor_dir, "expressions/" + name + ".ply"));
+    for (int k = 0; k < 10; ++k) {
+      const double w = std::sin(M_PI * (k + 0.5) / 10.0);
+      RowMatrixX3d p = rest_features;
+      for (int i = 0; i < features.size(); ++i)
+        p.row(i) += w * (full.V.row(features.items[i].vertex) - rest_features.row(i));
+      motion.frames.push_back(p);
+      motion.frame_names.push_back(name + "_" + std::to_string(k));
+      truth_weights.push_back({{name, w}});
+    }
+  }
+  WriteMotion(Path(tgt_dir, "motion.json"), motion);
+  const FeatureTransfer transfer = BuildFeatureTransfer(corr, actor, features, target_rig, {});
+  const RetargetResult retargeted = RetargetMotion(transfer, motion, features);
+  GltfExportOptions gltf;
+  const GltfExportStats glb = ExportAnimationGltf(
+      Path(out, "animation.glb"), target_rig, retargeted.feature_displacements,
+      retargeted.frame_names, gltf);
+  // Error against the truth: the same expression weights on the target identity.
+  std::vector<Eigen::VectorXd> errors;
+  const std::vector<bool> mask = EvaluationMask(target_rig);
+  for (size_t f = 0; f < retargeted.feature_displacements.size(); ++f) {
+    const RowMatrixX3d got = target_rig.Apply(retargeted.feature_displacements[f]);
+    const SynthFace want = GenerateSynthFace(target_identity, truth_weights[f], target_face);
+    errors.push_back(VertexErrors(got, want.mesh.V));
+  }
+  const ErrorStats retarget_err = PoolErrors(errors, mask);
+  {
+    const int mid = 15;  // jaw_open at full weight
+    Mesh frame = target;
+    frame.V = target_rig.Apply(retargeted.feature_displacements[mid]);
+    const SynthFace want = GenerateSynthFace(target_identity, truth_weights[mid], target_face);
+    WriteImageAtomically(Path(out, "preview_retarget.png"),
+                         SideBySide({RenderPreview(target), RenderPreview(frame),
+                                     RenderPreview(want.mesh)},
+                                    {"target", "retargeted jaw_open", "truth"}));
+  }
+  Stage(report, "retarget + export", t0,
+        {{"out", Path(out, "animation.glb")},
+         {"frames", glb.frames},
+         {"joints", glb.joints},
+         {"truncated_vertices", glb.truncated_vertices},
+         {"error_vs_truth_mm",
+          {{"mean", retarget_err.mean_mm}, {"p95", retarget_err.p95_mm}, {"max", retarget_err.max_mm}}}});
+
   report["total_seconds"] = Seconds(start);
   WriteTextFileAtomically(Path(out, "report.json"), report.dump(2) + "\n");
   const auto& s = eval_json["summary"];
   std::printf(
       "demo: rig error over %zu expressions: mean %.3f mm, p95 %.3f mm, max %.3f mm; "
-      "scan median distance %.3f mm; %.1f s in all; report %s\n",
+      "retargeted onto '%s': mean %.3f mm, p95 %.3f mm; scan median distance %.3f mm; "
+      "%.1f s in all; report %s\n",
       frames.size(), s.value("mean_mm", 0.0), s.value("p95_mm", 0.0), s.value("max_mm", 0.0),
-      dist.median_mm, Seconds(start), Path(out, "report.json").c_str());
+      target_identity.name.c_str(), retarget_err.mean_mm, retarget_err.p95_mm, dist.median_mm,
+      Seconds(start), Path(out, "report.json").c_str());
 }
 
 int RunDemo(int argc, char** argv) {

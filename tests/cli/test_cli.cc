@@ -32,9 +32,14 @@ fs::path TempDir(const std::string& name) {
 }
 
 Result RunFacerig(const std::string& args) {
-  const fs::path dir = fs::path(FACERIG_TEST_TMP) / "cli";
+  // ctest runs tests in parallel processes: every call gets its own capture files.
+  static int calls = 0;
+  const fs::path dir = fs::path(FACERIG_TEST_TMP) / "cli" / "io";
   fs::create_directories(dir);
-  const std::string out = (dir / "stdout.txt").string(), err = (dir / "stderr.txt").string();
+  const std::string stem =
+      std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+      std::to_string(++calls);
+  const std::string out = (dir / (stem + ".out")).string(), err = (dir / (stem + ".err")).string();
   const std::string cmd =
       std::string(FACERIG_BINARY) + " " + args + " >" + out + " 2>" + err + " </dev/null";
   const int status = std::system(cmd.c_str());

@@ -2,6 +2,8 @@
 // accuracy on synthetic faces (fixtures/synthface.h) and on ICT-FaceKit (real data).
 #include <gtest/gtest.h>
 
+#include "tests/extract_archive.h"
+
 #include <Eigen/Geometry>
 #include <chrono>
 #include <cstdio>
@@ -410,12 +412,8 @@ const Ict* LoadIct(bool identities) {
       while (ss >> v) ict->lm68.push_back(v);
       break;
     }
-    const std::string dir = std::string(FACERIG_TEST_TMP) + "/ict";
-    fs::create_directories(dir);
-    if (!fs::exists(dir + "/jawOpen.obj")) {
-      const std::string cmd = "tar xJf '" + kIctDir + "/expressions.tar.xz' -C '" + dir + "'";
-      if (std::system(cmd.c_str()) != 0) return nullptr;
-    }
+    const std::string dir = std::string(FACERIG_TEST_TMP) + "/ict_expressions_lm";
+    if (!facerig::testing::ExtractArchiveOnce(kIctDir + "/expressions.tar.xz", dir)) return nullptr;
     for (const char* e : {"jawOpen", "mouthSmile_L", "mouthSmile_R", "mouthPucker",
                           "browInnerUp_L", "eyeBlink_L", "eyeBlink_R", "mouthFunnel",
                           "cheekPuff_L", "mouthLeft", "noseSneer_L", "mouthStretch_R"}) {
@@ -424,11 +422,8 @@ const Ict* LoadIct(bool identities) {
     }
   }
   if (identities && !have_ids) {
-    const std::string dir = std::string(FACERIG_TEST_TMP) + "/ict";
-    if (!fs::exists(dir + "/identity000.obj")) {
-      const std::string cmd = "tar xJf '" + kIctDir + "/identities.tar.xz' -C '" + dir + "'";
-      if (std::system(cmd.c_str()) != 0) return nullptr;
-    }
+    const std::string dir = std::string(FACERIG_TEST_TMP) + "/ict_identities_lm";
+    if (!facerig::testing::ExtractArchiveOnce(kIctDir + "/identities.tar.xz", dir)) return nullptr;
     for (int i = 0; i < 30; ++i) {
       char name[64];
       std::snprintf(name, sizeof(name), "/identity%03d.obj", i);

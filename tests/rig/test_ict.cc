@@ -4,6 +4,8 @@
 // face vertex. Skipped when the data is absent.
 #include <gtest/gtest.h>
 
+#include "tests/extract_archive.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -91,13 +93,9 @@ const Ict& LoadIct() {
           d.landmarks.push_back(i);
     }
     const fs::path dir = fs::path(FACERIG_TEST_TMP) / "ict_expressions";
-    if (!fs::exists(dir / ".extracted")) {
-      fs::create_directories(dir);
-      const std::string cmd =
-          "tar -xJf '" + (root / "expressions.tar.xz").string() + "' -C '" + dir.string() + "'";
-      if (std::system(cmd.c_str()) != 0) return d;
-      std::ofstream(dir / ".extracted") << "ok\n";
-    }
+    if (!facerig::testing::ExtractArchiveOnce((root / "expressions.tar.xz").string(),
+                                              dir.string()))
+      return d;
     std::vector<fs::path> files;
     for (const auto& e : fs::directory_iterator(dir))
       if (e.path().extension() == ".obj") files.push_back(e.path());
