@@ -7,6 +7,7 @@
 #include "core/errors.h"
 #include "core/landmark_names.h"
 #include "core/mesh_io.h"
+#include "core/preview.h"
 #include "core/progress.h"
 #include "landmarks/detect_fiducials.h"
 #include "landmarks/expressive_region.h"
@@ -65,6 +66,7 @@ int RunSample(int argc, char** argv) {
   SampleFeaturesOptions options;
   ExpressiveRegionOptions region_options;
   bool whole = false;
+  std::string preview;
   app.add_option("--in", in, "Input mesh (mm)")->required();
   app.add_option("--landmarks", landmarks_path, "landmarks.json of this mesh")->required();
   app.add_option("--out", out, "Output features.json")->required();
@@ -75,6 +77,7 @@ int RunSample(int argc, char** argv) {
                  "Geodesic margin (mm) of the region around the landmarks")
       ->capture_default_str();
   app.add_flag("--whole-mesh", whole, "Sample the whole mesh instead of the landmark region");
+  app.add_option("--preview", preview, "Write a PNG with the features marked (seeds in red)");
   AddVerbosityFlags(app);
   return RunCommand("sample", app, argc, argv, [&] {
     if (options.spacing_mm > 0 && app.count("--count") == 0) options.count = 0;
@@ -98,6 +101,12 @@ int RunSample(int argc, char** argv) {
     SamplingStats stats;
     const Features features = SampleFeatures(mesh, seeds, names, region, options, &stats);
     WriteFeatures(out, features);
+    if (!preview.empty()) {
+      std::vector<cv::Scalar> colors;
+      for (const auto& f : features.items)
+        colors.push_back(f.landmark.empty() ? cv::Scalar(0, 230, 255) : cv::Scalar(40, 40, 230));
+      WriteImageAtomically(preview, RenderPointsPreview(mesh, features.vertices(), colors));
+    }
     LogInfo("sample: " + std::to_string(stats.count) + " features, spacing min/mean/max " +
             std::to_string(stats.min_spacing_mm) + "/" + std::to_string(stats.mean_spacing_mm) +
             "/" + std::to_string(stats.max_spacing_mm) + " mm, coverage radius " +

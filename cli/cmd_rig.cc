@@ -62,7 +62,7 @@ int RunSegment(int argc, char** argv) {
   CLI::App app{"Build the segmentation mesh over the features and assign every vertex to a "
                "segment (A* paths + BFS, slerp-plane pyramids, combined)",
                "facerig segment"};
-  std::string in, features_path, out, method = "combined";
+  std::string in, features_path, out, method = "combined", preview;
   SegmentOptions options;
   app.add_option("--in", in, "Mesh (mm)")->required();
   app.add_option("--features", features_path, "features.json of this mesh")->required();
@@ -70,6 +70,7 @@ int RunSegment(int argc, char** argv) {
   app.add_option("--method", method, "combined | geometric | topological")
       ->check(CLI::IsMember({"combined", "geometric", "topological"}))
       ->capture_default_str();
+  app.add_option("--preview", preview, "Write a PNG with every segment in its own colour");
   AddVerbosityFlags(app);
   return RunCommand("segment", app, argc, argv, [&] {
     options.method = method == "geometric"     ? SegmentMethod::kGeometric
@@ -79,6 +80,12 @@ int RunSegment(int argc, char** argv) {
     const Features features = ReadFeaturesFor(features_path, mesh);
     const Segmentation seg = SegmentMesh(mesh, features, options);
     WriteSegmentation(out, seg, features);
+    if (!preview.empty()) {
+      Mesh shown = mesh;
+      shown.C = LabelColors(seg.vertex_segment);
+      shown.texture = cv::Mat();
+      WriteImageAtomically(preview, RenderPointsPreview(shown, features.vertices()));
+    }
     LogInfo("segment: " + std::to_string(seg.triangles.rows()) + " segments, " +
             std::to_string(seg.disagreements) + " vertices where the methods disagree -> " + out);
   });

@@ -68,6 +68,56 @@ cv::Mat SideBySide(const std::vector<cv::Mat>& images, const std::vector<std::st
   return out;
 }
 
+cv::Mat RenderPointsPreview(const Mesh& mesh, const std::vector<int>& vertices,
+                            const std::vector<cv::Scalar>& colors, const PreviewOptions& options) {
+  const PinholeCamera cam = FramingCamera(mesh, options);
+  RenderOptions ro;
+  ro.background = cv::Vec3b(40, 40, 40);
+  ro.ambient = 0.35;
+  ro.diffuse = 0.65;
+  const RenderResult r = Render(mesh, cam, ro);
+  cv::Mat image = r.color.clone();
+  for (size_t i = 0; i < vertices.size(); ++i) {
+    const int v = vertices[i];
+    if (v < 0 || v >= mesh.num_vertices()) continue;
+    Eigen::Vector2d px;
+    double depth = 0;
+    if (!cam.Project(mesh.V.row(v).transpose(), &px, &depth)) continue;
+    const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
+    if (x < 0 || y < 0 || x >= image.cols || y >= image.rows) continue;
+    const float zbuf = r.depth.at<float>(y, x);
+    // Visible when the z-buffer holds this surface (1 mm tolerance for the vertex's own faces).
+    if (zbuf > 0 && depth > zbuf + 1.0) continue;
+    DrawMarker(image, px, i < colors.size() ? colors[i] : cv::Scalar(0, 230, 255), "", 2);
+  }
+  return image;
+}
+
+RowMatrixX3u8 LabelColors(const std::vector<int>& labels) {
+  RowMatrixX3u8 c(static_cast<int>(labels.size()), 3);
+  for (size_t i = 0; i < labels.size(); ++i) {
+    if (labels[i] < 0) {
+      c.row(i) << 90, 90, 90;
+      continue;
+    }
+    // Golden-ratio hue steps keep neighbouring labels apart.
+    const double h = std::fmod(labels[i] * 0.618033988749895, 1.0) * 6.0;
+    const int k = static_cast<int>(h);
+    const double f = h - k, p = 0.35, q = 1.0 - 0.65 * f, t = 0.35 + 0.65 * f;
+    double rgb[3];
+    switch (k % 6) {
+      case 0: rgb[0] = 1, rgb[1] = t, rgb[2] = p; break;
+      case 1: rgb[0] = q, rgb[1] = 1, rgb[2] = p; break;
+      case 2: rgb[0] = p, rgb[1] = 1, rgb[2] = t; break;
+      case 3: rgb[0] = p, rgb[1] = q, rgb[2] = 1; break;
+      case 4: rgb[0] = t, rgb[1] = p, rgb[2] = 1; break;
+      default: rgb[0] = 1, rgb[1] = p, rgb[2] = q; break;
+    }
+    for (int j = 0; j < 3; ++j) c(i, j) = static_cast<std::uint8_t>(std::lround(230 * rgb[j]));
+  }
+  return c;
+}
+
 void DrawMarker(cv::Mat& image, const Eigen::Vector2d& pixel, const cv::Scalar& color,
                 const std::string& label, int radius) {
   const cv::Point p(static_cast<int>(std::lround(pixel.x())),

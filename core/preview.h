@@ -40,6 +40,16 @@ cv::Mat RenderPreview(const Mesh& mesh, const PreviewOptions& options = {},
 /// Concatenates images horizontally (resized to the first one's height), each with a caption.
 cv::Mat SideBySide(const std::vector<cv::Mat>& images, const std::vector<std::string>& captions);
 
+/// Renders `mesh` and marks the given vertices (frontal framing as RenderPreview); markers of
+/// vertices hidden behind the surface are skipped. `colors` (optional, one per marker) default
+/// to yellow.
+cv::Mat RenderPointsPreview(const Mesh& mesh, const std::vector<int>& vertices,
+                            const std::vector<cv::Scalar>& colors = {},
+                            const PreviewOptions& options = {});
+
+/// #V by 3 colours that tell labels apart (label < 0: grey), for segment previews.
+RowMatrixX3u8 LabelColors(const std::vector<int>& labels);
+
 /// Draws a filled marker and label at a pixel (used by the stages' previews).
 void DrawMarker(cv::Mat& image, const Eigen::Vector2d& pixel, const cv::Scalar& color,
                 const std::string& label = "", int radius = 3);

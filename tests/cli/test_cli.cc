@@ -136,12 +136,14 @@ TEST(Cli, StagesChainOnTheSyntheticFace) {
   EXPECT_EQ(lm["format"], "facerig.landmarks");
   EXPECT_EQ(lm["landmarks"].size(), 15u);
   r = RunFacerig("sample --in " + d + "/clean.ply --landmarks " + d + "/lm.json --out " + d +
-                 "/features.json --count 120");
+                 "/features.json --count 120 --preview " + d + "/sample.png");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(nlohmann::json::parse(Slurp(d + "/features.json"))["features"].size(), 120u);
   r = RunFacerig("segment --in " + d + "/clean.ply --features " + d + "/features.json --out " + d +
-                 "/segments.json");
+                 "/segments.json --preview " + d + "/segments.png");
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_GT(fs::file_size(dir / "sample.png"), 1000u);
+  EXPECT_GT(fs::file_size(dir / "segments.png"), 1000u);
   r = RunFacerig("fit --in " + d + "/clean.ply --features " + d + "/features.json --segments " + d +
                  "/segments.json --out " + d + "/face.rig");
   ASSERT_EQ(r.exit_code, 0) << r.err;
