@@ -49,6 +49,7 @@ if(FACERIG_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+  add_subdirectory(fuzz)  # the fuzzers' seed writer; the fuzzers themselves: fuzz/run
 endif()
 if(FACERIG_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   find_package(benchmark REQUIRED)

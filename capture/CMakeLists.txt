@@ -17,6 +17,7 @@ facerig_add_library(NAME capture
     stereo_capture.cc
     structured_light_capture.cc
     colmap_io.cc
+    colmap_capture.cc
     point_cloud_mesh.cc
     multiview_capture.cc
   DEPS

@@ -250,11 +250,23 @@ Eigen::MatrixXd ReadYamlMatrix(const cv::FileStorage& fs, const std::string& key
   if (node.empty())
     throw InvalidInput("missing key '" + key + "', " + file + "; add the " + std::to_string(rows) +
                        "x" + std::to_string(cols) + " matrix");
+  // Check the declared shape before OpenCV allocates it: `rows: 100000 cols: 100000` must
+  // be an error, not a 80 GB allocation.
+  const auto declared = [&node](const char* k) {
+    const cv::FileNode n = node[k];
+    return n.isInt() ? static_cast<long long>(static_cast<int>(n)) : -1LL;
+  };
+  const bool shape_ok = node.isMap() && node["data"].isSeq() && node["dt"].isString() &&
+                        declared("rows") >= 1 && declared("cols") >= 1 &&
+                        declared("rows") * declared("cols") == static_cast<long long>(rows) * cols &&
+                        static_cast<long long>(node["data"].size()) == declared("rows") * declared("cols");
   cv::Mat m;
-  try {
-    node >> m;
-  } catch (const cv::Exception&) {
-    m = cv::Mat();
+  if (shape_ok) {
+    try {
+      node >> m;
+    } catch (const cv::Exception&) {
+      m = cv::Mat();
+    }
   }
   const bool vector_ok = (rows == 1 || cols == 1) && (m.rows == 1 || m.cols == 1) &&
                          static_cast<int>(m.total()) == rows * cols;
@@ -447,10 +459,11 @@ std::map<int, PinholeCamera> ReadColmapCamerasText(const std::string& path) {
     cam.width = w;
     cam.height = h;
     double fx = 0, fy = 0, cx = 0, cy = 0;
+    const auto line_no = no;  // (a structured binding cannot be captured in C++17)
     auto need = [&](size_t n) {
       if (p.size() != n)
         throw InvalidInput("camera model " + model + " needs " + std::to_string(n) +
-                           " parameters, got " + std::to_string(p.size()) + ", " + At(path, no) +
+                           " parameters, got " + std::to_string(p.size()) + ", " + At(path, line_no) +
                            "; fix the line");
     };
     if (model == "SIMPLE_PINHOLE") {

@@ -259,7 +259,6 @@ std::string NumStr(double v) {
 }
 
 std::uint8_t ColorChannel(PType t, double v) {
-  if (t == PType::kUInt8) return static_cast<std::uint8_t>(v);
   if (IsFloat(t)) return UnitToByte(v);
   if (t == PType::kInt16 || t == PType::kUInt16) v /= 257.0;
   if (!(v > 0.0)) return 0;

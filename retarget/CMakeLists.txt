@@ -8,6 +8,7 @@ facerig_add_library(NAME retarget
   SOURCES
     correspond.cc
     transfer_motion.cc
+    motion_io.cc
     export_gltf.cc
   DEPS
     facerig::rig facerig::landmarks facerig::core nlohmann_json::nlohmann_json)

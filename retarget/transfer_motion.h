@@ -1,15 +1,5 @@
 // Stage `retarget`: drive the target's rig with the actor's feature motion.
 //
-// FeatureMotion file, facerig.motion (JSON, version 1):
-//   {"format":"facerig.motion","version":1,"units":"mm","features":F,
-//    "ids":[k0,k1,...]                        optional: the F feature ids, in column order
-//    "frames":[{"name":"frame_0000","positions":[[x,y,z], ... F rows]}, ...]}
-// Positions are absolute feature positions (mm) in the actor's frame, in the order of the
-// actor's features.json (or of "ids" when given). Displacements are taken against the actor's
-// neutral feature positions. "units" must be "mm". The reader rejects another format or
-// version, a row count that differs from "features", non-finite values, and an empty or
-// missing "frames"/"name".
-//
 // Transfer (eq. 6 states of the target rig, #Ft by 3 feature displacements per frame):
 //   direct: d_target = R d_actor  (R = rotation of the actor->target similarity: the actor's
 //           displacements unchanged in size, only re-expressed in the target's orientation);
@@ -26,31 +16,10 @@
 #include "core/mesh.h"
 #include "landmarks/features_io.h"
 #include "retarget/correspond.h"
+#include "retarget/motion_io.h"
 #include "rig/rig.h"
 
 namespace facerig {
-
-/// A sequence of actor feature positions.
-struct FeatureMotion {
-  /// Feature ids of the columns (empty = the actor feature order, unnamed).
-  std::vector<int> ids;
-  std::vector<std::string> frame_names;
-  /// Per frame, #F by 3 absolute positions (mm).
-  std::vector<RowMatrixX3d> frames;
-  int num_features() const {
-    return frames.empty() ? static_cast<int>(ids.size()) : static_cast<int>(frames[0].rows());
-  }
-  int num_frames() const { return static_cast<int>(frames.size()); }
-};
-
-/// Throws InvalidInput naming the first inconsistency (`where` names the source).
-void ValidateMotion(const FeatureMotion& motion, const std::string& where);
-std::string MotionToJsonText(const FeatureMotion& motion);
-FeatureMotion MotionFromJsonText(const std::string& text, const std::string& where);
-/// Atomic write; IoError on failure.
-void WriteMotion(const std::string& path, const FeatureMotion& motion);
-/// IoError if missing, InvalidInput if malformed.
-FeatureMotion ReadMotion(const std::string& path);
 
 /// FeatureMotion from a sequence of actor meshes of the actor neutral's topology: reads only the
 /// feature vertices. Throws InvalidInput if a mesh's vertex count differs from
