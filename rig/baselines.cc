@@ -134,13 +134,11 @@ WeightMatrix RbfWeights(const Mesh& mesh, const RowMatrixX3d& X, const std::vect
   return PruneAndNormalize(WeightsFromTriplets(nv, nf, t), 0.0);
 }
 
-namespace {
-
 // Weights minimising sum_f w_f^T Q w_f with w_f = 1 at feature f and 0 at the others: the
 // interpolant of any displacement field is then its Q-energy minimiser. Vertices of components
 // without a feature get empty rows.
-WeightMatrix SolveInterpolationWeights(const Mesh& mesh, const Eigen::SparseMatrix<double>& Qin,
-                                       const std::vector<int>& features, double prune) {
+WeightMatrix InterpolationWeights(const Mesh& mesh, const Eigen::SparseMatrix<double>& Qin,
+                                  const std::vector<int>& features, double prune) {
   const int nv = mesh.num_vertices();
   const int nf = static_cast<int>(features.size());
   const Eigen::SparseMatrix<double> Q = 0.5 * (Qin + Eigen::SparseMatrix<double>(Qin.transpose()));
@@ -214,8 +212,6 @@ WeightMatrix SolveInterpolationWeights(const Mesh& mesh, const Eigen::SparseMatr
   return PruneAndNormalize(WeightsFromTriplets(nv, nf, out), 0.0);
 }
 
-}  // namespace
-
 WeightMatrix HarmonicWeights(const Mesh& mesh, const std::vector<int>& features, int order,
                              double prune) {
   const Eigen::SparseMatrix<double> K = CotangentStiffness(mesh);
@@ -225,7 +221,7 @@ WeightMatrix HarmonicWeights(const Mesh& mesh, const std::vector<int>& features,
     Eigen::SparseMatrix<double> t = minv.asDiagonal() * Q;
     Q = (K * t).pruned();
   }
-  return SolveInterpolationWeights(mesh, Q, features, prune);
+  return InterpolationWeights(mesh, Q, features, prune);
 }
 
 Eigen::SparseMatrix<double> HessianEnergy(const Mesh& mesh) {
@@ -286,7 +282,7 @@ Eigen::SparseMatrix<double> HessianEnergy(const Mesh& mesh) {
 }
 
 WeightMatrix HessianWeights(const Mesh& mesh, const std::vector<int>& features, double prune) {
-  return SolveInterpolationWeights(mesh, HessianEnergy(mesh), features, prune);
+  return InterpolationWeights(mesh, HessianEnergy(mesh), features, prune);
 }
 
 }  // namespace facerig

@@ -38,6 +38,13 @@ WeightMatrix BarycentricWeights(const std::vector<VertexParameter>& params,
 WeightMatrix RbfWeights(const Mesh& mesh, const RowMatrixX3d& feature_positions,
                         const std::vector<bool>& rows, double prune);
 
+/// Weights minimising sum_f w_f^T Q w_f (Q #V by #V, symmetrised) with w_f = 1 at feature f
+/// and 0 at the other features: the interpolant of any displacement field is its Q-energy
+/// minimiser. Entries below prune * (row's largest) dropped, rows renormalised; vertices of
+/// components without a feature get empty rows. Throws SolverError when the factorisation fails.
+WeightMatrix InterpolationWeights(const Mesh& mesh, const Eigen::SparseMatrix<double>& Q,
+                                  const std::vector<int>& feature_vertices, double prune);
+
 /// Biharmonic weights (order 2) or triharmonic (order 3). Vertices of components without a
 /// feature get empty rows. Throws SolverError when the factorisation fails.
 WeightMatrix HarmonicWeights(const Mesh& mesh, const std::vector<int>& feature_vertices, int order,

@@ -226,80 +226,128 @@ Eigen::VectorXd AffineCoordinates(const std::vector<Eigen::Vector3d>& points,
   return w;
 }
 
-WeightMatrix BezierWeights(const BezierSurface& surf, const RowMatrixX3d& corners,
-                           const Segmentation& seg, const std::vector<VertexParameter>& params,
-                           double lambda, double curvature) {
+namespace {
+
+// Control point index of edge e's point j (edge points first), and of segment s's centre.
+int EdgeCp(int e, int j, int n) { return e * n + j; }
+
+// Features a control point is expressed over (eq. 5) and its flat-patch prior: an edge's
+// diamond (its two features, then the third corners of its one or two segments); the cubic's
+// centre: the segment's corners, then the third corners of its neighbours.
+void ControlPointSupports(const BezierSurface& surf, const Segmentation& seg, double curvature,
+                          std::vector<std::vector<int>>* ids, std::vector<Eigen::VectorXd>* priors) {
   const int n = surf.degree - 1;
   const int ne = static_cast<int>(surf.edges.size());
   const int ns = static_cast<int>(seg.triangles.rows());
-  using Combo = std::vector<std::pair<int, double>>;
-  auto P = [&](int f) { return Eigen::Vector3d(corners.row(f).transpose()); };
-  // Eq. (5): every free control point as an affine combination of features.
-  std::vector<Combo> edge_combo(ne * n);
+  const int ncp = ne * n + (surf.degree == 3 ? ns : 0);
+  ids->assign(ncp, {});
+  priors->assign(ncp, Eigen::VectorXd());
   for (int e = 0; e < ne; ++e) {
-    std::vector<int> ids = {surf.edges[e][0], surf.edges[e][1]};
+    std::vector<int> id = {surf.edges[e][0], surf.edges[e][1]};
     for (int o : surf.edge_opposite[e])
-      if (o >= 0) ids.push_back(o);
-    std::vector<Eigen::Vector3d> pts;
-    for (int f : ids) pts.push_back(P(f));
+      if (o >= 0) id.push_back(o);
     for (int j = 0; j < n; ++j) {
       const double u = (j + 1.0) / surf.degree;
-      Eigen::VectorXd prior = Eigen::VectorXd::Zero(ids.size());
+      Eigen::VectorXd prior = Eigen::VectorXd::Zero(id.size());
       prior[0] = 1.0 - u;
       prior[1] = u;
-      if (ids.size() == 4) prior += curvature * Eigen::Vector4d(1.0, 1.0, -1.0, -1.0);
-      const Eigen::VectorXd w =
-          AffineCoordinates(pts, surf.edge_points.row(e * n + j).transpose(), prior, lambda);
-      for (size_t i = 0; i < ids.size(); ++i) edge_combo[e * n + j].push_back({ids[i], w[i]});
+      if (id.size() == 4) prior += curvature * Eigen::Vector4d(1.0, 1.0, -1.0, -1.0);
+      (*ids)[EdgeCp(e, j, n)] = id;
+      (*priors)[EdgeCp(e, j, n)] = prior;
     }
   }
-  std::vector<Combo> center_combo(surf.degree == 3 ? ns : 0);
-  for (int s = 0; s < static_cast<int>(center_combo.size()); ++s) {
-    std::vector<int> ids = {seg.triangles(s, 0), seg.triangles(s, 1), seg.triangles(s, 2)};
-    for (int k = 0; k < 3; ++k) {
-      const int t = seg.neighbors(s, k);
-      if (t < 0) continue;
-      for (int c = 0; c < 3; ++c) {
-        const int f = seg.triangles(t, c);
-        if (f != ids[0] && f != ids[1] && f != ids[2]) {
-          ids.push_back(f);
-          break;
+  if (surf.degree == 3) {
+    for (int s = 0; s < ns; ++s) {
+      std::vector<int> id = {seg.triangles(s, 0), seg.triangles(s, 1), seg.triangles(s, 2)};
+      for (int k = 0; k < 3; ++k) {
+        const int t = seg.neighbors.rows() ? seg.neighbors(s, k) : -1;
+        if (t < 0) continue;
+        for (int c = 0; c < 3; ++c) {
+          const int f = seg.triangles(t, c);
+          if (f != id[0] && f != id[1] && f != id[2]) {
+            id.push_back(f);
+            break;
+          }
         }
       }
+      Eigen::VectorXd prior = Eigen::VectorXd::Zero(id.size());
+      prior.head(3).setConstant(1.0 / 3.0);
+      (*ids)[ne * n + s] = id;
+      (*priors)[ne * n + s] = prior;
     }
-    std::vector<Eigen::Vector3d> pts;
-    for (int f : ids) pts.push_back(P(f));
-    Eigen::VectorXd prior = Eigen::VectorXd::Zero(ids.size());
-    prior.head(3).setConstant(1.0 / 3.0);
-    const Eigen::VectorXd w =
-        AffineCoordinates(pts, surf.center_points.row(s).transpose(), prior, lambda);
-    for (size_t i = 0; i < ids.size(); ++i) center_combo[s].push_back({ids[i], w[i]});
   }
+}
+
+// Bernstein terms of one parameterised vertex: corner features with t_k^n, and control points
+// (indices as ControlPointSupports) with their coefficients.
+void VertexTerms(const BezierSurface& surf, const Segmentation& seg, const VertexParameter& p,
+                 std::vector<std::pair<int, double>>* corner_terms,
+                 std::vector<std::pair<int, double>>* cp_terms) {
+  corner_terms->clear();
+  cp_terms->clear();
+  const int s = p.segment;
+  const Eigen::Vector3d& t = p.bary;
+  const int ne = static_cast<int>(surf.edges.size());
+  for (int k = 0; k < 3; ++k) {
+    const double u = t[k], w = t[(k + 1) % 3];
+    corner_terms->push_back({seg.triangles(s, k), std::pow(u, surf.degree)});
+    if (surf.degree == 2) {
+      cp_terms->push_back({EdgePointRow(surf, seg, s, k, 0), 2.0 * u * w});
+    } else {
+      cp_terms->push_back({EdgePointRow(surf, seg, s, k, 0), 3.0 * u * u * w});
+      cp_terms->push_back({EdgePointRow(surf, seg, s, k, 1), 3.0 * u * w * w});
+    }
+  }
+  if (surf.degree == 3) cp_terms->push_back({ne * (surf.degree - 1) + s, 6.0 * t[0] * t[1] * t[2]});
+}
+
+}  // namespace
+
+std::vector<BezierCombo> BezierControlCombos(const BezierSurface& surf, const RowMatrixX3d& corners,
+                                             const Segmentation& seg, double lambda,
+                                             double curvature) {
+  const int n = surf.degree - 1;
+  const int ne = static_cast<int>(surf.edges.size());
+  std::vector<std::vector<int>> ids;
+  std::vector<Eigen::VectorXd> priors;
+  ControlPointSupports(surf, seg, curvature, &ids, &priors);
+  std::vector<BezierCombo> combo(ids.size());
+  for (size_t cp = 0; cp < ids.size(); ++cp) {
+    std::vector<Eigen::Vector3d> pts;
+    for (int f : ids[cp]) pts.push_back(corners.row(f).transpose());
+    const int row = static_cast<int>(cp);
+    const Eigen::Vector3d target = row < ne * n ? Eigen::Vector3d(surf.edge_points.row(row).transpose())
+                                                : Eigen::Vector3d(surf.center_points.row(row - ne * n).transpose());
+    const Eigen::VectorXd w = AffineCoordinates(pts, target, priors[cp], lambda);
+    for (size_t i = 0; i < ids[cp].size(); ++i) combo[cp].push_back({ids[cp][i], w[i]});
+  }
+  return combo;
+}
+
+WeightMatrix AssembleBezierWeights(const BezierSurface& surf, const Segmentation& seg,
+                                   const std::vector<VertexParameter>& params,
+                                   const std::vector<BezierCombo>& combos, int num_features) {
   std::vector<WeightTriplet> trip;
-  trip.reserve(params.size() * 6);
+  trip.reserve(params.size() * 12);
+  std::vector<std::pair<int, double>> corner_terms, cp_terms;
   for (size_t v = 0; v < params.size(); ++v) {
     const VertexParameter& p = params[v];
     if (p.segment < 0) continue;
-    const int s = p.segment;
-    const Eigen::Vector3d& t = p.bary;
+    VertexTerms(surf, seg, p, &corner_terms, &cp_terms);
     const int row = static_cast<int>(v);
-    auto add = [&](const Combo& combo, double coeff) {
-      for (const auto& [f, w] : combo) trip.emplace_back(row, f, coeff * w);
-    };
-    for (int k = 0; k < 3; ++k) {
-      const double u = t[k], w = t[(k + 1) % 3];
-      trip.emplace_back(row, seg.triangles(s, k), std::pow(u, surf.degree));
-      if (surf.degree == 2) {
-        add(edge_combo[EdgePointRow(surf, seg, s, k, 0)], 2.0 * u * w);
-      } else {
-        add(edge_combo[EdgePointRow(surf, seg, s, k, 0)], 3.0 * u * u * w);
-        add(edge_combo[EdgePointRow(surf, seg, s, k, 1)], 3.0 * u * w * w);
-      }
-    }
-    if (surf.degree == 3) add(center_combo[s], 6.0 * t[0] * t[1] * t[2]);
+    for (const auto& [f, c] : corner_terms) trip.emplace_back(row, f, c);
+    for (const auto& [cp, c] : cp_terms)
+      for (const auto& [f, w] : combos[cp]) trip.emplace_back(row, f, c * w);
   }
-  return WeightsFromTriplets(static_cast<int>(params.size()), static_cast<int>(corners.rows()),
-                             trip);
+  return WeightsFromTriplets(static_cast<int>(params.size()), num_features, trip);
+}
+
+WeightMatrix BezierWeights(const BezierSurface& surf, const RowMatrixX3d& corners,
+                           const Segmentation& seg, const std::vector<VertexParameter>& params,
+                           double lambda, double curvature) {
+  return AssembleBezierWeights(surf, seg, params,
+                               BezierControlCombos(surf, corners, seg, lambda, curvature),
+                               static_cast<int>(corners.rows()));
 }
 
 }  // namespace facerig

@@ -41,7 +41,7 @@ struct BezierFitOptions {
   double prior_weight = 1e-2;
   /// Eq. (5) substitution: Tikhonov weight (relative, dimensionless) pulling the affine
   /// coordinates of a control point towards their flat-patch values (see docs/method.md).
-  double substitution_regularization = 0.1;
+  double substitution_regularization = 1.0;
   /// Eq. (5) substitution prior of an interior edge's control points: the flat-patch
   /// coefficients plus t * (1, 1, -1, -1) over (alpha, beta, gamma, delta). t = 0 (the paper:
   /// the fit alone bends the patch) is linear interpolation where the fit is flat; t = 1/2 is
@@ -87,6 +87,24 @@ BezierSurface FitBezierSurface(const Mesh& mesh, const RowMatrixX3d& corners,
 Eigen::VectorXd AffineCoordinates(const std::vector<Eigen::Vector3d>& points,
                                   const Eigen::Vector3d& target, const Eigen::VectorXd& prior,
                                   double lambda);
+
+/// A free control point as an affine combination of features: (feature index, coefficient),
+/// coefficients summing to one (eq. 5).
+using BezierCombo = std::vector<std::pair<int, double>>;
+
+/// Eq. (5) from the fitted surface: every free control point (edge points, row e*(degree-1)+j,
+/// then the cubic's centre points) as the affine coordinates of its position over its edge's
+/// diamond (centre: the segment's six features), see AffineCoordinates().
+std::vector<BezierCombo> BezierControlCombos(const BezierSurface& surface,
+                                             const RowMatrixX3d& corners,
+                                             const Segmentation& segmentation, double lambda,
+                                             double curvature = 0.0);
+
+/// Eq. (4) with the control points replaced by their combinations: #V by #F weights, rows of
+/// vertices without a segment empty; each row sums to one.
+WeightMatrix AssembleBezierWeights(const BezierSurface& surface, const Segmentation& segmentation,
+                                   const std::vector<VertexParameter>& params,
+                                   const std::vector<BezierCombo>& combos, int num_features);
 
 /// Eq. (5): weights of every parameterised vertex over the features (#V by #F, rows of
 /// vertices without a segment empty). Each row sums to one.

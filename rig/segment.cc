@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <limits>
 
 #include "core/errors.h"
 #include "landmarks/sample_features.h"
@@ -62,12 +63,15 @@ Segmentation SegmentMesh(const Mesh& mesh, const Features& features,
         break;
       case SegmentMethod::kCombined:
         if (geo.containing[v] > 1 && t >= 0) {
-          // Several pyramids: the topological segment decides when it is one of them.
-          const Eigen::Vector3d p = mesh.V.row(v).transpose();
-          const double mt = PyramidMargin(planes[t], pos.row(out.triangles(t, 0)).transpose(),
-                                          pos.row(out.triangles(t, 1)).transpose(),
-                                          pos.row(out.triangles(t, 2)).transpose(), p);
-          s = mt >= 0.0 ? t : g;
+          // Several pyramids: the topological segment decides (pyramids overlap where the
+          // surface folds, e.g. both lips near a mouth corner; the paths follow the surface).
+          s = t;
+        } else if (t < 0 && !topo.leaked[v]) {
+          // Outside every path-enclosed segment: a strip beyond the border paths (the inner
+          // lips between a border chord and the mouth opening, the rim of the face). A
+          // pyramid there may belong to the other side of an opening (near a mouth corner
+          // the lips are close in space): the strip is grown over the surface below.
+          s = -1;
         } else if (g >= 0) {
           s = g;
         } else {
@@ -75,12 +79,37 @@ Segmentation SegmentMesh(const Mesh& mesh, const Features& features,
         }
         break;
     }
-    if (s < 0 && options.assign_outside &&
-        (geo.local_segment[v] >= 0 || geo.best_segment[v] >= 0)) {
-      s = geo.local_segment[v] >= 0 ? geo.local_segment[v] : geo.best_segment[v];
-      ++out.assigned_outside;
+    // A segment must have the vertex's own Voronoi feature as a corner: pyramids reach far
+    // beyond their segment in space (near a mouth corner, into the other lip); such vertices
+    // are grown over the surface below instead.
+    if (s >= 0 && options.method == SegmentMethod::kCombined && out.vertex_cell[v] >= 0) {
+      const int c = out.vertex_cell[v];
+      if (out.triangles(s, 0) != c && out.triangles(s, 1) != c && out.triangles(s, 2) != c) {
+        s = -1;
+        ++out.foreign;
+      }
     }
     out.vertex_segment[v] = s;
+  }
+  // Vertices left without a segment (strips outside the border paths) take the segment of the
+  // geodesically nearest assigned vertex: growth runs over the surface, so it never crosses an
+  // opening.
+  if (options.assign_outside) {
+    const SurfaceGraph graph = BuildSurfaceGraph(mesh);
+    std::vector<int> sources;
+    for (int v = 0; v < nv; ++v)
+      if (out.vertex_segment[v] >= 0) sources.push_back(v);
+    if (!sources.empty()) {
+      std::vector<double> dist(nv, std::numeric_limits<double>::infinity());
+      std::vector<int> label(nv, -1);
+      UpdateGeodesicDistances(graph, sources, options.region, dist, &label, 0);
+      for (int v = 0; v < nv; ++v) {
+        if (out.vertex_segment[v] >= 0 || label[v] < 0) continue;
+        if (!options.region.empty() && !options.region[v]) continue;
+        out.vertex_segment[v] = out.vertex_segment[sources[label[v]]];
+        ++out.assigned_outside;
+      }
+    }
   }
   // Features belong to a segment they are a corner of (their weights are exact anyway).
   std::vector<int> count(out.triangles.rows(), 0);

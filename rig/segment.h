@@ -21,9 +21,11 @@ struct SegmentOptions {
   SegmentMethod method = SegmentMethod::kCombined;
   /// #V flags of the surface to segment (empty = whole mesh).
   std::vector<bool> region;
-  /// Vertices outside every segment (border strips outside the chords of border features,
-  /// seams between crossing paths) are given the segment whose pyramid they miss by the
-  /// least, so that the whole region is expressive. false: they stay -1 (non-expressive).
+  /// Vertices outside every segment (kCombined: outside every path-enclosed segment, i.e. the
+  /// strips beyond the border paths, whatever the pyramids say; otherwise: no segment found)
+  /// take the segment of the geodesically nearest assigned vertex (growth over the surface,
+  /// so never across an opening), so that the whole region is expressive. false: they stay
+  /// -1 (non-expressive).
   bool assign_outside = true;
   SegmentationMeshOptions mesh;
   bool Check() const { return mesh.Check(); }
@@ -50,6 +52,9 @@ struct Segmentation {
   int geometric_outside = 0, topological_outside = 0;
   /// Vertices given to the nearest segment by assign_outside.
   int assigned_outside = 0;
+  /// kCombined: vertices whose segment did not have their Voronoi feature as a corner (they
+  /// are grown from their neighbours with assign_outside instead).
+  int foreign = 0;
   int leaked_segments = 0, missing_paths = 0;
   /// Segments with no vertex.
   int empty_segments = 0;

@@ -83,6 +83,7 @@ PathSegmentation SegmentByPaths(const Mesh& mesh, const SurfaceGraph& graph,
   PathSegmentation out;
   out.vertex_segment.assign(nv, -1);
   out.on_path.assign(nv, false);
+  out.leaked.assign(nv, false);
   std::vector<int> path_owner(nv, -1);  // a segment of the first path through the vertex
   std::map<std::pair<int, int>, int> done;
   AStarScratch scratch(nv);
@@ -177,6 +178,7 @@ PathSegmentation SegmentByPaths(const Mesh& mesh, const SurfaceGraph& graph,
       out.vertex_segment[v] = path_owner[v];
     } else if (comp[v] >= 0) {
       out.vertex_segment[v] = comp_segment[comp[v]];
+      out.leaked[v] = comp_segment[comp[v]] < 0;
     }
   }
   return out;

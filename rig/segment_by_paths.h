@@ -23,6 +23,9 @@ struct PathSegmentation {
   std::vector<int> vertex_segment;
   /// #V true for vertices on a path.
   std::vector<bool> on_path;
+  /// #V true for vertices of a component reached from two seeds (left at -1, ambiguous);
+  /// the other -1 vertices are outside every segment's paths.
+  std::vector<bool> leaked;
   /// Segments whose search reached another segment's seed (their paths did not close):
   /// those vertices are left to the geometric method (-1 here).
   int leaked_segments = 0;

@@ -65,8 +65,9 @@ struct PlaneSegmentation {
   std::vector<double> best_margin;
   std::vector<int> best_segment;
   /// #V segment of least violation among those with the vertex's own Voronoi feature as a
-  /// corner (-1: none): the fallback for vertices outside every pyramid, which keeps them on
-  /// their side of an opening.
+  /// corner (-1: none). (SegmentMesh no longer uses it as the fallback for vertices outside
+  /// every pyramid: near a mouth corner the corner feature's segments lie on both lips, so it
+  /// picked the other lip; those vertices are grown over the surface instead.)
   std::vector<int> local_segment;
 };
 

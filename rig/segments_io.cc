@@ -40,6 +40,7 @@ nlohmann::json SegmentationToJson(const Segmentation& s, const Features& feature
                  {"geometric_outside", s.geometric_outside},
                  {"topological_outside", s.topological_outside},
                  {"assigned_outside", s.assigned_outside},
+                 {"foreign", s.foreign},
                  {"leaked_segments", s.leaked_segments},
                  {"empty_segments", s.empty_segments}};
   return j;

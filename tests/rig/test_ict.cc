@@ -4,7 +4,7 @@
 // face vertex. Skipped when the data is absent.
 #include <gtest/gtest.h>
 
-#include "tests/extract_archive.h"
+#include "tests/rig/ict_data.h"
 
 #include <algorithm>
 #include <chrono>
@@ -22,106 +22,22 @@
 #include "landmarks/sample_features.h"
 #include "rig/evaluate.h"
 #include "rig/fit_rig.h"
+#include "rig/reconstruct.h"
 #include "rig/segment.h"
 
 namespace facerig {
 namespace {
 
 namespace fs = std::filesystem;
-constexpr int kFaceVertices = 9409;
-
-// Minimal OBJ reading for this fixed data set: "v" lines and fan-triangulated "f" lines.
-void ParseObj(const std::string& path, int max_vertices, RowMatrixX3d* V, RowMatrixX3i* F) {
-  const std::string text = ReadFileToString(path);
-  std::vector<double> v;
-  std::vector<int> f;
-  const char* p = text.c_str();
-  const char* end = p + text.size();
-  while (p < end) {
-    const char* eol = static_cast<const char*>(memchr(p, '\n', end - p));
-    if (!eol) eol = end;
-    if (p[0] == 'v' && p[1] == ' ') {
-      if (static_cast<int>(v.size()) < 3 * max_vertices) {
-        char* q;
-        const double x = std::strtod(p + 2, &q);
-        const double y = std::strtod(q, &q);
-        const double z = std::strtod(q, &q);
-        v.insert(v.end(), {x, y, z});
-      }
-    } else if (F && p[0] == 'f' && p[1] == ' ') {
-      std::vector<int> idx;
-      const char* q = p + 2;
-      while (q < eol) {
-        while (q < eol && *q == ' ') ++q;
-        if (q >= eol || *q == '\r') break;
-        idx.push_back(std::atoi(q) - 1);
-        while (q < eol && *q != ' ') ++q;
-      }
-      bool face = true;
-      for (int i : idx) face = face && i < max_vertices;
-      for (size_t k = 1; face && k + 1 < idx.size(); ++k)
-        f.insert(f.end(), {idx[0], idx[k], idx[k + 1]});
-    }
-    p = eol + 1;
-  }
-  *V = Eigen::Map<RowMatrixX3d>(v.data(), v.size() / 3, 3) * 10.0;  // cm -> mm
-  if (F) *F = Eigen::Map<RowMatrixX3i>(f.data(), f.size() / 3, 3);
-}
-
-struct Ict {
-  bool ok = false;
-  Mesh face;
-  std::vector<int> landmarks;
-  std::vector<std::string> names;
-  std::vector<Mesh> expressions;
-};
+using facerig::testing::kIctFaceVertices;
+constexpr int kFaceVertices = kIctFaceVertices;
+using Ict = facerig::testing::IctData;
 
 const Ict& LoadIct() {
-  static const Ict ict = [] {
-    Ict d;
-    const fs::path root = fs::path(FACERIG_SHARED_DATA) / "ict-facekit";
-    if (!fs::exists(root / "generic_neutral_mesh.obj")) return d;
-    ParseObj((root / "generic_neutral_mesh.obj").string(), kFaceVertices, &d.face.V, &d.face.F);
-    std::ifstream lm(root / "landmarks_multipie68_vertex_indices.txt");
-    std::string line;
-    while (std::getline(lm, line)) {
-      if (line.empty() || line[0] == '#') continue;
-      std::istringstream is(line);
-      int i;
-      while (is >> i)
-        if (std::find(d.landmarks.begin(), d.landmarks.end(), i) == d.landmarks.end())
-          d.landmarks.push_back(i);
-    }
-    const fs::path dir = fs::path(FACERIG_TEST_TMP) / "ict_expressions";
-    if (!facerig::testing::ExtractArchiveOnce((root / "expressions.tar.xz").string(),
-                                              dir.string()))
-      return d;
-    std::vector<fs::path> files;
-    for (const auto& e : fs::directory_iterator(dir))
-      if (e.path().extension() == ".obj") files.push_back(e.path());
-    std::sort(files.begin(), files.end());
-    for (const fs::path& f : files) {
-      Mesh m = d.face;
-      ParseObj(f.string(), kFaceVertices, &m.V, nullptr);
-      if (m.V.rows() != kFaceVertices) return d;
-      d.names.push_back(f.stem().string());
-      d.expressions.push_back(std::move(m));
-    }
-    d.ok = d.face.num_vertices() == kFaceVertices && d.landmarks.size() == 68 &&
-           d.expressions.size() == 57;
-    return d;
-  }();
-  return ict;
+  return facerig::testing::LoadIctData(FACERIG_SHARED_DATA, FACERIG_TEST_TMP);
 }
 
-Features IctFeatures(int count) {
-  const Ict& d = LoadIct();
-  SampleFeaturesOptions o;
-  o.count = count;
-  std::vector<std::string> names;
-  for (size_t i = 0; i < d.landmarks.size(); ++i) names.push_back("dlib68_" + std::to_string(i));
-  return SampleFeatures(d.face, d.landmarks, names, {}, o);
-}
+Features IctFeatures(int count) { return facerig::testing::IctFeatures(LoadIct(), count); }
 
 TEST(Ict, DataAndProtocol) {
   const Ict& d = LoadIct();
@@ -220,20 +136,70 @@ TEST(Ict, AccuracyTable) {
     if (r.features == 300) at300[r.method] = r.stats;
   // Sanity: zero motion would be 0.752 mean; every method does far better.
   for (const auto& [m, s] : at300) EXPECT_LT(s.mean_mm, 0.3) << m;
-  // Measured targets (issue 5) with a small margin; see docs/method.md for the numbers.
+  // Measured (docs/method.md, scripts/ict-table) with a small margin; issue 5's targets at 300
+  // features: bezier2 mean <= 0.12 (met: 0.115); a default better than biharmonic (mean <= 0.075,
+  // p95 <= 0.38, max <= 6): not met by any method here, see docs/method.md.
   EXPECT_LT(at300["biharmonic"].mean_mm, 0.086);
   EXPECT_LT(at300["biharmonic"].p95_mm, 0.43);
   EXPECT_LT(at300["biharmonic"].max_mm, 9.8);
-  EXPECT_LT(at300["bezier2"].mean_mm, 0.135);
-  EXPECT_LT(at300["barycentric"].mean_mm, 0.135);
+  EXPECT_LE(at300["bezier2"].mean_mm, 0.12);
+  EXPECT_LT(at300["bezier2"].p95_mm, 0.64);
+  EXPECT_LT(at300["bezier2"].max_mm, 10.5);  // 20.5 before the lips were kept apart
+  EXPECT_LE(at300["barycentric"].mean_mm, 0.12);
+  EXPECT_LT(at300["barycentric"].max_mm, 10.0);
   EXPECT_LT(at300["nearest"].mean_mm, 0.195);
-  EXPECT_LT(at300["bezier2-smooth"].mean_mm, 0.135);
-  EXPECT_LT(at300["bezier3"].mean_mm, 0.135);
+  EXPECT_LE(at300["bezier2-smooth"].mean_mm, 0.12);
+  EXPECT_LE(at300["bezier3"].mean_mm, 0.12);
   EXPECT_LT(at300["triharmonic"].mean_mm, 0.088);
   EXPECT_LT(at300["hessian"].mean_mm, 0.106);
   EXPECT_LT(at300["rbf"].mean_mm, 0.24);
   // Smooth interpolants beat the C0 ones; more features help.
   EXPECT_LT(at300["biharmonic"].p95_mm, 0.7 * at300["bezier2"].p95_mm);
+}
+
+// The segmentation keeps the lips apart (no vertex of one lip in a segment whose corners are
+// all on the other lip), and the seams of the C0 patchwork: the displacement gradient across
+// segment edges over the gradient inside segments, relative to the same ratio of the truth.
+TEST(Ict, LipsApartAndSeams) {
+  const Ict& d = LoadIct();
+  if (!d.ok) GTEST_SKIP() << "ICT-FaceKit data not found";
+  const Features f = IctFeatures(300);
+  const Segmentation seg = SegmentMesh(d.face, f);
+  std::vector<double> mouth_dist;
+  const std::vector<int> side = facerig::testing::LipSides(d, 15.0, &mouth_dist);
+  const std::vector<int> fv = f.vertices();
+  int across = 0, near_mouth = 0;
+  for (int v = 0; v < kFaceVertices; ++v) {
+    const int s = seg.vertex_segment[v];
+    if (side[v] == 0 || s < 0) continue;
+    ++near_mouth;
+    bool own_side = false;
+    for (int k = 0; k < 3; ++k) own_side = own_side || side[fv[seg.triangles(s, k)]] != -side[v];
+    across += !own_side;
+  }
+  std::printf("vertices within 15 mm of the mouth: %d, in a segment of the other lip: %d\n",
+              near_mouth, across);
+  EXPECT_GT(near_mouth, 500);
+  EXPECT_EQ(across, 0);
+  std::vector<RowMatrixX3d> truth;
+  for (const Mesh& e : d.expressions) truth.push_back(e.V);
+  const double t = facerig::testing::SeamRatio(d.face, truth, seg.vertex_segment);
+  std::map<std::string, double> seam;
+  for (const char* m : {"bezier2", "barycentric", "biharmonic"}) {
+    FitOptions o;
+    o.method = m;
+    const Rig rig = FitRig(d.face, f, &seg, o);
+    const Motion motion = MotionFromMeshes(rig, d.expressions, d.names);
+    std::vector<RowMatrixX3d> rec;
+    for (const RowMatrixX3d& fr : motion.frames) rec.push_back(rig.Apply(fr - rig.FeatureRestPositions()));
+    seam[m] = facerig::testing::SeamRatio(d.face, rec, seg.vertex_segment) / t;
+    std::printf("seam ratio %-12s %.3f (truth 1)\n", m, seam[m]);
+  }
+  // The smooth biharmonic has no seams (about the truth's ratio); the Bézier patchwork has
+  // C0 creases along the segment edges (measured 1.33), no steps (a step would blow this up).
+  EXPECT_LT(seam["biharmonic"], 1.15);
+  EXPECT_LT(seam["bezier2"], 1.45);
+  EXPECT_LT(seam["bezier2"], seam["barycentric"] + 0.02);
 }
 
 }  // namespace
