@@ -28,6 +28,9 @@ Motion MotionFromMeshes(const Rig& rig, const std::vector<Mesh>& meshes,
 
 std::vector<Mesh> Reconstruct(const Rig& rig, const Motion& motion) {
   const RowMatrixX3d rest = rig.FeatureRestPositions();
+  // Packed once, applied per frame: the same product as Rig::Apply in the faster layout
+  // (bench/bench_rig.cc measures both).
+  const PackedWeights packed = PackWeights(rig.weights);
   std::vector<Mesh> out;
   out.reserve(motion.frames.size());
   for (size_t i = 0; i < motion.frames.size(); ++i) {
@@ -40,7 +43,8 @@ std::vector<Mesh> Reconstruct(const Rig& rig, const Motion& motion) {
                          ", reconstruct; give one finite position per rig feature");
     }
     Mesh m = rig.rest;
-    m.V = rig.Apply(p - rest);
+    const RowMatrixX3d disp = p - rest;
+    ApplyPackedWeights(packed, rig.rest.V.data(), disp.data(), m.V.data());
     m.N.resize(0, 3);
     out.push_back(std::move(m));
   }

@@ -3,6 +3,11 @@
 #include <algorithm>
 #include <cmath>
 
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#define FACERIG_PACKED_X86 1
+#endif
+
 namespace facerig {
 
 WeightMatrix WeightsFromTriplets(int rows, int cols, const std::vector<WeightTriplet>& triplets) {
@@ -77,6 +82,168 @@ InfluenceStats ComputeInfluenceStats(const WeightMatrix& weights) {
   }
   s.mean = rows ? static_cast<double>(total) / rows : 0.0;
   return s;
+}
+
+// ---- PackedWeights (eq. 6 fast path) ----
+
+size_t PackedWeights::Bytes() const {
+  return weight.size() * sizeof(double) + feature.size() * sizeof(int) +
+         overflow_rows.size() * sizeof(int) + overflow_offset.size() * sizeof(int) +
+         overflow_feature.size() * sizeof(int) + overflow_weight.size() * sizeof(double);
+}
+
+PackedWeights PackWeights(const WeightMatrix& weights) {
+  constexpr int S = PackedWeights::kSlots;
+  PackedWeights p;
+  p.rows = static_cast<int>(weights.rows());
+  p.cols = static_cast<int>(weights.cols());
+  p.weight.assign(static_cast<size_t>(p.rows) * S, 0.0);
+  p.feature.assign(static_cast<size_t>(p.rows) * S, 0);
+  p.overflow_offset.push_back(0);
+  for (int r = 0; r < p.rows; ++r) {
+    int s = 0;
+    int last = 0;
+    for (WeightMatrix::InnerIterator it(weights, r); it; ++it, ++s) {
+      last = static_cast<int>(it.col());
+      if (s < S) {
+        p.weight[static_cast<size_t>(r) * S + s] = it.value();
+        p.feature[static_cast<size_t>(r) * S + s] = last;
+      } else {
+        if (s == S) p.overflow_rows.push_back(r);
+        p.overflow_feature.push_back(last);
+        p.overflow_weight.push_back(it.value());
+      }
+    }
+    for (int k = s; k < S; ++k) p.feature[static_cast<size_t>(r) * S + k] = last;
+    if (s > S) p.overflow_offset.push_back(static_cast<int>(p.overflow_feature.size()));
+  }
+  return p;
+}
+
+namespace {
+
+void ApplyPackedScalar(const PackedWeights& p, const double* rest, const double* disp,
+                       double* out) {
+  constexpr int S = PackedWeights::kSlots;
+  const double* w = p.weight.data();
+  const int* f = p.feature.data();
+  for (int v = 0; v < p.rows; ++v, w += S, f += S) {
+    double x = rest[3 * v], y = rest[3 * v + 1], z = rest[3 * v + 2];
+    for (int s = 0; s < S; ++s) {
+      const double* d = disp + 3 * f[s];
+      x += w[s] * d[0];
+      y += w[s] * d[1];
+      z += w[s] * d[2];
+    }
+    out[3 * v] = x;
+    out[3 * v + 1] = y;
+    out[3 * v + 2] = z;
+  }
+}
+
+#ifdef FACERIG_PACKED_X86
+// disp4: displacements padded to (x, y, z, 0). Each vertex: acc = (rest x, y, z, next x), six
+// FMAs (the fourth lane adds w * 0), one 4-wide store whose fourth lane the next vertex
+// overwrites; the last vertex goes through the scalar loop.
+__attribute__((target("avx2,fma"))) void ApplyPackedAvx2(const PackedWeights& p,
+                                                          const double* rest,
+                                                          const double* disp4, double* out) {
+  constexpr int S = PackedWeights::kSlots;
+  static_assert(S == 6, "the loop below is unrolled for six slots");
+  const double* w = p.weight.data();
+  const int* f = p.feature.data();
+  for (int v = 0; v + 1 < p.rows; ++v, w += S, f += S) {
+    // Weights and feature ids in wide loads, spread by shuffles (fewer loads than one broadcast
+    // per slot: the loop is bound by loads).
+    const __m256d w03 = _mm256_loadu_pd(w);
+    const __m256d w45 = _mm256_castpd128_pd256(_mm_loadu_pd(w + 4));
+    const __m128i f03 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(f));
+    const __m128i f45 = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(f + 4));
+    const double* d0 = disp4 + 4 * _mm_cvtsi128_si32(f03);
+    const double* d1 = disp4 + 4 * _mm_extract_epi32(f03, 1);
+    const double* d2 = disp4 + 4 * _mm_extract_epi32(f03, 2);
+    const double* d3 = disp4 + 4 * _mm_extract_epi32(f03, 3);
+    const double* d4 = disp4 + 4 * _mm_cvtsi128_si32(f45);
+    const double* d5 = disp4 + 4 * _mm_extract_epi32(f45, 1);
+    __m256d acc = _mm256_loadu_pd(rest + 3 * v);
+    acc = _mm256_fmadd_pd(_mm256_permute4x64_pd(w03, 0x00), _mm256_loadu_pd(d0), acc);
+    acc = _mm256_fmadd_pd(_mm256_permute4x64_pd(w03, 0x55), _mm256_loadu_pd(d1), acc);
+    acc = _mm256_fmadd_pd(_mm256_permute4x64_pd(w03, 0xAA), _mm256_loadu_pd(d2), acc);
+    acc = _mm256_fmadd_pd(_mm256_permute4x64_pd(w03, 0xFF), _mm256_loadu_pd(d3), acc);
+    acc = _mm256_fmadd_pd(_mm256_permute4x64_pd(w45, 0x00), _mm256_loadu_pd(d4), acc);
+    acc = _mm256_fmadd_pd(_mm256_permute4x64_pd(w45, 0x55), _mm256_loadu_pd(d5), acc);
+    _mm256_storeu_pd(out + 3 * v, acc);
+  }
+  if (p.rows > 0) {
+    const int v = p.rows - 1;
+    double x = rest[3 * v], y = rest[3 * v + 1], z = rest[3 * v + 2];
+    for (int s = 0; s < S; ++s) {
+      const double* d = disp4 + 4 * f[s];
+      x += w[s] * d[0];
+      y += w[s] * d[1];
+      z += w[s] * d[2];
+    }
+    out[3 * v] = x;
+    out[3 * v + 1] = y;
+    out[3 * v + 2] = z;
+  }
+}
+
+bool CpuHasAvx2Fma() {
+  static const bool yes = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  }();
+  return yes;
+}
+#endif
+
+}  // namespace
+
+const char* PackedWeightsKernel() {
+#ifdef FACERIG_PACKED_X86
+  if (CpuHasAvx2Fma()) return "avx2-fma";
+#endif
+  return "scalar";
+}
+
+void ApplyPackedWeights(const PackedWeights& p, const double* rest, const double* disp,
+                        double* out, bool simd) {
+  if (p.cols == 0) {
+    std::copy(rest, rest + 3 * static_cast<size_t>(p.rows), out);
+    return;
+  }
+  bool done = false;
+#ifdef FACERIG_PACKED_X86
+  if (simd && CpuHasAvx2Fma()) {
+    thread_local std::vector<double> disp4;
+    disp4.resize(4 * static_cast<size_t>(p.cols));
+    for (int c = 0; c < p.cols; ++c) {
+      disp4[4 * c] = disp[3 * c];
+      disp4[4 * c + 1] = disp[3 * c + 1];
+      disp4[4 * c + 2] = disp[3 * c + 2];
+      disp4[4 * c + 3] = 0.0;
+    }
+    ApplyPackedAvx2(p, rest, disp4.data(), out);
+    done = true;
+  }
+#endif
+  if (!done) ApplyPackedScalar(p, rest, disp, out);
+  (void)simd;
+  for (size_t i = 0; i < p.overflow_rows.size(); ++i) {
+    const int v = p.overflow_rows[i];
+    double x = out[3 * v], y = out[3 * v + 1], z = out[3 * v + 2];
+    for (int k = p.overflow_offset[i]; k < p.overflow_offset[i + 1]; ++k) {
+      const double w = p.overflow_weight[k];
+      const double* d = disp + 3 * p.overflow_feature[k];
+      x += w * d[0];
+      y += w * d[1];
+      z += w * d[2];
+    }
+    out[3 * v] = x;
+    out[3 * v + 1] = y;
+    out[3 * v + 2] = z;
+  }
 }
 
 }  // namespace facerig

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/SparseCore>
+#include <cstddef>
 #include <vector>
 
 namespace facerig {
@@ -32,5 +33,35 @@ struct InfluenceStats {
   double min_weight = 0.0;
 };
 InfluenceStats ComputeInfluenceStats(const WeightMatrix& weights);
+
+/// Eq. (6) in a fixed-width layout, for applying one rig to many frames (stage `reconstruct`):
+/// every row is padded to kSlots (f64 weight, i32 feature) pairs (padding: weight 0 on the row's
+/// last feature), so the product has no row pointers and a fixed, unrolled loop per vertex, with
+/// AVX2/FMA when the CPU has them (one 4-wide FMA per weight). Entries beyond the first kSlots of a
+/// row (rbf, biharmonic rows) go to a small overflow CSR. Weights stay f64 so that rows summing to
+/// one still reproduce a translation to rounding (f32 weights would err by ~1e-7 of it).
+/// bench/bench_rig.cc measures it against the CSR product and the memory roof.
+struct PackedWeights {
+  static constexpr int kSlots = 6;
+  int rows = 0, cols = 0;
+  /// rows * kSlots, row-major.
+  std::vector<double> weight;
+  std::vector<int> feature;
+  /// Entries beyond kSlots: rows that have them, CSR over those rows.
+  std::vector<int> overflow_rows, overflow_offset, overflow_feature;
+  std::vector<double> overflow_weight;
+  /// Bytes of the layout (weights, features, overflow).
+  size_t Bytes() const;
+};
+
+PackedWeights PackWeights(const WeightMatrix& weights);
+
+/// out (rows*3) = rest (rows*3) + W * disp (cols*3), positions row-major xyz, one thread; `disp`
+/// must be finite; out must not alias rest or disp. `simd` false forces the portable loop.
+void ApplyPackedWeights(const PackedWeights& w, const double* rest, const double* disp,
+                        double* out, bool simd = true);
+
+/// "avx2-fma" or "scalar": the loop ApplyPackedWeights uses on this CPU.
+const char* PackedWeightsKernel();
 
 }  // namespace facerig
