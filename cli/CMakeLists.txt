@@ -10,6 +10,20 @@ facerig_add_library(NAME cli
     cmd_rig.cc
     cmd_retarget.cc
     cmd_demo.cc
+    viewer_report.cc
   DEPS ${FACERIG_CLI_DEPS} CLI11::CLI11)
+# The report viewer (viewer_report.cc) copies its templates and three.js (npm package `three`,
+# installed by scripts/install-deps with `npm ci --prefix viewer`) into each output folder.
+set(FACERIG_VIEWER_DIR "${PROJECT_SOURCE_DIR}/viewer/src" CACHE PATH
+    "Templates of the report viewer (report.html, report.js, ...)")
+set(FACERIG_THREE_DIR "${PROJECT_SOURCE_DIR}/viewer/node_modules/three" CACHE PATH
+    "The npm package three, copied into report viewer output")
+if(NOT EXISTS "${FACERIG_THREE_DIR}/build/three.module.js")
+  message(WARNING "three.js not found in ${FACERIG_THREE_DIR}: `facerig demo` cannot write "
+                  "report.html until `npm ci --prefix viewer` (scripts/install-deps) installs it")
+endif()
+target_compile_definitions(facerig_cli PRIVATE
+  FACERIG_VIEWER_DIR_DEFAULT="${FACERIG_VIEWER_DIR}"
+  FACERIG_THREE_DIR_DEFAULT="${FACERIG_THREE_DIR}")
 add_executable(facerig main.cc)
 target_link_libraries(facerig PRIVATE facerig::cli)

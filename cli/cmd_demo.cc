@@ -17,6 +17,7 @@
 #include "capture/surface_distance.h"
 #include "cli/cli_common.h"
 #include "cli/commands.h"
+#include "cli/viewer_report.h"  // issue 9: report.html (see the block before report.json)
 #include "core/atomic_file.h"
 #include "core/camera.h"
 #include "core/errors.h"
@@ -305,6 +306,35 @@ void RunDemoImpl(const std::string& out) {
           {{"mean", retarget_err.mean_mm}, {"p95", retarget_err.p95_mm}, {"max", retarget_err.max_mm}}}});
 
   report["total_seconds"] = Seconds(start);
+  // ---- viewer (issue 9, cli/viewer_report.h): the actor's reconstructed motion as actor.glb,
+  // and report.html beside the .glb files. The pipeline runner takes this call over later.
+  {
+    const auto t_viewer = Clock::now();
+    const std::vector<RowMatrixX3d> actor_disp = ActorDisplacements(motion, features);
+    GltfExportOptions actor_gltf;
+    actor_gltf.name = "actor";
+    ExportAnimationGltf(Path(out, "actor.glb"), rig, actor_disp, motion.frame_names, actor_gltf);
+    ViewerModel actor_view{"actor '" + BuiltinIdentity(0).name + "': its rig's reconstruction",
+                           "actor.glb", &rig, {}, EvaluationMask(rig)};
+    for (size_t f = 0; f < actor_disp.size(); ++f)
+      actor_view.frame_errors_mm.push_back(VertexErrors(
+          rig.Apply(actor_disp[f]),
+          GenerateSynthFace(BuiltinIdentity(0), truth_weights[f], synth.face).mesh.V));
+    ViewerInputs viewer;
+    viewer.title = "demo: actor '" + BuiltinIdentity(0).name + "' retargeted onto '" +
+                   target_identity.name + "'";
+    viewer.models = {actor_view, {"target '" + target_identity.name + "': retargeted",
+                                  "animation.glb", &target_rig, errors, mask}};
+    viewer.previews = {{"preview_synth.png", "actor: neutral, smile_l, jaw_open"},
+                       {"scan/clean.png", "scan track: the cleaned scan"},
+                       {"scan/landmarks.png", "scan track: landmarks"},
+                       {"rig/landmarks.png", "rig track: landmarks on the actor mesh"},
+                       {"rig/heatmap.png", "rig track: error of the worst expression"},
+                       {"preview_retarget.png", "retarget: target, retargeted jaw_open, truth"}};
+    report["viewer"] = WriteViewerReport(out, report, viewer);
+    report["viewer"]["seconds"] = Seconds(t_viewer);
+    LogInfo("demo: viewer (" + std::to_string(Seconds(t_viewer)).substr(0, 5) + " s)");
+  }
   WriteTextFileAtomically(Path(out, "report.json"), report.dump(2) + "\n");
   const auto& s = eval_json["summary"];
   std::printf(

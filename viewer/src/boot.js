@@ -10,6 +10,7 @@
   'use strict';
 
   function fail(message) {
+    window.facerigBootError = message;
     const el = document.getElementById('status');
     if (el) {
       el.textContent = 'viewer error: ' + message;
@@ -58,11 +59,13 @@
     const pattern = /(\bfrom\s*|\bimport\s*\(?\s*)(['"])([^'"\n]+)\2/g;
     function url(path) {
       if (urls[path]) return urls[path];
-      if (loading.has(path)) throw new Error('import cycle through ' + path);
       loading.add(path);
       const source = modules[path].replace(pattern, function (match, head, quote, spec) {
         const target = resolve(spec, path, imports);
-        if (target === null || !Object.prototype.hasOwnProperty.call(modules, target)) return match;
+        // Outside the bundle, or back to a module being prepared (three's doc comments name
+        // their own file): left as written.
+        if (target === null || !Object.prototype.hasOwnProperty.call(modules, target) ||
+            loading.has(target)) return match;
         return head + quote + url(target) + quote;
       });
       loading.delete(path);

@@ -397,7 +397,11 @@ class View {
     this.radius = Math.max(size.x, size.y, size.z) / 2;
     const fov = THREE.MathUtils.degToRad(this.camera.fov);
     const dist = (Math.max(size.y, size.x) / 2) / Math.tan(fov / 2) * 1.12 + size.z / 2;
-    this.camera.position.copy(this.centre).add(new THREE.Vector3(0, 0, dist));
+    // A little from the right and above, so the shape reads as 3D; the face looks along +z.
+    const view = new THREE.Vector3(0, 0, dist)
+      .applyAxisAngle(new THREE.Vector3(1, 0, 0), THREE.MathUtils.degToRad(-6))
+      .applyAxisAngle(new THREE.Vector3(0, 1, 0), THREE.MathUtils.degToRad(18));
+    this.camera.position.copy(this.centre).add(view);
     this.camera.near = dist / 50;
     this.camera.far = dist * 20;
     this.camera.updateProjectionMatrix();
