@@ -275,6 +275,9 @@ nlohmann::json WriteViewerReport(const std::string& out_dir, const nlohmann::jso
   data["report"] = report;
   data["error_scale_mm"] = in.error_scale_mm;
   data["offline"] = "viewer/offline.js";
+  // The output folder as given and absolute: the page shows report paths inside it as links.
+  data["folder"] = out_dir;
+  data["folder_abs"] = fs::weakly_canonical(out).string();
   data["models"] = nlohmann::json::array();
   data["previews"] = nlohmann::json::array();
   std::map<std::string, std::string> files;  // offline bundle: path -> bytes

@@ -12,6 +12,7 @@
 //                               utils/BufferGeometryUtils.js, utils/SkeletonUtils.js}, LICENSE
 //   viewer/data.js              window.FACERIG_VIEWER = {"format":"facerig.viewer","version":1,
 //                               "title","generator","three","report":<report.json>,
+//                               "folder","folder_abs" (OUT as given and absolute),
 //                               "error_scale_mm","offline":"viewer/offline.js",
 //                               "models":[{"label","glb","vertices","frames","joints",
 //                                 "features":{"ids","vertices","segments"}|null,

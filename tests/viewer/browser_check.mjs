@@ -4,7 +4,7 @@
 //                        [--chromium /usr/bin/chromium] [--result FILE]
 //
 // Serves OUT on 127.0.0.1 (a free port, node's http module), opens report.html, waits for the
-// models to load and the frame counter to advance, pauses, scrubs to frame 15 with the keyboard,
+// models to load and the frame counter to advance, pauses, scrubs to frame 15 (slider, keyboard),
 // switches the feature points, the segmentation mesh and the error heatmap on, changes the
 // speed, drags one view (the other must follow), then opens the same page from disk (file://).
 // Saves a screenshot after each step into DIR and writes a JSON result (console messages,
@@ -51,7 +51,7 @@ const MIME = {
 
 const result = {
   served: [], console: [], page_errors: [], failed_requests: [], external_requests: [],
-  steps: {}, shots: {}, rects: [],
+  steps: {}, shots: {}, rects: [], timeline: [],
 };
 
 const server = http.createServer((req, res) => {
@@ -144,10 +144,12 @@ async function rendered(page, action) {
   await page.waitForFunction((k) => window.facerigViewer.renders > k, n, { timeout: 30_000, polling: 50 });
 }
 
+const started = Date.now();
 async function shot(page, name, fullPage = false) {
   const file = path.join(opt.shots, `${name}.png`);
   await page.screenshot({ path: file, fullPage });
   result.shots[name] = file;
+  result.timeline.push({ shot: name, ms: Date.now() - started });
 }
 
 async function advance(page) {
@@ -185,11 +187,11 @@ try {
   result.steps.pause = { playing: paused.playing, label: paused.playLabel, frame_at_pause: paused.counter,
     frame_after_800ms: (await viewer(page)).counter };
 
+  // Scrub: drag-equivalent to frame 14 (fill sets a range input and fires input), then one
+  // step with the keyboard.
+  await rendered(page, () => page.fill('#scrubber', '14'));
   await page.focus('#scrubber');
-  await rendered(page, async () => {
-    await page.keyboard.press('Home');
-    for (let i = 0; i < 15; ++i) await page.keyboard.press('ArrowRight');
-  });
+  await rendered(page, () => page.keyboard.press('ArrowRight'));
   result.steps.scrub = await viewer(page);
   await shot(page, 'frame15');
 
@@ -228,11 +230,7 @@ try {
   result.steps.file_ready = await waitReady(disk, 'file');
   result.steps.file_advance = await advance(disk);
   await disk.click('#play');
-  await disk.focus('#scrubber');
-  await rendered(disk, async () => {
-    await disk.keyboard.press('Home');
-    for (let i = 0; i < 15; ++i) await disk.keyboard.press('ArrowRight');
-  });
+  await rendered(disk, () => disk.fill('#scrubber', '15'));
   await shot(disk, 'file_frame15');
   await shot(disk, 'file_page', true);  // the whole report, for people to look at
   result.steps.file_previews = await disk.evaluate(() => [...document.querySelectorAll('#previews img')]

@@ -29,9 +29,19 @@ namespace fs = std::filesystem;
 namespace facerig {
 namespace {
 
-// A unique folder per test process (ctest runs tests in parallel).
+// A unique folder per test process (ctest runs tests in parallel); the folders of earlier
+// runs (name_<pid> of a process that is gone) are removed.
 fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::path(FACERIG_TEST_TMP) / "viewer" / (name + "_" + std::to_string(::getpid()));
+  const fs::path base = fs::path(FACERIG_TEST_TMP) / "viewer";
+  fs::create_directories(base);
+  for (const auto& e : fs::directory_iterator(base)) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind(name + "_", 0) != 0) continue;
+    const std::string pid = n.substr(name.size() + 1);
+    if (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    if (pid != std::to_string(::getpid()) && !fs::exists("/proc/" + pid)) fs::remove_all(e.path());
+  }
+  const fs::path dir = base / (name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -478,6 +488,11 @@ TEST(ViewerBrowser, DemoReportPlaysInHeadlessChromium) {
     EXPECT_LT(disk, 0.002) << "view " << v << " differs from disk to http";
   }
   std::printf("viewer: screenshots in %s\n", shots.c_str());
+  // Keep the report and the screenshots; drop the actor's captures (200 MB) and the profile.
+  if (!HasFailure()) {
+    fs::remove_all(out / "actor");
+    fs::remove_all(dir / "profile");
+  }
 }
 
 }  // namespace

@@ -83,8 +83,9 @@ function stats(obj) {
 }
 
 function statsText(s) {
-  return ['mean', 'median', 'p95', 'max', 'rms']
+  const text = ['mean', 'median', 'p95', 'max', 'rms']
     .filter((k) => k in s).map((k) => `${k} ${fmt(s[k])}`).join(' · ') + ' mm';
+  return 'count' in s ? `${text} (${fmt(s.count)} values)` : text;
 }
 
 // Rows of the accuracy table: every error summary in every stage, with its path.
@@ -123,17 +124,46 @@ function renderAccuracy(stages) {
   }
 }
 
+// A path inside the output folder as a relative link; other strings as text.
+function stringNode(v) {
+  for (const root of [data.folder, data.folder_abs]) {
+    if (typeof root === 'string' && root && v.startsWith(root.replace(/\/$/, '') + '/')) {
+      const rel = v.slice(root.replace(/\/$/, '').length + 1);
+      const url = rel.split('/').map(encodeURIComponent).join('/');
+      return el('a', { href: url }, rel);
+    }
+  }
+  return document.createTextNode(v);
+}
+
+function detailsTable(entries) {
+  const t = el('table');
+  for (const [k, x] of entries) {
+    t.append(el('tr', {}, el('td', {}, k), el('td', { class: typeof x === 'number' ? 'num' : '' }, valueNode(x))));
+  }
+  return t;
+}
+
 function valueNode(v) {
   if (isPlainObject(v)) {
     const s = stats(v);
     const entries = Object.entries(v);
-    if (s && entries.every(([k, x]) => typeof x !== 'object' || x === null)) return document.createTextNode(statsText(s));
-    if (entries.length > 6 || entries.some(([, x]) => isPlainObject(x))) {
-      const t = el('table');
+    if (s) {
+      // An error summary: its figures inline, other scalars after them, nested tables folded.
+      const span = el('span', {}, statsText(s));
+      const statKeys = new Set(Object.keys(v).filter((k) => statKey(k) in s));
       for (const [k, x] of entries) {
-        t.append(el('tr', {}, el('td', {}, k), el('td', { class: typeof x === 'number' ? 'num' : '' }, valueNode(x))));
+        if (statKeys.has(k)) continue;
+        if (isPlainObject(x)) {
+          span.append(el('details', {}, el('summary', {}, `${k} (${Object.keys(x).length})`), detailsTable(Object.entries(x))));
+        } else {
+          span.append(` · ${k} `, valueNode(x));
+        }
       }
-      return el('details', {}, el('summary', {}, `${entries.length} entries`), t);
+      return span;
+    }
+    if (entries.length > 6 || entries.some(([, x]) => isPlainObject(x))) {
+      return el('details', {}, el('summary', {}, `${entries.length} entries`), detailsTable(entries));
     }
     const dl = el('dl', { class: 'kv' });
     for (const [k, x] of entries) dl.append(el('dt', {}, k), el('dd', {}, valueNode(x)));
@@ -144,6 +174,7 @@ function valueNode(v) {
     return document.createTextNode(`${v.length} items`);
   }
   if (v === null) return document.createTextNode('none');
+  if (typeof v === 'string') return stringNode(v);
   return document.createTextNode(fmt(v));
 }
 
@@ -179,8 +210,13 @@ function renderPreviews(previews) {
   for (const p of previews) {
     const url = p.file.split('/').map(encodeURIComponent).join('/');
     const img = el('img', { src: url, alt: p.caption || p.file });
-    box.append(el('figure', {}, el('a', { href: url, target: '_blank' }, img),
-      el('figcaption', {}, p.caption ? `${p.caption} (${p.file})` : p.file)));
+    const figure = el('figure', {}, el('a', { href: url, target: '_blank' }, img),
+      el('figcaption', {}, p.caption ? `${p.caption} (${p.file})` : p.file));
+    // Side-by-side previews (three renders in a row) take two columns.
+    img.addEventListener('load', () => {
+      if (img.naturalWidth > 1.6 * img.naturalHeight) figure.classList.add('wide');
+    });
+    box.append(figure);
   }
 }
 
