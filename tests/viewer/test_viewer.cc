@@ -416,6 +416,10 @@ TEST(ViewerBrowser, DemoReportPlaysInHeadlessChromium) {
     ASSERT_EQ(s["models"].size(), 2u) << mode;
     for (const auto& m : s["models"]) {
       EXPECT_TRUE(m["eightInfluences"].get<bool>()) << m.dump();
+      // WEIGHTS_0 restored after GLTFLoader's renormalisation: all eight sum to one again,
+      // and thousands of vertices need more than four.
+      EXPECT_LT(m["sumError"].get<double>(), 1e-5) << m.dump();
+      EXPECT_GT(m["beyondFour"].get<int>(), 1000) << m.dump();
       EXPECT_TRUE(m["overlays"].get<bool>()) << m.dump();
       EXPECT_TRUE(m["heatmap"].get<bool>()) << m.dump();
       EXPECT_EQ(m["frames"], 50) << m.dump();

@@ -285,13 +285,22 @@ function useEightInfluences(mesh) {
   const w1 = g.getAttribute('weights_1');
   if (!mesh.isSkinnedMesh || !j1 || !w1) return false;
   const w0 = g.getAttribute('skinWeight');
+  let beyondFour = 0;
+  let sumError = 0;
   for (let i = 0; i < w0.count; ++i) {
-    const rest = 1 - (w1.getX(i) + w1.getY(i) + w1.getZ(i) + w1.getW(i));
+    const second = w1.getX(i) + w1.getY(i) + w1.getZ(i) + w1.getW(i);
+    const rest = 1 - second;
     w0.setXYZW(i, w0.getX(i) * rest, w0.getY(i) * rest, w0.getZ(i) * rest, w0.getW(i) * rest);
+    if (second > 0) beyondFour += 1;
+    const sum = w0.getX(i) + w0.getY(i) + w0.getZ(i) + w0.getW(i) + second;
+    sumError = Math.max(sumError, Math.abs(sum - 1));
   }
   w0.needsUpdate = true;
   g.setAttribute('skinIndex1', j1);
   g.setAttribute('skinWeight1', w1);
+  // For tests: how many vertices use the second set, and how far the eight weights are from
+  // summing to one.
+  mesh.userData.facerigSkin = { beyondFour, sumError };
   return true;
 }
 
@@ -691,7 +700,10 @@ async function startPlayer() {
   const mismatch = views.filter((v) => v.frameCount !== state.frameCount);
   let status = `${views.length} models, ${state.frameCount} frames at ${fmt(state.fps)} fps`;
   if (mismatch.length) status += ` (${mismatch.map((v) => v.model.label).join(', ')}: other frame counts, clamped)`;
-  state.models = views.map((v) => ({ label: v.model.label, frames: v.frameCount, eightInfluences: v.eight, overlays: !!v.bones, heatmap: !!v.heatMaterial }));
+  state.models = views.map((v) => ({
+    label: v.model.label, frames: v.frameCount, eightInfluences: v.eight, overlays: !!v.bones,
+    heatmap: !!v.heatMaterial, ...(v.mesh.userData.facerigSkin || {}),
+  }));
   wireControls();
   setPlaying(true);
   updateCounter();
