@@ -211,18 +211,38 @@ class Writer {
   long long bytes_ = 0;
 };
 
+constexpr const char* kThreeFix =
+    "run scripts/install-deps (npm ci --prefix viewer), or point FACERIG_THREE_DIR at an "
+    "installed npm package `three`";
+constexpr const char* kTemplateFix =
+    "point FACERIG_VIEWER_DIR at the viewer/src folder of the facerig sources";
+
+void CheckSource(const fs::path& dir, const std::string& rel, const std::string& what,
+                 const std::string& fix) {
+  const fs::path p = dir / rel;
+  if (!fs::is_regular_file(p)) throw IoError(what + " not found, " + p.string() + "; " + fix);
+}
+
 std::string ReadSource(const fs::path& dir, const std::string& rel, const std::string& what,
                        const std::string& fix) {
-  const fs::path p = dir / rel;
-  if (!fs::is_regular_file(p))
-    throw IoError(what + " not found, " + p.string() + "; " + fix);
-  return ReadFileToString(p.string());
+  CheckSource(dir, rel, what, fix);
+  return ReadFileToString((dir / rel).string());
 }
 
 }  // namespace
 
 std::string ViewerTemplateDir() { return EnvOr("FACERIG_VIEWER_DIR", FACERIG_VIEWER_DIR_DEFAULT); }
 std::string ViewerThreeDir() { return EnvOr("FACERIG_THREE_DIR", FACERIG_THREE_DIR_DEFAULT); }
+
+void CheckViewerAssets() {
+  const fs::path three_dir(ViewerThreeDir());
+  for (const char* rel : kThreeModules) CheckSource(three_dir, rel, "three.js", kThreeFix);
+  CheckSource(three_dir, "LICENSE", "three.js", kThreeFix);
+  CheckSource(three_dir, "package.json", "three.js", kThreeFix);
+  const fs::path tmpl_dir(ViewerTemplateDir());
+  for (const char* rel : kTemplateFiles) CheckSource(tmpl_dir, rel, "viewer template", kTemplateFix);
+  CheckSource(tmpl_dir, "report.html", "viewer template", kTemplateFix);
+}
 
 nlohmann::json WriteViewerReport(const std::string& out_dir, const nlohmann::json& report,
                                  const ViewerInputs& in) {
@@ -234,9 +254,7 @@ nlohmann::json WriteViewerReport(const std::string& out_dir, const nlohmann::jso
 
   // Sources first: a missing install fails before anything is written.
   const fs::path three_dir(ViewerThreeDir());
-  const std::string three_fix =
-      "run scripts/install-deps (npm ci --prefix viewer), or point FACERIG_THREE_DIR at an "
-      "installed npm package `three`";
+  const std::string three_fix = kThreeFix;
   std::map<std::string, std::string> three;  // path in the package -> source
   for (const char* rel : kThreeModules) three[rel] = ReadSource(three_dir, rel, "three.js", three_fix);
   const std::string three_license = ReadSource(three_dir, "LICENSE", "three.js", three_fix);
@@ -260,7 +278,7 @@ nlohmann::json WriteViewerReport(const std::string& out_dir, const nlohmann::jso
     }
   }
   const fs::path tmpl_dir(ViewerTemplateDir());
-  const std::string tmpl_fix = "point FACERIG_VIEWER_DIR at the viewer/src folder of the facerig sources";
+  const std::string tmpl_fix = kTemplateFix;
   std::map<std::string, std::string> tmpl;
   for (const char* rel : kTemplateFiles) tmpl[rel] = ReadSource(tmpl_dir, rel, "viewer template", tmpl_fix);
   const std::string html = ReadSource(tmpl_dir, "report.html", "viewer template", tmpl_fix);

@@ -74,6 +74,10 @@ struct ViewerInputs {
 std::string ViewerTemplateDir();
 std::string ViewerThreeDir();
 
+/// Throws the IoError WriteViewerReport would throw when three.js or the templates are
+/// missing: a pipeline can call it before its first stage rather than fail at the end.
+void CheckViewerAssets();
+
 /// Writes report.html and viewer/ into `out_dir` (which holds the models and previews).
 /// `report` is the stage report (report.json's contents), embedded as is. Returns a summary
 /// {"html","files","bytes","offline_bytes","three"}. Throws IoError when three.js or the

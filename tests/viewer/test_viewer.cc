@@ -156,6 +156,7 @@ class EnvGuard {
 };
 
 TEST(ViewerReport, WritesSelfContainedFolder) {
+  EXPECT_NO_THROW(CheckViewerAssets());
   const fs::path dir = TempDir("write");
   const Fixture& f = GetFixture();
   const ViewerInputs in = WriteFixtureModel(dir);
@@ -222,6 +223,7 @@ TEST(ViewerReport, MissingThreeIsOneClearError) {
   const fs::path dir = TempDir("nothree");
   const ViewerInputs in = WriteFixtureModel(dir);
   EnvGuard env("FACERIG_THREE_DIR", (dir / "no_such_three").string());
+  EXPECT_THROW(CheckViewerAssets(), IoError);
   try {
     WriteViewerReport(dir.string(), {}, in);
     FAIL() << "no error without three.js";
