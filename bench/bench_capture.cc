@@ -47,7 +47,7 @@ void BM_StereoCapture(benchmark::State& state) {
   for (auto _ : state) scan = CaptureStereo(dir);
   Report(state, scan, FacesVisibleFrom(Face(), {rig.left, rig.right}, 2));
 }
-BENCHMARK(BM_StereoCapture)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_StereoCapture)->Unit(benchmark::kMillisecond)->Iterations(3)->MeasureProcessCPUTime();
 
 void BM_StructuredLightCapture(benchmark::State& state) {
   const std::string dir = Dir("structured_light");
@@ -56,7 +56,10 @@ void BM_StructuredLightCapture(benchmark::State& state) {
   for (auto _ : state) scan = CaptureStructuredLight(dir);
   Report(state, scan, FacesVisibleFrom(Face(), {rig.cam0, rig.projector}, 2));
 }
-BENCHMARK(BM_StructuredLightCapture)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_StructuredLightCapture)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3)
+    ->MeasureProcessCPUTime();
 
 // The full default ring (10 cameras, 1280x960) through COLMAP; arg 0: given poses
 // (point_triangulator), 1: mapper + similarity alignment.

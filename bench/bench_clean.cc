@@ -120,7 +120,8 @@ BENCHMARK(BM_Clean200k)
     ->Args({2, 0})
     ->Args({0, 50000})
     ->Unit(benchmark::kMillisecond)
-    ->Iterations(2);
+    ->Iterations(2)
+    ->MeasureProcessCPUTime();
 
 }  // namespace
 }  // namespace facerig

@@ -12,7 +12,9 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <iterator>
 #include <nlohmann/json.hpp>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -49,16 +51,39 @@ bool IsCounter(const std::string& k) {
   return std::find(kNotCounters.begin(), kNotCounters.end(), k) == kNotCounters.end();
 }
 
+// Google Benchmark appends the run settings to the name ("/iterations:1", "/repeats:3",
+// "/process_time", "/real_time", "/min_time:..."); the report keys on the name without them.
+std::string CleanName(const std::string& name) {
+  std::string out;
+  size_t i = 0;
+  while (i < name.size()) {
+    size_t j = name.find('/', i + 1);
+    if (j == std::string::npos) j = name.size();
+    const std::string part = name.substr(i, j - i);  // with its leading '/', except the first
+    const std::string bare = part[0] == '/' ? part.substr(1) : part;
+    const bool setting = bare.rfind("iterations:", 0) == 0 || bare.rfind("repeats:", 0) == 0 ||
+                         bare.rfind("min_time:", 0) == 0 || bare == "process_time" ||
+                         bare == "real_time" || bare == "manual_time";
+    if (!setting) out += part;
+    i = j;
+  }
+  return out;
+}
+
 std::vector<Run> ReadRuns(const std::string& path, json* context) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot read " + path);
-  json j;
-  in >> j;
+  // Google Benchmark writes non-finite values as bare NaN / -nan / inf (not JSON): e.g. the
+  // coefficient of variation of a counter that is 0 in every repetition. Read them as null.
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  text = std::regex_replace(text, std::regex(R"(:\s*-?(nan|NaN|inf|Inf|infinity|Infinity)\b)"),
+                            ": null");
+  const json j = json::parse(text);
   if (context) *context = j.value("context", json::object());
   std::map<std::string, Run> by_name;
   std::vector<std::string> order;
   for (const json& b : j.at("benchmarks")) {
-    const std::string name = b.value("run_name", b.value("name", ""));
+    const std::string name = CleanName(b.value("run_name", b.value("name", "")));
     if (b.value("error_occurred", false)) {
       std::cerr << "bench_report: " << name << ": " << b.value("error_message", "") << "\n";
       continue;
@@ -102,6 +127,19 @@ std::string Fmt(double v, int digits = 3) {
     std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
   }
   return buf;
+}
+
+std::string FmtInt(double v) {
+  if (!std::isfinite(v)) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.0f", v);
+  std::string d = buf, out;
+  const size_t lead = d.size() % 3;
+  for (size_t i = 0; i < d.size(); ++i) {
+    if (i && (i - lead) % 3 == 0 && d[i - 1] != '-') out += ',';
+    out += d[i];
+  }
+  return out;
 }
 
 std::string FmtTime(double s) {
@@ -199,7 +237,18 @@ int main(int argc, char** argv) {
        << machine.value("load_before", std::string("?")) << " / "
        << machine.value("load_after", std::string("?"))
        << " (the machine is shared: other work running at the same time makes times upper "
-          "bounds; ratios are measured in one process, interleaved).\n\n";
+          "bounds; ratios are measured in one process, interleaved). Source: commit "
+       << machine.value("commit", std::string("?")) << machine.value("source_note", std::string(""))
+       << ".\n\n";
+
+    md << "| executable | started | load average (1, 5, 15 min) |\n|---|---|---|\n";
+    for (auto it = contexts.begin(); it != contexts.end(); ++it) {
+      std::string l;
+      for (const json& x : it.value()["load_avg"]) l += (l.empty() ? "" : ", ") + Fmt(x.get<double>(), 3);
+      md << "| " << it.key() << " | " << it.value()["date"].get<std::string>() << " | " << l
+         << " |\n";
+    }
+    md << "\n";
 
     // ---- every benchmark ----
     json all = json::array();
@@ -226,7 +275,10 @@ int main(int argc, char** argv) {
     results["benchmarks"] = all;
 
     // ---- roofline ----
-    if (const Run* r = find("BM_Roofline")) {
+    const Run* roofline = nullptr;
+    for (const Run& r : runs)
+      if (r.name.rfind("BM_Roofline", 0) == 0) roofline = &r;
+    if (const Run* r = roofline) {
       json roof = r->counters;
       const double hot = Counter(*r, "packed_over_copy"), cold = Counter(*r, "packed_over_copy_cold");
       roof["target_apply_over_copy"] = 1.5;
@@ -235,12 +287,12 @@ int main(int argc, char** argv) {
       roof["label"] = r->label;
       results["roofline"] = roof;
       md << "\n## Roofline: eq. (6), one frame, one thread\n\n";
-      md << "Rig of `bench_rig`: " << Fmt(Counter(*r, "vertices"), 6) << " vertices, "
-         << Fmt(Counter(*r, "nnz"), 6) << " weights (bezier2, 1000 features). Copy and triad move "
+      md << "Rig of `bench_rig`: " << FmtInt(Counter(*r, "vertices")) << " vertices, "
+         << FmtInt(Counter(*r, "nnz")) << " weights (bezier2, 1000 features). Copy and triad move "
          << "the same bytes (read + written) as the product they are compared with: CSR "
          << Fmt(Counter(*r, "csr_bytes") / 1e6) << " MB, packed "
          << Fmt(Counter(*r, "packed_bytes") / 1e6) << " MB. Thread CPU time, medians of "
-         << Fmt(Counter(*r, "rounds"), 2) << " interleaved rounds (" << r->label
+         << FmtInt(Counter(*r, "rounds")) << " interleaved rounds (" << r->label
          << "). Hot: 20 calls back to back (the data stays in the caches, as frame after frame); "
             "cold: caches evicted before each call (the bytes come from DRAM).\n\n";
       md << "| kernel | hot | cold |\n|---|---|---|\n";
@@ -338,6 +390,26 @@ int main(int argc, char** argv) {
            << (summary["target_accuracy_met"].get<bool>() ? "met" : "not met")
            << "); facerig is " << Fmt(speed) << "x faster per frame (target >= 100x: "
            << (summary["target_speed_met"].get<bool>() ? "met" : "not met") << ").\n";
+        // The setting the issue's independent measurement found best (Spokes-and-Rims, 5 it.).
+        if (const Run* ref = find("BM_IctCgal/SPOKES_AND_RIMS/5")) {
+          summary["reference_cgal"] = "SPOKES_AND_RIMS/5";
+          summary["cgal_ref_over_default_mean"] = Counter(*ref, "mean_mm") / Counter(*def, "mean_mm");
+          summary["cgal_ref_over_default_p95"] = Counter(*ref, "p95_mm") / Counter(*def, "p95_mm");
+          summary["speedup_default_vs_reference_cgal"] = ref->cpu_s / def->cpu_s;
+          md << "Against SPOKES_AND_RIMS/5 (the issue's reference setting): mean "
+             << Fmt(summary["cgal_ref_over_default_mean"].get<double>()) << "x, p95 "
+             << Fmt(summary["cgal_ref_over_default_p95"].get<double>()) << "x, "
+             << Fmt(summary["speedup_default_vs_reference_cgal"].get<double>())
+             << "x faster per frame.\n";
+        }
+        const Run* fastest = nullptr;
+        for (const Run* r : cg)
+          if (!fastest || r->cpu_s < fastest->cpu_s) fastest = r;
+        summary["fastest_cgal"] = ShortName(fastest->name);
+        summary["speedup_default_vs_fastest_cgal"] = fastest->cpu_s / def->cpu_s;
+        md << "Against the fastest CGAL setting (" << ShortName(fastest->name) << "): "
+           << Fmt(summary["speedup_default_vs_fastest_cgal"].get<double>())
+           << "x faster per frame.\n";
         // The most accurate facerig method too.
         const Run* fbest = nullptr;
         for (const Run* r : fr)
@@ -359,7 +431,7 @@ int main(int argc, char** argv) {
 
     // ---- scaling ----
     struct Point {
-      double vertices, features, fit_s, apply_s, sample_s;
+      double vertices = 0, features = 0, fit_s = 0, apply_s = 0, sample_s = 0, packed_s = 0;
     };
     std::map<std::string, Point> points;  // "<res>/<features>"
     for (const Run& r : runs) {
@@ -370,7 +442,12 @@ int main(int argc, char** argv) {
         p.vertices = Counter(r, "vertices");
         p.features = Counter(r, "features");
         p.sample_s = Counter(r, "sample_s");
-        (std::string(kind) == "BM_ScaleFit/" ? p.fit_s : p.apply_s) = r.cpu_s;
+        if (std::string(kind) == "BM_ScaleFit/") {
+          p.fit_s = r.cpu_s;
+        } else {
+          p.apply_s = r.cpu_s;
+          p.packed_s = Counter(r, "packed_us", 0.0) * 1e-6;
+        }
       }
     }
     if (!points.empty()) {
@@ -398,6 +475,8 @@ int main(int argc, char** argv) {
       const Fit sv = fit(by_v, &Point::vertices, &Point::sample_s);
       const Fit ff = fit(by_f, &Point::features, &Point::fit_s);
       const Fit af = fit(by_f, &Point::features, &Point::apply_s);
+      const Fit pv = fit(by_v, &Point::vertices, &Point::packed_s);
+      const Fit pf = fit(by_f, &Point::features, &Point::packed_s);
       const Fit sf = fit(by_f, &Point::features, &Point::sample_s);
       auto to_json = [](const std::vector<Point>& v) {
         json a = json::array();
@@ -406,6 +485,7 @@ int main(int argc, char** argv) {
                        {"features", p.features},
                        {"fit_s", p.fit_s},
                        {"apply_s", p.apply_s},
+                       {"apply_packed_s", p.packed_s},
                        {"sample_s", p.sample_s}});
         return a;
       };
@@ -415,33 +495,39 @@ int main(int argc, char** argv) {
           {"exponents",
            {{"fit_vs_vertices", fv.exponent},
             {"apply_vs_vertices", av.exponent},
+            {"apply_packed_vs_vertices", pv.exponent},
+            {"apply_packed_vs_features", pf.exponent},
             {"sample_vs_vertices", sv.exponent},
             {"fit_vs_features", ff.exponent},
             {"apply_vs_features", af.exponent},
             {"sample_vs_features", sf.exponent}}}};
       md << "\n## Scaling (synthetic faces, default `bezier2`, fit = segment + fit, one Ceres "
-            "thread; apply = one frame, one thread, `Rig::ApplyInto`; CPU times)\n\n";
-      md << "| vertices | features | sample | fit | apply |\n|---|---|---|---|---|\n";
+            "thread; apply = one frame, one thread: `Rig::ApplyInto` (CSR) and the packed product "
+            "of `facerig reconstruct`; CPU times)\n\n";
+      md << "| vertices | features | sample | fit | apply (CSR) | apply (packed) |\n"
+            "|---|---|---|---|---|---|\n";
       std::vector<Point> rows = by_v;
       for (const Point& p : by_f)
         if (p.features != 300) rows.push_back(p);
       for (const Point& p : rows)
-        md << "| " << Fmt(p.vertices, 7) << " | " << Fmt(p.features, 4) << " | "
+        md << "| " << FmtInt(p.vertices) << " | " << FmtInt(p.features) << " | "
            << FmtTime(p.sample_s) << " | " << FmtTime(p.fit_s) << " | " << FmtTime(p.apply_s)
-           << " |\n";
+           << " | " << FmtTime(p.packed_s) << " |\n";
       md << "\nGrowth exponents (time ~ size^k, log-log least squares): fit k = "
-         << Fmt(fv.exponent) << " and apply k = " << Fmt(av.exponent)
-         << " in the vertex count (" << fv.points << " points, 300 features); fit k = "
-         << Fmt(ff.exponent) << " and apply k = " << Fmt(af.exponent)
+         << Fmt(fv.exponent) << ", apply k = " << Fmt(av.exponent) << " (packed "
+         << Fmt(pv.exponent) << ") in the vertex count (" << fv.points
+         << " points, 300 features); fit k = " << Fmt(ff.exponent) << ", apply k = "
+         << Fmt(af.exponent) << " (packed " << Fmt(pf.exponent) << ")"
          << " in the feature count (" << ff.points << " points, 100k vertices); sampling k = "
          << Fmt(sv.exponent) << " (vertices), " << Fmt(sf.exponent) << " (features).\n";
 
       // gnuplot data and script.
       auto write_dat = [&](const std::string& file, const std::vector<Point>& v, double Point::*x) {
         std::ofstream o(out_dir + "/" + file);
-        o << "# x fit_s apply_s sample_s\n";
+        o << "# x fit_s apply_s sample_s apply_packed_s\n";
         for (const Point& p : v)
-          o << p.*x << " " << p.fit_s << " " << p.apply_s << " " << p.sample_s << "\n";
+          o << p.*x << " " << p.fit_s << " " << p.apply_s << " " << p.sample_s << " "
+            << p.packed_s << "\n";
       };
       write_dat("scaling_vertices.dat", by_v, &Point::vertices);
       write_dat("scaling_features.dat", by_f, &Point::features);
@@ -453,7 +539,8 @@ int main(int argc, char** argv) {
       };
       gp << "# Written by bench_report; run from the output folder: gnuplot scaling.gp\n"
             "set terminal pngcairo size 900,560 font ',11'\n"
-            "set logscale xy\nset grid\nset key top left\nset format y '10^{%L}'\n"
+            "set key top left box opaque\n"
+            "set logscale xy\nset grid\nset format y '10^{%L}'\n"
             "set ylabel 'CPU seconds (median)'\n";
       gp << "set output 'scaling_vertices.png'\nset xlabel 'vertices (300 features)'\n"
             "set title 'facerig: time against vertex count (synthetic faces)'\n";
@@ -461,7 +548,8 @@ int main(int argc, char** argv) {
          << Fmt(fv.exponent) << "', " << fitline(fv) << " w l dt 2 lc 1 notitle, "
          << "'scaling_vertices.dat' u 1:3 w lp pt 5 t 'apply, one frame, k = " << Fmt(av.exponent)
          << "', " << fitline(av) << " w l dt 2 lc 2 notitle, "
-         << "'scaling_vertices.dat' u 1:4 w lp pt 9 t 'sample (FPS), k = " << Fmt(sv.exponent)
+         << "'scaling_vertices.dat' u 1:5 w lp pt 13 t 'apply, packed, k = " << Fmt(pv.exponent)
+         << "', 'scaling_vertices.dat' u 1:4 w lp pt 9 t 'sample (FPS), k = " << Fmt(sv.exponent)
          << "'\n";
       gp << "set output 'scaling_features.png'\nset xlabel 'features (100k-vertex face)'\n"
             "set title 'facerig: time against feature count (synthetic face)'\n";
@@ -469,7 +557,8 @@ int main(int argc, char** argv) {
          << Fmt(ff.exponent) << "', " << fitline(ff) << " w l dt 2 lc 1 notitle, "
          << "'scaling_features.dat' u 1:3 w lp pt 5 t 'apply, one frame, k = " << Fmt(af.exponent)
          << "', " << fitline(af) << " w l dt 2 lc 2 notitle, "
-         << "'scaling_features.dat' u 1:4 w lp pt 9 t 'sample (FPS), k = " << Fmt(sf.exponent)
+         << "'scaling_features.dat' u 1:5 w lp pt 13 t 'apply, packed, k = " << Fmt(pf.exponent)
+         << "', 'scaling_features.dat' u 1:4 w lp pt 9 t 'sample (FPS), k = " << Fmt(sf.exponent)
          << "'\n";
     }
 

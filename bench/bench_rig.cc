@@ -76,11 +76,13 @@ void BM_FitRig1000(benchmark::State& state, const char* method) {
 BENCHMARK_CAPTURE(BM_FitRig1000, bezier2, "bezier2")
     ->Unit(benchmark::kSecond)
     ->Iterations(1)
-    ->Repetitions(3);
+    ->Repetitions(3)
+    ->MeasureProcessCPUTime();
 BENCHMARK_CAPTURE(BM_FitRig1000, bezier3, "bezier3")
     ->Unit(benchmark::kSecond)
     ->Iterations(1)
-    ->Repetitions(3);
+    ->Repetitions(3)
+    ->MeasureProcessCPUTime();
 
 // ---- eq. (6), one frame ----
 

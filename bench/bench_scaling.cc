@@ -2,7 +2,8 @@
 // fixtures/synthface.h at resolutions 10k .. 1M, 300 features) and against the feature count
 // (100 .. 5000 features on the 100k face). Fit = the `fit` stage without a given segmentation:
 // SegmentMesh + FitRig with the default method (bezier2, one Ceres thread); apply = eq. (6) for
-// one frame (Rig::ApplyInto, one thread). Features: geodesic FPS seeded with the 15 fiducials
+// one frame (Rig::ApplyInto, one thread; the packed product of `facerig reconstruct` as the
+// counter packed_us). Features: geodesic FPS seeded with the 15 fiducials
 // (its time is reported as the counter sample_s, not part of the fit).
 //
 // Arguments of every benchmark: (target vertex count, feature count). Large fits run once
@@ -99,6 +100,20 @@ void BM_ScaleApply(benchmark::State& state) {
     benchmark::DoNotOptimize(out.data());
     benchmark::ClobberMemory();
   }
+  // The packed product of `facerig reconstruct`: thread CPU time per frame, median of 15 rounds
+  // of back-to-back calls (about 10 ms each).
+  const PackedWeights packed = PackWeights(c.rig.weights);
+  const int reps = std::max(1, static_cast<int>(2e6 / c.rig.num_vertices()));
+  std::vector<double> t;
+  for (int r = 0; r < 15; ++r)
+    t.push_back(bench::TimePerCall(
+        [&] {
+          ApplyPackedWeights(packed, c.rig.rest.V.data(), disp.data(), out.data());
+          benchmark::DoNotOptimize(out.data());
+          benchmark::ClobberMemory();
+        },
+        reps));
+  state.counters["packed_us"] = bench::Median(t) * 1e6;
   Counters(state, c, resolution);
 }
 

@@ -93,10 +93,13 @@ size_t PackedWeights::Bytes() const {
 }
 
 PackedWeights PackWeights(const WeightMatrix& weights) {
-  constexpr int S = PackedWeights::kSlots;
   PackedWeights p;
   p.rows = static_cast<int>(weights.rows());
   p.cols = static_cast<int>(weights.cols());
+  int widest = 1;
+  for (int r = 0; r < p.rows; ++r)
+    widest = std::max<int>(widest, weights.outerIndexPtr()[r + 1] - weights.outerIndexPtr()[r]);
+  const int S = p.slots = std::min(widest, PackedWeights::kMaxSlots);
   p.weight.assign(static_cast<size_t>(p.rows) * S, 0.0);
   p.feature.assign(static_cast<size_t>(p.rows) * S, 0);
   p.overflow_offset.push_back(0);
@@ -122,15 +125,16 @@ PackedWeights PackWeights(const WeightMatrix& weights) {
 
 namespace {
 
-void ApplyPackedScalar(const PackedWeights& p, const double* rest, const double* disp,
-                       double* out) {
-  constexpr int S = PackedWeights::kSlots;
-  const double* w = p.weight.data();
-  const int* f = p.feature.data();
-  for (int v = 0; v < p.rows; ++v, w += S, f += S) {
+// `stride` 3: disp as given; 4: padded (x, y, z, 0).
+template <int S>
+void ApplyPackedScalar(const PackedWeights& p, int first, const double* rest, const double* disp,
+                       int stride, double* out) {
+  const double* w = p.weight.data() + static_cast<size_t>(first) * S;
+  const int* f = p.feature.data() + static_cast<size_t>(first) * S;
+  for (int v = first; v < p.rows; ++v, w += S, f += S) {
     double x = rest[3 * v], y = rest[3 * v + 1], z = rest[3 * v + 2];
     for (int s = 0; s < S; ++s) {
-      const double* d = disp + 3 * f[s];
+      const double* d = disp + stride * f[s];
       x += w[s] * d[0];
       y += w[s] * d[1];
       z += w[s] * d[2];
@@ -141,20 +145,45 @@ void ApplyPackedScalar(const PackedWeights& p, const double* rest, const double*
   }
 }
 
+void ApplyPackedScalarAny(const PackedWeights& p, int first, const double* rest,
+                          const double* disp, int stride, double* out) {
+  switch (p.slots) {
+    case 1: return ApplyPackedScalar<1>(p, first, rest, disp, stride, out);
+    case 2: return ApplyPackedScalar<2>(p, first, rest, disp, stride, out);
+    case 3: return ApplyPackedScalar<3>(p, first, rest, disp, stride, out);
+    case 4: return ApplyPackedScalar<4>(p, first, rest, disp, stride, out);
+    case 5: return ApplyPackedScalar<5>(p, first, rest, disp, stride, out);
+    default: return ApplyPackedScalar<6>(p, first, rest, disp, stride, out);
+  }
+}
+
 #ifdef FACERIG_PACKED_X86
-// disp4: displacements padded to (x, y, z, 0). Each vertex: acc = (rest x, y, z, next x), six
-// FMAs (the fourth lane adds w * 0), one 4-wide store whose fourth lane the next vertex
+// disp4: displacements padded to (x, y, z, 0). Each vertex: acc = (rest x, y, z, next x), one FMA
+// per slot (the fourth lane adds w * 0), one 4-wide store whose fourth lane the next vertex
 // overwrites; the last vertex goes through the scalar loop.
+template <int S>
 __attribute__((target("avx2,fma"))) void ApplyPackedAvx2(const PackedWeights& p,
                                                           const double* rest,
                                                           const double* disp4, double* out) {
-  constexpr int S = PackedWeights::kSlots;
-  static_assert(S == 6, "the loop below is unrolled for six slots");
   const double* w = p.weight.data();
   const int* f = p.feature.data();
   for (int v = 0; v + 1 < p.rows; ++v, w += S, f += S) {
-    // Weights and feature ids in wide loads, spread by shuffles (fewer loads than one broadcast
-    // per slot: the loop is bound by loads).
+    __m256d acc = _mm256_loadu_pd(rest + 3 * v);
+    for (int s = 0; s < S; ++s)
+      acc = _mm256_fmadd_pd(_mm256_broadcast_sd(w + s), _mm256_loadu_pd(disp4 + 4 * f[s]), acc);
+    _mm256_storeu_pd(out + 3 * v, acc);
+  }
+}
+
+// Six slots (the Bézier rigs): weights and feature ids in wide loads, spread by shuffles (fewer
+// loads than one broadcast per slot; the loop is bound by loads).
+template <>
+__attribute__((target("avx2,fma"))) void ApplyPackedAvx2<6>(const PackedWeights& p,
+                                                             const double* rest,
+                                                             const double* disp4, double* out) {
+  const double* w = p.weight.data();
+  const int* f = p.feature.data();
+  for (int v = 0; v + 1 < p.rows; ++v, w += 6, f += 6) {
     const __m256d w03 = _mm256_loadu_pd(w);
     const __m256d w45 = _mm256_castpd128_pd256(_mm_loadu_pd(w + 4));
     const __m128i f03 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(f));
@@ -174,19 +203,19 @@ __attribute__((target("avx2,fma"))) void ApplyPackedAvx2(const PackedWeights& p,
     acc = _mm256_fmadd_pd(_mm256_permute4x64_pd(w45, 0x55), _mm256_loadu_pd(d5), acc);
     _mm256_storeu_pd(out + 3 * v, acc);
   }
-  if (p.rows > 0) {
-    const int v = p.rows - 1;
-    double x = rest[3 * v], y = rest[3 * v + 1], z = rest[3 * v + 2];
-    for (int s = 0; s < S; ++s) {
-      const double* d = disp4 + 4 * f[s];
-      x += w[s] * d[0];
-      y += w[s] * d[1];
-      z += w[s] * d[2];
-    }
-    out[3 * v] = x;
-    out[3 * v + 1] = y;
-    out[3 * v + 2] = z;
+}
+
+void ApplyPackedAvx2Any(const PackedWeights& p, const double* rest, const double* disp4,
+                        double* out) {
+  switch (p.slots) {
+    case 1: ApplyPackedAvx2<1>(p, rest, disp4, out); break;
+    case 2: ApplyPackedAvx2<2>(p, rest, disp4, out); break;
+    case 3: ApplyPackedAvx2<3>(p, rest, disp4, out); break;
+    case 4: ApplyPackedAvx2<4>(p, rest, disp4, out); break;
+    case 5: ApplyPackedAvx2<5>(p, rest, disp4, out); break;
+    default: ApplyPackedAvx2<6>(p, rest, disp4, out); break;
   }
+  if (p.rows > 0) ApplyPackedScalarAny(p, p.rows - 1, rest, disp4, 4, out);
 }
 
 bool CpuHasAvx2Fma() {
@@ -224,11 +253,11 @@ void ApplyPackedWeights(const PackedWeights& p, const double* rest, const double
       disp4[4 * c + 2] = disp[3 * c + 2];
       disp4[4 * c + 3] = 0.0;
     }
-    ApplyPackedAvx2(p, rest, disp4.data(), out);
+    ApplyPackedAvx2Any(p, rest, disp4.data(), out);
     done = true;
   }
 #endif
-  if (!done) ApplyPackedScalar(p, rest, disp, out);
+  if (!done) ApplyPackedScalarAny(p, 0, rest, disp, 3, out);
   (void)simd;
   for (size_t i = 0; i < p.overflow_rows.size(); ++i) {
     const int v = p.overflow_rows[i];

@@ -35,19 +35,19 @@ struct InfluenceStats {
 InfluenceStats ComputeInfluenceStats(const WeightMatrix& weights);
 
 /// Eq. (6) in a fixed-width layout, for applying one rig to many frames (stage `reconstruct`):
-/// every row is padded to kSlots (f64 weight, i32 feature) pairs (padding: weight 0 on the row's
-/// last feature), so the product has no row pointers and a fixed, unrolled loop per vertex, with
-/// AVX2/FMA when the CPU has them (one 4-wide FMA per weight). Entries beyond the first kSlots of a
-/// row (rbf, biharmonic rows) go to a small overflow CSR. Weights stay f64 so that rows summing to
+/// every row is padded to `slots` (f64 weight, i32 feature) pairs, slots = the widest row capped
+/// at kMaxSlots (padding: weight 0 on the row's last feature), so the product has no row pointers
+/// and a fixed, unrolled loop per vertex, with AVX2/FMA when the CPU has them (one 4-wide FMA per
+/// weight). Entries beyond kMaxSlots in a row (rbf, biharmonic rows) go to a small overflow CSR. Weights stay f64 so that rows summing to
 /// one still reproduce a translation to rounding (f32 weights would err by ~1e-7 of it).
 /// bench/bench_rig.cc measures it against the CSR product and the memory roof.
 struct PackedWeights {
-  static constexpr int kSlots = 6;
-  int rows = 0, cols = 0;
-  /// rows * kSlots, row-major.
+  static constexpr int kMaxSlots = 6;
+  int rows = 0, cols = 0, slots = 1;
+  /// rows * slots, row-major.
   std::vector<double> weight;
   std::vector<int> feature;
-  /// Entries beyond kSlots: rows that have them, CSR over those rows.
+  /// Entries beyond `slots`: rows that have them, CSR over those rows.
   std::vector<int> overflow_rows, overflow_offset, overflow_feature;
   std::vector<double> overflow_weight;
   /// Bytes of the layout (weights, features, overflow).
