@@ -310,6 +310,7 @@ void RunDemoImpl(const std::string& out) {
   // and report.html beside the .glb files. The pipeline runner takes this call over later.
   {
     const auto t_viewer = Clock::now();
+    CheckViewerAssets();  // three.js installed? (before writing actor.glb)
     const std::vector<RowMatrixX3d> actor_disp = ActorDisplacements(motion, features);
     GltfExportOptions actor_gltf;
     actor_gltf.name = "actor";
