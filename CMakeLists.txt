@@ -15,7 +15,11 @@ option(FACERIG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSaniti
 
 add_compile_options(-Wall -Wextra)
 if(FACERIG_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  # -O1 -g1 after the build type's flags: the usual ASan trade-off (fast enough, readable
+  # stacks); NDEBUG stays as in Release so the instrumented code is the shipped code.
+  # UBSan findings abort (no recovery), so a test that triggers one fails.
+  add_compile_options(-O1 -g1 -fsanitize=address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

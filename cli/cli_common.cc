@@ -1,10 +1,16 @@
 #include "cli/cli_common.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cmath>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <new>
 
 #include "core/errors.h"
+#include "core/mesh.h"
 #include "core/progress.h"
 
 namespace facerig {
@@ -36,6 +42,10 @@ int RunCommand(const std::string& command, CLI::App& app, int argc, char** argv,
   }
   SetVerbosity(g_quiet ? Verbosity::kQuiet : g_verbose ? Verbosity::kVerbose : Verbosity::kNormal);
   try {
+    for (const char* name : {"--out", "--report", "--preview", "--heatmap"}) {
+      const CLI::Option* opt = app.get_option_no_throw(name);
+      if (opt && opt->count() > 0) CheckOutputPath(opt->as<std::string>(), name);
+    }
     run();
   } catch (const Error& e) {
     std::fprintf(stderr, "facerig %s: error: %s\n", command.c_str(), e.what());
@@ -49,6 +59,52 @@ int RunCommand(const std::string& command, CLI::App& app, int argc, char** argv,
     return kExitFailure;
   }
   return kExitOk;
+}
+
+void CheckOutputPath(const std::string& path, const std::string& option) {
+  namespace fs = std::filesystem;
+  if (path.empty()) return;
+  const fs::path p(path);
+  const bool folder = path.back() == '/' || !p.has_extension();
+  std::error_code ec;
+  if (!folder && fs::is_directory(p, ec)) {
+    throw IoError("output " + path + " is a folder, " + option + "; name a file");
+  }
+  fs::path dir = p.parent_path();
+  if (folder) {
+    dir = p;
+    while (!dir.empty() && !fs::exists(dir, ec)) dir = dir.parent_path();
+  }
+  if (dir.empty()) dir = ".";
+  if (!fs::exists(dir, ec)) {
+    throw IoError("output folder " + dir.string() + " does not exist, " + option + " " + path +
+                  "; create it first or choose another output folder");
+  }
+  if (!fs::is_directory(dir, ec)) {
+    throw IoError(dir.string() + " is not a folder, " + option + " " + path +
+                  "; choose another output path");
+  }
+  // Try it (access() says yes to root even where the file system refuses, e.g. /proc).
+  const fs::path probe = dir / (".facerig-write-test-" + std::to_string(::getpid()));
+  const int fd = ::open(probe.c_str(), O_CREAT | O_EXCL | O_WRONLY, 0600);
+  if (fd >= 0) {
+    ::close(fd);
+    ::unlink(probe.c_str());
+  } else {
+    throw IoError("output folder " + dir.string() + " is not writable, " + option + " " + path +
+                  "; choose another output folder");
+  }
+}
+
+void CheckFaceSize(const Mesh& mesh, double mm_per_unit, const std::string& path) {
+  if (mm_per_unit <= 0 || mesh.V.rows() == 0) return;
+  const double extent =
+      (mesh.V.colwise().maxCoeff() - mesh.V.colwise().minCoeff()).maxCoeff() * mm_per_unit;
+  if (std::isfinite(extent) && extent >= 10.0 && extent <= 5000.0) return;
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.4g", extent);
+  throw InvalidInput("the mesh is " + std::string(buf) + " mm across, " + path +
+                     "; a face is about 100-300 mm across: check its units (--units)");
 }
 
 double UnitsToMillimetres(const std::string& units) {

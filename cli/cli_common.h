@@ -8,11 +8,14 @@
 
 namespace facerig {
 
+struct Mesh;
+
 constexpr int kExitOk = 0;
 constexpr int kExitFailure = 1;  // bad input or failure
 constexpr int kExitUsage = 2;    // bad usage
 
-/// Parses argv with `app` (whose options were added by the caller), then calls `run`.
+/// Parses argv with `app` (whose options were added by the caller), checks the output paths
+/// (CheckOutputPath on --out, --report, --preview, --heatmap), then calls `run`.
 /// Maps CLI11 errors to exit 2, facerig/std exceptions to exit 1 with the line
 /// "facerig <command>: error: <message>" on stderr.
 int RunCommand(const std::string& command, CLI::App& app, int argc, char** argv,
@@ -20,6 +23,17 @@ int RunCommand(const std::string& command, CLI::App& app, int argc, char** argv,
 
 /// Adds --quiet and --verbose to `app`; they take effect when RunCommand parses.
 void AddVerbosityFlags(CLI::App& app);
+
+/// Before any work: an output file (a path with an extension) needs an existing, writable
+/// folder and must not be a folder itself; an output folder (no extension, or a trailing
+/// '/') may be created, so its nearest existing ancestor must be a writable folder.
+/// Throws IoError naming `option` and the path.
+void CheckOutputPath(const std::string& path, const std::string& option);
+
+/// Refuses a mesh whose size (largest bounding-box side, in mm after `mm_per_unit`) is not
+/// a face's or a scanned body's: under 10 mm or over 5 m is almost always a wrong --units.
+/// `mm_per_unit` 0 (auto) skips the check. Throws InvalidInput naming `path`.
+void CheckFaceSize(const Mesh& mesh, double mm_per_unit, const std::string& path);
 
 /// Parses --units (mm|cm|m|dm) to the factor that converts to millimetres.
 double UnitsToMillimetres(const std::string& units);

@@ -57,6 +57,7 @@ int RunCapture(int argc, char** argv) {
       mesh = CapturePoints(points);
       mesh.V *= UnitsToMillimetres(units);
     }
+    CheckFaceSize(mesh, 1.0, "the reconstruction");
     WriteMesh(out, mesh);
     WritePreviewIfAsked(preview, mesh);
     LogInfo("capture: " + std::to_string(mesh.num_vertices()) + " vertices, " +
@@ -98,6 +99,7 @@ int RunClean(int argc, char** argv) {
     ReadMeshOptions ro;
     ro.scale = UnitsToMillimetres(units);
     Mesh mesh = ReadMesh(in, ro);
+    CheckFaceSize(mesh, 1.0, in);
     const CleanReport report = CleanMesh(mesh, options);
     WriteMesh(out, mesh);
     if (!report_path.empty()) {

@@ -8,6 +8,7 @@
 #include "core/errors.h"
 #include "core/mesh_io.h"
 #include "core/topology.h"
+#include "rig/rig.h"
 
 namespace facerig {
 namespace {
@@ -50,6 +51,30 @@ nlohmann::json JsonFileInfo(const std::string& path) {
   return j;
 }
 
+// A .rig: what it was fitted on, with which method, and its weights' shape.
+nlohmann::json RigInfo(const std::string& path) {
+  const Rig rig = ReadRig(path);
+  nlohmann::json j;
+  j["file"] = path;
+  j["format"] = "facerig.rig";
+  j["method"] = rig.method;
+  j["mesh"] = {{"vertices", rig.num_vertices()},
+               {"faces", rig.rest.num_faces()},
+               {"sha256", rig.rest_sha256},
+               {"has_uvs", rig.rest.has_uvs()},
+               {"has_colors", rig.rest.has_colors()}};
+  j["features"] = rig.num_features();
+  j["segments"] = rig.segments.rows();
+  int unassigned = 0;
+  for (int s : rig.vertex_segment) unassigned += s < 0;
+  j["non_expressive_vertices"] = unassigned;
+  j["weights"] = rig.weights.nonZeros();
+  const InfluenceStats is = ComputeInfluenceStats(rig.weights);
+  j["influences"] = {{"mean", is.mean}, {"max", is.max}};
+  j["report"] = nlohmann::json::parse(rig.report_json, nullptr, false);
+  return j;
+}
+
 }  // namespace
 
 std::string InfoJson(const std::string& path) {
@@ -58,6 +83,7 @@ std::string InfoJson(const std::string& path) {
   const auto dot = path.find_last_of('.');
   const std::string ext = dot == std::string::npos ? "" : path.substr(dot);
   if (ext == ".json") return JsonFileInfo(path).dump(2);
+  if (ext == ".rig") return RigInfo(path).dump(2);
   return MeshInfo(path).dump(2);
 }
 
@@ -66,7 +92,7 @@ int RunInfo(int argc, char** argv) {
                "components, boundary loops, non-manifold elements, colour/UV present)",
                "facerig info"};
   std::string file;
-  app.add_option("file", file, "Mesh (PLY/OBJ/STL/OFF) or facerig JSON file")->required();
+  app.add_option("file", file, "Mesh (PLY/OBJ/STL/OFF), facerig JSON file or .rig")->required();
   AddVerbosityFlags(app);
   return RunCommand("info", app, argc, argv, [&] { std::cout << InfoJson(file) << "\n"; });
 }

@@ -46,6 +46,7 @@ int RunLandmarks(int argc, char** argv) {
     options.output_dlib68 = !no_dlib;
     options.use_colour = !no_colour;
     const Mesh mesh = ReadMesh(in);
+    CheckFaceSize(mesh, options.mm_per_unit, in);
     DetectLandmarksReport report;
     const std::vector<Landmark> landmarks = DetectLandmarks(mesh, options, &report);
     WriteLandmarks(out, MakeLandmarkSet(mesh, landmarks));
@@ -82,6 +83,7 @@ int RunSample(int argc, char** argv) {
   return RunCommand("sample", app, argc, argv, [&] {
     if (options.spacing_mm > 0 && app.count("--count") == 0) options.count = 0;
     const Mesh mesh = ReadMesh(in);
+    CheckFaceSize(mesh, 1.0, in);
     const LandmarkSet set = ReadLandmarks(landmarks_path);
     ValidateLandmarks(set, mesh, landmarks_path);
     std::vector<int> seeds;

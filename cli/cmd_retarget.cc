@@ -58,9 +58,11 @@ int RunCorrespond(int argc, char** argv) {
   AddVerbosityFlags(app);
   return RunCommand("correspond", app, argc, argv, [&] {
     const Mesh actor = ReadMesh(source);
+    CheckFaceSize(actor, 1.0, source);
     Features features = ReadFeatures(source_features);
     ValidateFeatures(features, actor, source_features);
     const Mesh tgt = ReadMesh(target);
+    CheckFaceSize(tgt, 1.0, target);
     const LandmarkSet alm = LandmarksFor(actor, source_lm, "actor");
     const LandmarkSet tlm = LandmarksFor(tgt, target_lm, "target");
     const Correspondence c = Correspond(actor, features, alm, tgt, tlm);

@@ -18,6 +18,7 @@
 #include "rig/rig.h"
 #include "rig/segment.h"
 #include "rig/segments_io.h"
+#include "retarget/transfer_motion.h"
 
 namespace facerig {
 namespace fs = std::filesystem;
@@ -77,6 +78,7 @@ int RunSegment(int argc, char** argv) {
                      : method == "topological" ? SegmentMethod::kTopological
                                                : SegmentMethod::kCombined;
     const Mesh mesh = ReadMesh(in);
+    CheckFaceSize(mesh, 1.0, in);
     const Features features = ReadFeaturesFor(features_path, mesh);
     const Segmentation seg = SegmentMesh(mesh, features, options);
     WriteSegmentation(out, seg, features);
@@ -109,6 +111,7 @@ int RunFit(int argc, char** argv) {
   AddVerbosityFlags(app);
   return RunCommand("fit", app, argc, argv, [&] {
     const Mesh mesh = ReadMesh(in);
+    CheckFaceSize(mesh, 1.0, in);
     const Features features = ReadFeaturesFor(features_path, mesh);
     Segmentation seg;
     const Segmentation* seg_ptr = nullptr;
@@ -146,6 +149,25 @@ Motion LoadMeshMotion(const Rig& rig, const std::vector<std::string>& inputs,
   return motion;
 }
 
+// Motion from a facerig.motion file (absolute feature positions, by feature id when the
+// file names them): the same Motion (#F by 3 positions per frame) as from meshes.
+Motion LoadJsonMotion(const Rig& rig, const std::string& path) {
+  const FeatureMotion fm = ReadMotion(path);
+  Features rig_features;
+  const RowMatrixX3d rest = rig.FeatureRestPositions();
+  for (int k = 0; k < rig.num_features(); ++k) {
+    Feature f;
+    f.id = rig.feature_ids[k];
+    f.vertex = rig.feature_vertices[k];
+    f.position = rest.row(k).transpose();
+    rig_features.items.push_back(f);
+  }
+  Motion motion;
+  motion.names = fm.frame_names;
+  for (RowMatrixX3d d : ActorDisplacements(fm, rig_features)) motion.frames.push_back(d + rest);
+  return motion;
+}
+
 int RunReconstruct(int argc, char** argv) {
   CLI::App app{"Apply a rig to feature motion (eq. 6): one mesh per frame, named as the input "
                "frames",
@@ -153,7 +175,8 @@ int RunReconstruct(int argc, char** argv) {
   std::string rig_path, out, format = "ply";
   std::vector<std::string> motion;
   app.add_option("--rig", rig_path, "The .rig file")->required();
-  app.add_option("--motion", motion, "Folder or list of meshes with the rig's topology")
+  app.add_option("--motion", motion,
+                 "facerig.motion JSON, or a folder / list of meshes with the rig's topology")
       ->required();
   app.add_option("--out", out, "Output folder")->required();
   app.add_option("--format", format, "ply | obj")
@@ -162,7 +185,9 @@ int RunReconstruct(int argc, char** argv) {
   AddVerbosityFlags(app);
   return RunCommand("reconstruct", app, argc, argv, [&] {
     const Rig rig = ReadRig(rig_path);
-    const Motion m = LoadMeshMotion(rig, motion, nullptr);
+    const Motion m = motion.size() == 1 && fs::path(motion[0]).extension() == ".json"
+                         ? LoadJsonMotion(rig, motion[0])
+                         : LoadMeshMotion(rig, motion, nullptr);
     const std::vector<Mesh> frames = Reconstruct(rig, m);
     MakeDirectories(out);
     for (size_t i = 0; i < frames.size(); ++i)

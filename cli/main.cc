@@ -1,4 +1,5 @@
 // facerig: from a face capture to an animatable rig, and retargeting onto other faces.
+#include <opencv2/core/utils/logger.hpp>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -46,6 +47,9 @@ void PrintUsage(std::FILE* out) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // facerig reports every problem in its own one-line error; OpenCV's log lines (e.g. a
+  // warning before a failed imread) would break that contract.
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   if (argc < 2) {
     PrintUsage(stderr);
     return facerig::kExitUsage;

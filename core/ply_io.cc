@@ -744,7 +744,10 @@ Mesh ReadPly(std::string_view data, const std::string& path, const ReadMeshOptio
   }
   if (options.load_texture && !h.texture_file.empty() && mesh.has_uvs()) {
     const std::string tex = ResolveRelative(DirName(path), h.texture_file);
-    cv::Mat image = cv::imread(tex, cv::IMREAD_COLOR);
+    // A missing texture is not an error (the vertex colours remain); do not ask OpenCV.
+    std::error_code ec;
+    cv::Mat image;
+    if (std::filesystem::is_regular_file(tex, ec)) image = cv::imread(tex, cv::IMREAD_COLOR);
     if (!image.empty()) {
       mesh.texture = image;
       mesh.texture_path = tex;

@@ -1,7 +1,6 @@
 #include "rig/fit_rig.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -35,7 +34,6 @@ Rig FitRig(const Mesh& mesh, const Features& features, const Segmentation* given
     throw InvalidInput("invalid fit options (method \"" + options.method +
                        "\"), fit; methods: " + names + "; prune in [0,1)");
   }
-  const auto t0 = std::chrono::steady_clock::now();
   ValidateMesh(mesh, "fit");
   ValidateFeatures(features, mesh, "fit");
   const int nv = mesh.num_vertices();
@@ -81,8 +79,7 @@ Rig FitRig(const Mesh& mesh, const Features& features, const Segmentation* given
                         {"fit_rms_mm", surf.rms_mm},
                         {"fitted_vertices", surf.fitted_vertices},
                         {"edges", surf.edges.size()},
-                        {"iterations", surf.summary.iterations.size()},
-                        {"solver_seconds", surf.summary.total_time_in_seconds}};
+                        {"iterations", surf.summary.iterations.size()}};
   } else if (m == "nearest") {
     std::vector<int> cell = local.vertex_cell;
     if (static_cast<int>(cell.size()) != nv)
@@ -101,8 +98,6 @@ Rig FitRig(const Mesh& mesh, const Features& features, const Segmentation* given
   }
   W = PinFeatures(W, fv);
   const InfluenceStats is = ComputeInfluenceStats(W);
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   report["method"] = m;
   report["influences"] = {{"mean", is.mean},
                           {"max", is.max},
@@ -115,7 +110,8 @@ Rig FitRig(const Mesh& mesh, const Features& features, const Segmentation* given
                             {"disagreements", local.disagreements},
                             {"assigned_outside", local.assigned_outside},
                             {"empty_segments", local.empty_segments}};
-  report["fit_seconds"] = seconds;
+  // No timings in the report: it is stored in the .rig, whose bytes must not depend on the
+  // machine's load (the same inputs give the same file).
 
   Rig rig;
   rig.method = m;

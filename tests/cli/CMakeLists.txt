@@ -1,3 +1,6 @@
 facerig_add_test(NAME cli SOURCES test_cli.cc DEPS facerig::cli)
 target_compile_definitions(test_cli PRIVATE FACERIG_BINARY="$<TARGET_FILE:facerig>")
 add_dependencies(test_cli facerig)
+facerig_add_test(NAME bad_inputs SOURCES test_bad_inputs.cc DEPS facerig::core facerig::landmarks)
+target_compile_definitions(test_bad_inputs PRIVATE FACERIG_BINARY="$<TARGET_FILE:facerig>")
+add_dependencies(test_bad_inputs facerig)

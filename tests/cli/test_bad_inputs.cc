@@ -1,0 +1,316 @@
+// The bad-input catalogue: one row per bad input and command. Every row must give exit code
+// 1, exactly one stderr line "facerig <command>: error: ..." that names the problem, and
+// leave no output file (nor a temporary one) behind.
+//
+// The valid files the rows start from (a small synthetic face, its features, segmentation
+// and rig) are made once by the first test process and shared by the others (ctest runs
+// each row as its own process, in parallel): built in a private folder, then renamed.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <sys/file.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/mesh_io.h"
+#include "landmarks/features_io.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int exit_code = -1;
+  std::string err;
+};
+
+std::string Slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+void Write(const fs::path& p, const std::string& text) {
+  std::ofstream(p, std::ios::binary) << text;
+}
+
+Result RunFacerig(const std::string& args, const fs::path& io) {
+  const std::string cmd = std::string(FACERIG_BINARY) + " " + args + " >/dev/null 2>" +
+                          io.string() + " </dev/null";
+  const int status = std::system(cmd.c_str());
+  Result r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.err = Slurp(io);
+  return r;
+}
+
+void RunOk(const std::string& args, const fs::path& dir) {
+  const Result r = RunFacerig(args, dir / "setup.err");
+  if (r.exit_code != 0) throw std::runtime_error("setup failed: facerig " + args + ": " + r.err);
+}
+
+// A flat 20 x 20 grid (10 mm spacing) as OBJ; its first row of vertices is collinear.
+std::string PlaneObj() {
+  std::string s;
+  for (int y = 0; y < 20; ++y)
+    for (int x = 0; x < 20; ++x) s += "v " + std::to_string(10 * x) + " " + std::to_string(10 * y) + " 0\n";
+  for (int y = 0; y + 1 < 20; ++y)
+    for (int x = 0; x + 1 < 20; ++x) {
+      const int a = 1 + y * 20 + x, b = a + 1, c = a + 20, d = c + 1;
+      s += "f " + std::to_string(a) + " " + std::to_string(b) + " " + std::to_string(d) + "\n";
+      s += "f " + std::to_string(a) + " " + std::to_string(d) + " " + std::to_string(c) + "\n";
+    }
+  return s;
+}
+
+// Stereo capture folder with images of the given sizes and, optionally, no K2 matrix.
+void WriteStereoFolder(const fs::path& dir, cv::Size left, cv::Size right, bool with_k2) {
+  fs::create_directories(dir);
+  cv::imwrite((dir / "left.png").string(), cv::Mat(left, CV_8UC3, cv::Scalar(90, 120, 160)));
+  cv::imwrite((dir / "right.png").string(), cv::Mat(right, CV_8UC3, cv::Scalar(90, 120, 160)));
+  facerig::PinholeCamera a = facerig::PinholeCamera::FromFocal(left.width, left.height, 80.0);
+  facerig::PinholeCamera b = a;
+  b.cam_from_world.translation() = Eigen::Vector3d(-110, 0, 0);
+  const std::string yml = (dir / "calibration.yml").string();
+  facerig::WriteStereoCalibrationYaml(yml, facerig::MakeStereoCalibration(a, b));
+  if (!with_k2) {
+    std::string s = Slurp(yml);
+    const size_t k = s.find("K2:"), d = s.find("D2:");
+    s.erase(k, d - k);
+    Write(yml, s);
+  }
+}
+
+// The shared valid inputs (built once, see the file comment). Returns their folder.
+const fs::path& Fixture() {
+  static const fs::path dir = [] {
+    const fs::path root = fs::path(FACERIG_TEST_TMP) / "bad_inputs";
+    const fs::path ready = root / "fixture";
+    fs::create_directories(root);
+    const int lock = ::open((root / "lock").c_str(), O_CREAT | O_RDWR, 0644);
+    ::flock(lock, LOCK_EX);
+    if (!fs::exists(ready / "complete")) {
+      const fs::path tmp = root / ("building-" + std::to_string(::getpid()));
+      fs::remove_all(tmp);
+      fs::create_directories(tmp);
+      const std::string t = tmp.string();
+      RunOk("synth --out " + t + "/synth --no-captures --no-obj --resolution 3000 "
+            "--texture-size 128 --expressions jaw_open",
+            tmp);
+      fs::copy_file(tmp / "synth" / "neutral.ply", tmp / "face.ply");
+      RunOk("sample --in " + t + "/face.ply --landmarks " + t + "/synth/landmarks_gt.json --out " +
+                t + "/features.json --count 60",
+            tmp);
+      RunOk("segment --in " + t + "/face.ply --features " + t + "/features.json --out " + t +
+                "/segments.json",
+            tmp);
+      RunOk("fit --in " + t + "/face.ply --features " + t + "/features.json --segments " + t +
+                "/segments.json --out " + t + "/face.rig",
+            tmp);
+      // Bad files derived from the good ones.
+      const std::string ply = Slurp(tmp / "face.ply");
+      Write(tmp / "truncated.ply", ply.substr(0, ply.size() / 2));
+      Write(tmp / "json_as.ply", Slurp(tmp / "features.json"));
+      const std::string rig = Slurp(tmp / "face.rig");
+      Write(tmp / "truncated.rig", rig.substr(0, rig.size() * 2 / 3));
+      nlohmann::json f = nlohmann::json::parse(Slurp(tmp / "features.json"));
+      auto variant = [&](const std::string& name, auto&& change) {
+        nlohmann::json g = f;
+        change(g);
+        Write(tmp / name, g.dump());
+      };
+      variant("features_v2.json", [](nlohmann::json& g) { g["version"] = 2; });
+      variant("features_wrong_format.json", [](nlohmann::json& g) { g["format"] = "facerig.landmarks"; });
+      variant("features_past_mesh.json", [](nlohmann::json& g) { g["features"][5]["vertex"] = 999999; });
+      variant("features_duplicate.json", [](nlohmann::json& g) {
+        g["features"][5]["vertex"] = g["features"][6]["vertex"];
+        g["features"][5]["position"] = g["features"][6]["position"];
+      });
+      variant("features_duplicate_id.json", [](nlohmann::json& g) { g["features"][5]["id"] = 6; });
+      variant("features_nan.json", [](nlohmann::json& g) { g["features"][3]["position"][1] = "nan"; });
+      Write(tmp / "features_malformed.json", f.dump().substr(0, 200));
+      Write(tmp / "motion_wrong_count.json",
+            R"({"format":"facerig.motion","version":1,"units":"mm","features":3,)"
+            R"("frames":[{"name":"f0","positions":[[0,0,0],[1,1,1],[2,2,2]]}]})");
+      fs::create_directories(tmp / "frames_other_topology");
+      Write(tmp / "frames_other_topology" / "f0.obj", "v 0 0 0\nv 10 0 0\nv 0 10 0\nf 1 2 3\n");
+      Write(tmp / "nan.obj", "v 0 0 nan\nv 10 0 0\nv 0 10 0\nf 1 2 3\n");
+      Write(tmp / "inf.ply",
+            "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+            "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+            "end_header\n0 0 0\n10 0 inf\n0 10 0\n3 0 1 2\n");
+      Write(tmp / "index_out_of_range.obj", "v 0 0 0\nv 10 0 0\nv 0 10 0\nf 1 2 9\n");
+      Write(tmp / "empty.ply", "ply\nformat ascii 1.0\nelement vertex 0\nend_header\n");
+      Write(tmp / "no_faces.ply",
+            "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+            "property float z\nend_header\n0 0 0\n10 0 0\n0 10 0\n");
+      // Six triangles on one edge: every edge of the mesh is a non-manifold fin.
+      Write(tmp / "fins.obj",
+            "v 0 0 0\nv 100 0 0\nv 50 50 0\nv 50 -50 0\nv 50 0 50\nv 50 0 -50\nv 50 30 30\n"
+            "v 50 -30 -30\nf 1 2 3\nf 1 2 4\nf 1 2 5\nf 1 2 6\nf 1 2 7\nf 1 2 8\n");
+      {  // the face 1 km wide: millimetre coordinates times 1e6
+        facerig::Mesh m = facerig::ReadMesh((tmp / "face.ply").string());
+        m.V *= 1e6;
+        facerig::WriteMesh((tmp / "km_wide.ply").string(), m);
+      }
+      Write(tmp / "plane.obj", PlaneObj());
+      {
+        const facerig::Mesh plane = facerig::ReadMesh((tmp / "plane.obj").string());
+        facerig::WriteFeatures((tmp / "features_collinear.json").string(),
+                               facerig::MakeFeatures(plane, {0, 3, 7, 11, 15, 19}));
+      }
+      WriteStereoFolder(tmp / "stereo_mismatch", {64, 48}, {64, 40}, true);
+      WriteStereoFolder(tmp / "stereo_no_k2", {64, 48}, {64, 48}, false);
+      fs::create_directories(tmp / "folder.ply");
+      Write(tmp / "complete", "");
+      fs::remove_all(ready);
+      fs::rename(tmp, ready);
+    }
+    ::flock(lock, LOCK_UN);
+    ::close(lock);
+    return ready;
+  }();
+  return dir;
+}
+
+struct Case {
+  std::string name;
+  std::string command;  // the facerig command (first word of the error line)
+  std::string args;     // {F}: the fixture folder, {O}: the output (inside the case folder)
+  std::string output;   // the output's file name (or folder name)
+  std::string expect;   // a phrase the error line must contain (case-sensitive)
+};
+
+std::ostream& operator<<(std::ostream& os, const Case& c) { return os << c.name; }
+
+std::string Expand(std::string s, const std::string& key, const std::string& value) {
+  for (size_t at; (at = s.find(key)) != std::string::npos;) s.replace(at, key.size(), value);
+  return s;
+}
+
+const std::vector<Case>& Catalogue() {
+  static const std::vector<Case> cases = {
+      // Files that are not there, not files, or not what the option expects.
+      {"MissingMesh", "clean", "--in {F}/no_such.ply --out {O}", "out.ply", "no_such.ply"},
+      {"MissingFeatures", "fit", "--in {F}/face.ply --features {F}/no_such.json --out {O}", "out.rig", "no_such.json"},
+      {"MissingRig", "reconstruct", "--rig {F}/no_such.rig --motion {F}/synth/expressions --out {O}", "out", "no_such.rig"},
+      {"MissingCaptureFolder", "capture", "--stereo {F}/no_such --out {O}", "out.ply", "no_such"},
+      {"FolderAsMesh", "clean", "--in {F}/folder.ply --out {O}", "out.ply", "folder.ply"},
+      {"JsonAsMeshExtension", "clean", "--in {F}/features.json --out {O}", "out.ply", "unknown format"},
+      {"JsonInsidePly", "landmarks", "--in {F}/json_as.ply --out {O}", "out.json", "json_as.ply"},
+      {"MeshAsFeatures", "segment", "--in {F}/face.ply --features {F}/face.ply --out {O}", "out.json", "face.ply"},
+      {"FeaturesAsRig", "reconstruct", "--rig {F}/features.json --motion {F}/synth/expressions --out {O}", "out", "features.json"},
+      // Broken meshes.
+      {"TruncatedBinaryPly", "clean", "--in {F}/truncated.ply --out {O}", "out.ply", "truncated.ply"},
+      {"NanVertex", "clean", "--in {F}/nan.obj --out {O}", "out.ply", "non-finite"},
+      {"InfVertex", "landmarks", "--in {F}/inf.ply --out {O}", "out.json", "non-finite"},
+      {"FaceIndexOutOfRange", "clean", "--in {F}/index_out_of_range.obj --out {O}", "out.ply", "index_out_of_range.obj:4"},
+      {"EmptyMesh", "clean", "--in {F}/empty.ply --out {O}", "out.ply", "empty.ply"},
+      {"AllNonManifoldFins", "clean", "--in {F}/fins.obj --out {O}", "out.ply", "non-manifold"},
+      {"NoFacesClean", "clean", "--in {F}/no_faces.ply --out {O}", "out.ply", "no faces"},
+      {"NoFacesLandmarks", "landmarks", "--in {F}/no_faces.ply --out {O}", "out.json", "no faces"},
+      {"FaceOneKilometreWide", "clean", "--in {F}/km_wide.ply --out {O}", "out.ply", "mm across"},
+      {"WrongUnitsForLandmarks", "landmarks", "--in {F}/face.ply --units m --out {O}", "out.json", "mm across"},
+      // Broken or mismatched JSON.
+      {"WrongJsonFormat", "segment", "--in {F}/face.ply --features {F}/features_wrong_format.json --out {O}", "out.json", "facerig.features"},
+      {"WrongJsonVersion", "segment", "--in {F}/face.ply --features {F}/features_v2.json --out {O}", "out.json", "version"},
+      {"MalformedJson", "segment", "--in {F}/face.ply --features {F}/features_malformed.json --out {O}", "out.json", "features_malformed.json"},
+      {"NonNumericFeaturePosition", "fit", "--in {F}/face.ply --features {F}/features_nan.json --out {O}", "out.rig", "features_nan.json"},
+      {"FeaturePastTheMesh", "segment", "--in {F}/face.ply --features {F}/features_past_mesh.json --out {O}", "out.json", "out of range"},
+      {"DuplicateFeatureVertex", "fit", "--in {F}/face.ply --features {F}/features_duplicate.json --out {O}", "out.rig", "twice"},
+      {"DuplicateFeatureId", "segment", "--in {F}/face.ply --features {F}/features_duplicate_id.json --out {O}", "out.json", "repeated"},
+      {"CollinearFeatures", "fit", "--in {F}/plane.obj --features {F}/features_collinear.json --out {O}", "out.rig", "segmentation"},
+      {"FeaturesOfAnotherMesh", "fit", "--in {F}/synth/expressions/jaw_open.ply --features {F}/features.json --out {O}", "out.rig", "checksum"},
+      {"SegmentsWithOtherFeatures", "fit", "--in {F}/plane.obj --features {F}/features_collinear.json --segments {F}/segments.json --out {O}", "out.rig", "segments.json"},
+      // Rigs and motion.
+      {"TruncatedRig", "reconstruct", "--rig {F}/truncated.rig --motion {F}/synth/expressions --out {O}", "out", "truncated.rig"},
+      {"MotionFramesOfAnotherTopology", "reconstruct", "--rig {F}/face.rig --motion {F}/frames_other_topology --out {O}", "out", "vertices"},
+      {"MotionWithWrongFeatureCount", "reconstruct", "--rig {F}/face.rig --motion {F}/motion_wrong_count.json --out {O}", "out", "features"},
+      {"EvalTruthOfAnotherTopology", "eval", "--rig {F}/face.rig --truth {F}/frames_other_topology --heatmap {O}", "heat.png", "vertices"},
+      // Captures.
+      {"StereoImagesOfMismatchedSizes", "capture", "--stereo {F}/stereo_mismatch --out {O}", "out.ply", "size"},
+      {"CalibrationMissingAMatrix", "capture", "--stereo {F}/stereo_no_k2 --out {O}", "out.ply", "K2"},
+      {"PointCloudTooSmall", "capture", "--points {F}/no_faces.ply --out {O}", "out.ply", "points"},
+      // Outputs that cannot be written.
+      {"OutputFolderMissing", "clean", "--in {F}/face.ply --out {O}", "no/such/folder/out.ply", "does not exist"},
+      {"OutputNotWritable", "clean", "--in {F}/face.ply --out /proc/facerig_out.ply", "", "not writable"},
+      {"OutputIsAFolder", "fit", "--in {F}/face.ply --features {F}/features.json --out {F}/folder.ply", "", "is a folder"},
+      {"ReportFolderMissing", "clean", "--in {F}/face.ply --out {O} --report {F}/no/such/report.json", "out.ply", "does not exist"},
+  };
+  return cases;
+}
+
+class BadInput : public ::testing::TestWithParam<Case> {};
+
+TEST_P(BadInput, OneErrorLineNoOutput) {
+  const Case& c = GetParam();
+  const fs::path fixture = Fixture();
+  const fs::path dir = fs::path(FACERIG_TEST_TMP) / "bad_inputs" / "cases" / c.name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path output = dir / c.output;
+  std::string args = Expand(c.args, "{F}", fixture.string());
+  args = Expand(args, "{O}", output.string());
+  const Result r = RunFacerig(c.command + " " + args, dir / "stderr.txt");
+  EXPECT_EQ(r.exit_code, 1) << "facerig " << c.command << " " << args << "\n" << r.err;
+  int lines = 0;
+  for (char ch : r.err) lines += ch == '\n';
+  EXPECT_EQ(lines, 1) << r.err;
+  const std::string prefix = "facerig " + c.command + ": error: ";
+  EXPECT_EQ(r.err.rfind(prefix, 0), 0u) << r.err;
+  EXPECT_NE(r.err.find(c.expect), std::string::npos)
+      << "the error should name '" << c.expect << "': " << r.err;
+  // Nothing written: not the output, no temporary beside it, nothing else in the case folder.
+  if (!c.output.empty()) EXPECT_FALSE(fs::exists(output)) << output;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (e.path().filename() == "stderr.txt") continue;
+    ADD_FAILURE() << "left behind: " << e.path();
+  }
+  EXPECT_FALSE(fs::exists("/proc/facerig_out.ply"));
+}
+
+INSTANTIATE_TEST_SUITE_P(Catalogue, BadInput, ::testing::ValuesIn(Catalogue()),
+                         [](const ::testing::TestParamInfo<Case>& info) { return info.param.name; });
+
+// The same stages twice on the same input give byte-identical files (determinism). Each run
+// writes into its own folder under the same file names (reports name their outputs).
+TEST(Determinism, StagesGiveIdenticalBytes) {
+  const fs::path fixture = Fixture();
+  const fs::path root = fs::path(FACERIG_TEST_TMP) / "bad_inputs" / "determinism";
+  fs::remove_all(root);
+  const std::string f = fixture.string();
+  const std::string first = (root / "run").string(), second = (root / "run_again").string();
+  for (const std::string& d : {first, second}) {
+    fs::create_directories(d);
+    const fs::path io = fs::path(d) / "stderr.txt";
+    const std::vector<std::string> stages = {
+          "clean --in " + f + "/face.ply --out {D}/clean.ply --report {D}/clean.json",
+          "landmarks --in {D}/clean.ply --out {D}/lm.json",
+          "sample --in {D}/clean.ply --landmarks {D}/lm.json --out {D}/features.json --count 120",
+          "segment --in {D}/clean.ply --features {D}/features.json --out {D}/segments.json",
+          "fit --in {D}/clean.ply --features {D}/features.json --segments {D}/segments.json "
+          "--out {D}/face.rig",
+          "reconstruct --rig {D}/face.rig --motion " + f + "/synth/expressions --out {D}/rec"};
+    for (const std::string& args : stages) {
+      const std::string expanded = Expand(args, "{D}", d);
+      ASSERT_EQ(RunFacerig(expanded, io).exit_code, 0) << expanded << "\n" << Slurp(io);
+    }
+  }
+  for (const std::string name : {"clean.ply", "clean.json", "lm.json", "features.json",
+                                 "segments.json", "face.rig", "rec/jaw_open.ply"}) {
+    std::string a = Slurp(fs::path(first) / name), b = Slurp(fs::path(second) / name);
+    EXPECT_FALSE(a.empty()) << name;
+    if (name == "clean.json") b = Expand(b, second, first);  // the report names its output
+    EXPECT_TRUE(a == b) << name << " differs between two runs";
+  }
+}
+
+}  // namespace
