@@ -132,11 +132,11 @@ std::string Fmt(double v, int digits = 3) {
 std::string FmtInt(double v) {
   if (!std::isfinite(v)) return "-";
   char buf[64];
-  std::snprintf(buf, sizeof buf, "%.0f", v);
-  std::string d = buf, out;
-  const size_t lead = d.size() % 3;
+  std::snprintf(buf, sizeof buf, "%.0f", std::abs(v));
+  const std::string d = buf;
+  std::string out = v < 0 ? "-" : "";
   for (size_t i = 0; i < d.size(); ++i) {
-    if (i && (i - lead) % 3 == 0 && d[i - 1] != '-') out += ',';
+    if (i > 0 && (d.size() - i) % 3 == 0) out += ',';
     out += d[i];
   }
   return out;
@@ -314,6 +314,9 @@ int main(int argc, char** argv) {
         md << "| " << what << " | " << Fmt(Counter(*r, key)) << " | "
            << Fmt(Counter(*r, key + "_cold")) << " |\n";
       };
+      md << "| packed / copy, best times (STREAM's convention) | "
+         << Fmt(Counter(*r, "packed_over_copy_best")) << " | "
+         << Fmt(Counter(*r, "packed_over_copy_cold_best")) << " |\n";
       ratio("packed / copy (target <= 1.5)", "packed_over_copy");
       ratio("packed / triad", "packed_over_triad");
       ratio("CSR / copy", "csr_over_copy");
@@ -323,8 +326,9 @@ int main(int argc, char** argv) {
       ratio("Eigen row-major / packed", "eigen_over_packed");
       md << "| Eigen column-major / packed | " << Fmt(Counter(*r, "eigen_col_over_packed"))
          << " | |\n";
-      md << "\nTarget apply / copy <= 1.5: hot " << (hot <= 1.5 ? "met" : "not met") << " ("
-         << Fmt(hot) << "), cold " << (cold <= 1.5 ? "met" : "not met") << " (" << Fmt(cold)
+      md << "\nTarget apply / copy <= 1.5 (medians of per-round ratios): hot "
+         << (hot <= 1.5 ? "met" : "not met") << " (" << Fmt(hot) << "), cold "
+         << (cold <= 1.5 ? "met" : "not met") << " (" << Fmt(cold)
          << "). Largest difference from `Rig::ApplyInto`: packed "
          << Fmt(Counter(*r, "packed_max_diff_mm")) << " mm (portable loop "
          << Fmt(Counter(*r, "packed_scalar_max_diff_mm")) << " mm), Eigen "
@@ -540,25 +544,29 @@ int main(int argc, char** argv) {
       gp << "# Written by bench_report; run from the output folder: gnuplot scaling.gp\n"
             "set terminal pngcairo size 900,560 font ',11'\n"
             "set key top left box opaque\n"
-            "set logscale xy\nset grid\nset format y '10^{%L}'\n"
+            "set logscale xy\nset grid\nset format y '10^{%L}'\nset format x '10^{%L}'\n"
+            "set linetype 1 lc rgb '#1f77b4' lw 2\nset linetype 2 lc rgb '#d62728' lw 2\n"
+            "set linetype 3 lc rgb '#ff7f0e' lw 2\nset linetype 4 lc rgb '#2ca02c' lw 2\n"
             "set ylabel 'CPU seconds (median)'\n";
       gp << "set output 'scaling_vertices.png'\nset xlabel 'vertices (300 features)'\n"
+            "set xrange [7000:1.4e6]\n"
             "set title 'facerig: time against vertex count (synthetic faces)'\n";
-      gp << "plot 'scaling_vertices.dat' u 1:2 w lp pt 7 t 'fit (segment + bezier2), k = "
+      gp << "plot 'scaling_vertices.dat' u 1:2 w lp lt 1 pt 7 t 'fit (segment + bezier2), k = "
          << Fmt(fv.exponent) << "', " << fitline(fv) << " w l dt 2 lc 1 notitle, "
-         << "'scaling_vertices.dat' u 1:3 w lp pt 5 t 'apply, one frame, k = " << Fmt(av.exponent)
+         << "'scaling_vertices.dat' u 1:3 w lp lt 2 pt 5 t 'apply (CSR), one frame, k = " << Fmt(av.exponent)
          << "', " << fitline(av) << " w l dt 2 lc 2 notitle, "
-         << "'scaling_vertices.dat' u 1:5 w lp pt 13 t 'apply, packed, k = " << Fmt(pv.exponent)
-         << "', 'scaling_vertices.dat' u 1:4 w lp pt 9 t 'sample (FPS), k = " << Fmt(sv.exponent)
+         << "'scaling_vertices.dat' u 1:5 w lp lt 3 pt 13 t 'apply (packed), one frame, k = " << Fmt(pv.exponent)
+         << "', 'scaling_vertices.dat' u 1:4 w lp lt 4 pt 9 t 'sample (FPS), k = " << Fmt(sv.exponent)
          << "'\n";
       gp << "set output 'scaling_features.png'\nset xlabel 'features (100k-vertex face)'\n"
+            "set xrange [70:7000]\nset key right center\n"
             "set title 'facerig: time against feature count (synthetic face)'\n";
-      gp << "plot 'scaling_features.dat' u 1:2 w lp pt 7 t 'fit (segment + bezier2), k = "
+      gp << "plot 'scaling_features.dat' u 1:2 w lp lt 1 pt 7 t 'fit (segment + bezier2), k = "
          << Fmt(ff.exponent) << "', " << fitline(ff) << " w l dt 2 lc 1 notitle, "
-         << "'scaling_features.dat' u 1:3 w lp pt 5 t 'apply, one frame, k = " << Fmt(af.exponent)
+         << "'scaling_features.dat' u 1:3 w lp lt 2 pt 5 t 'apply (CSR), one frame, k = " << Fmt(af.exponent)
          << "', " << fitline(af) << " w l dt 2 lc 2 notitle, "
-         << "'scaling_features.dat' u 1:5 w lp pt 13 t 'apply, packed, k = " << Fmt(pf.exponent)
-         << "', 'scaling_features.dat' u 1:4 w lp pt 9 t 'sample (FPS), k = " << Fmt(sf.exponent)
+         << "'scaling_features.dat' u 1:5 w lp lt 3 pt 13 t 'apply (packed), one frame, k = " << Fmt(pf.exponent)
+         << "', 'scaling_features.dat' u 1:4 w lp lt 4 pt 9 t 'sample (FPS), k = " << Fmt(sf.exponent)
          << "'\n";
     }
 

@@ -8,6 +8,7 @@
 #include <benchmark/benchmark.h>
 
 #include <Eigen/SparseCore>
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <functional>
@@ -270,6 +271,11 @@ void BM_Roofline(benchmark::State& state) {
       if (std::string(x.name) == name) return x;
     return ks.front();
   };
+  auto best = [&](const std::vector<double> Kernel::*m, const char* a, const char* b) {
+    const auto& x = at(a).*m;
+    const auto& y = at(b).*m;
+    return *std::min_element(x.begin(), x.end()) / *std::min_element(y.begin(), y.end());
+  };
   auto ratio = [&](const std::vector<double> Kernel::*m, const char* a, const char* b) {
     std::vector<double> r;
     const auto& x = at(a).*m;
@@ -291,6 +297,11 @@ void BM_Roofline(benchmark::State& state) {
   state.counters["csr_over_triad_cold"] = ratio(cold, "csr", "triad_csr");
   state.counters["packed_over_copy_cold"] = ratio(cold, "packed", "copy_packed");
   state.counters["packed_over_triad_cold"] = ratio(cold, "packed", "triad_packed");
+  // Best (minimum) times, STREAM's convention: the least disturbed round of each kernel.
+  state.counters["packed_over_copy_best"] = best(hot, "packed", "copy_packed");
+  state.counters["packed_over_copy_cold_best"] = best(cold, "packed", "copy_packed");
+  state.counters["csr_over_copy_best"] = best(hot, "csr", "copy_csr");
+  state.counters["csr_over_copy_cold_best"] = best(cold, "csr", "copy_csr");
   state.counters["csr_over_packed"] = ratio(hot, "csr", "packed");
   state.counters["eigen_over_csr"] = ratio(hot, "eigen", "csr");
   state.counters["eigen_over_packed"] = ratio(hot, "eigen", "packed");
@@ -317,7 +328,7 @@ void BM_Roofline(benchmark::State& state) {
   state.counters["nnz"] = s.rig.weights.nonZeros();
   state.SetLabel(std::string("packed kernel ") + PackedWeightsKernel());
 }
-BENCHMARK(BM_Roofline)->Arg(15)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3);
+BENCHMARK(BM_Roofline)->Arg(41)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(3);
 
 }  // namespace
 }  // namespace facerig
