@@ -9,7 +9,10 @@ facerig_add_library(NAME cli
     cmd_landmarks.cc
     cmd_rig.cc
     cmd_retarget.cc
+    cmd_run.cc
     cmd_demo.cc
+    pipeline.cc
+    pipeline_config.cc
     viewer_report.cc
   DEPS ${FACERIG_CLI_DEPS} CLI11::CLI11)
 # The report viewer (viewer_report.cc) copies its templates and three.js (npm package `three`,

@@ -30,6 +30,7 @@ int RunEval(int argc, char** argv);
 int RunCorrespond(int argc, char** argv);
 int RunRetarget(int argc, char** argv);
 int RunInfo(int argc, char** argv);
+int RunRun(int argc, char** argv);
 int RunDemo(int argc, char** argv);
 
 /// Mesh files of a folder (sorted) or a list of files; throws InvalidInput when empty.

@@ -25,6 +25,7 @@ const std::vector<CommandEntry>& Commands() {
       {"retarget", "drive the target's rig with the actor's motion; export glTF or meshes",
        RunRetarget},
       {"info", "print a JSON summary of a mesh or facerig file", RunInfo},
+      {"run", "run the whole pipeline from a pipeline file (facerig.pipeline JSON)", RunRun},
       {"demo", "run every stage on the built-in synthetic faces", RunDemo},
   };
   return commands;

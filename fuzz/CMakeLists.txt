@@ -31,10 +31,11 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
     ${root}/rig/segments_io.cc ${root}/rig/rig.cc ${root}/rig/weight_matrix.cc
     ${root}/rig/segmentation_mesh.cc ${root}/landmarks/sample_features.cc
     ${root}/retarget/motion_io.cc
-    ${root}/capture/colmap_io.cc)
+    ${root}/capture/colmap_io.cc
+    ${root}/cli/pipeline_config.cc)
   target_link_libraries(facerig_fuzz_readers PUBLIC Eigen3::Eigen ${OpenCV_LIBS}
     nlohmann_json::nlohmann_json OpenSSL::Crypto Threads::Threads)
-  set(FACERIG_FUZZ_TARGETS ply obj stl off json rig calibration colmap_text colmap_binary)
+  set(FACERIG_FUZZ_TARGETS ply obj stl off json rig calibration colmap_text colmap_binary pipeline)
   foreach(t ${FACERIG_FUZZ_TARGETS})
     add_executable(fuzz_${t} fuzz_${t}.cc)
     target_link_libraries(fuzz_${t} PRIVATE facerig_fuzz_readers)

@@ -222,6 +222,24 @@ int main(int argc, char** argv) {
          Join({Read(bin_dir + "/cameras.bin"), Read(bin_dir + "/images.bin"),
                Read(bin_dir + "/points3D.bin"), Read(bin_dir + "/fused.ply.vis")}));
 
+
+    // Pipeline files (fuzz_pipeline.cc resolves their paths in its own small tree).
+    Seed("pipeline", "mesh_blendshapes.json",
+         R"({"format":"facerig.pipeline","version":1,"out":"out",
+  "actor":{"mesh":"actor.ply","units":"mm","landmarks":"landmarks.json","landmarks_truth":"landmarks.json",
+    "motion":{"shapes":"shapes","frames":[{"name":"a","weights":{"smile_l":0.5,"jaw_open":0.25}},{"name":"b"}]}},
+  "target":{"mesh":"target.ply","units":"cm","landmarks":"landmarks.json","truth":{"shapes":"target_shapes"}},
+  "stages":{"clean":{"target_vertices":0,"max_hole_diameter_mm":12,"fill_holes":true},
+    "landmarks":{"dlib":false,"colour":true},"sample":{"count":300,"spacing_mm":2.5,"whole_mesh":false,"margin_mm":80},
+    "segment":{"method":"combined"},"fit":{"method":"bezier2"},
+    "retarget":{"transfer":"local","as":"skin","fps":30},"viewer":true}})");
+    Seed("pipeline", "capture_json_motion.json",
+         R"({"format":"facerig.pipeline","version":1,"actor":{"capture":{"structured_light":"captures"},
+  "surface_truth":"actor.ply","motion":"motion.json"},"target":{"mesh":"target.ply","truth":"frames"}})");
+    Seed("pipeline", "frames_list.json",
+         R"({"format":"facerig.pipeline","version":1,"out":"/tmp/x","actor":{"mesh":"actor.ply",
+  "motion":["frames","frames/f0.ply"]},"target":{"mesh":"target.ply","truth":"frames"},"stages":{"viewer":false}})");
+
     fs::remove_all(g_scratch);
     std::printf("facerig_fuzz_seeds: wrote seed corpora to %s\n", g_out.c_str());
     return 0;

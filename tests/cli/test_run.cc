@@ -1,0 +1,252 @@
+// `facerig run --config pipeline.json` end to end on small synthetic faces, and the pipeline
+// file's errors (one line, exit 1, no report.json).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+struct Result {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+std::string Slurp(const fs::path& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// A folder of its own per test (ctest runs them in parallel processes).
+fs::path TempDir() {
+  const fs::path dir = fs::path(FACERIG_TEST_TMP) / "cli" /
+                       ("run_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+Result Facerig(const fs::path& dir, const std::string& args) {
+  static int calls = 0;
+  const std::string stem = (dir / ("call" + std::to_string(++calls))).string();
+  const std::string cmd = std::string(FACERIG_BINARY) + " " + args + " >" + stem + ".out 2>" +
+                          stem + ".err </dev/null";
+  const int status = std::system(cmd.c_str());
+  Result r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = Slurp(stem + ".out");
+  r.err = Slurp(stem + ".err");
+  return r;
+}
+
+int Lines(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+// Actor (identity 0, ~8000 vertices) and target (identity 3, ~9000) with two expressions.
+void Synth(const fs::path& dir) {
+  const std::string common = " --no-captures --no-obj --texture-size 256 --expressions jaw_open,smile_l";
+  ASSERT_EQ(Facerig(dir, "synth --out " + (dir / "a").string() + " --resolution 8000" + common).exit_code, 0);
+  ASSERT_EQ(Facerig(dir, "synth --out " + (dir / "b").string() + " --identity-index 3 --resolution 9000" +
+                             common).exit_code, 0);
+}
+
+json BaseConfig() {
+  json frames = json::array();
+  for (const char* shape : {"smile_l", "jaw_open"})
+    for (double w : {0.5, 1.0})
+      frames.push_back({{"name", std::string(shape) + "_" + std::to_string(static_cast<int>(w * 10))},
+                        {"weights", {{shape, w}}}});
+  frames.push_back({{"name", "mix"}, {"weights", {{"smile_l", 0.5}, {"jaw_open", 0.5}}}});
+  return {{"format", "facerig.pipeline"},
+          {"version", 1},
+          {"out", "out"},
+          {"actor",
+           {{"mesh", "a/neutral.ply"},
+            {"landmarks_truth", "a/landmarks_gt.json"},
+            {"motion", {{"shapes", "a/expressions"}, {"frames", frames}}}}},
+          {"target",
+           {{"mesh", "b/neutral.ply"},
+            {"landmarks_truth", "b/landmarks_gt.json"},
+            {"truth", {{"shapes", "b/expressions"}}}}},
+          {"stages", {{"landmarks", {{"dlib", false}}}, {"sample", {{"count", 150}}}}}};
+}
+
+void WriteJson(const fs::path& p, const json& j) { std::ofstream(p) << j.dump(2); }
+
+const json* Stage(const json& report, const std::string& name) {
+  for (const auto& s : report["stages"])
+    if (s["stage"] == name) return &s;
+  return nullptr;
+}
+
+TEST(Run, BlendshapeSequenceEndToEnd) {
+  const fs::path dir = TempDir();
+  Synth(dir);
+  if (HasFatalFailure()) return;
+  WriteJson(dir / "pipeline.json", BaseConfig());
+  // Relative paths are relative to the file's folder, not the working directory.
+  const Result r = Facerig(dir, "run --quiet --config " + (dir / "pipeline.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  const fs::path out = dir / "out";
+  for (const char* f :
+       {"actor/clean.ply", "actor/clean_report.json", "actor/clean.png", "actor/landmarks.json",
+        "actor/landmarks.png", "actor/features.json", "actor/segments.json", "actor/actor.rig",
+        "actor/eval.json", "actor/heatmap.png", "target/clean.ply", "target/landmarks.json",
+        "target/features.json", "target/correspond.json", "target/target.rig", "motion.json",
+        "animation.glb", "actor.glb", "report.json", "report.md", "report.html", "retarget.png"}) {
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+    if (fs::exists(out / f)) {
+      EXPECT_GT(fs::file_size(out / f), 100u) << f;
+    }
+  }
+  EXPECT_FALSE(fs::exists(out / "actor/scan.ply"));  // not a captured actor
+  const json report = json::parse(Slurp(out / "report.json"));
+  EXPECT_EQ(report["format"], "facerig.report");
+  EXPECT_EQ(report["version"], 1);
+  for (const auto& s : report["stages"]) EXPECT_GE(s["seconds"].get<double>(), 0.0) << s.dump();
+  const json* lm = Stage(report, "actor: landmarks");
+  ASSERT_NE(lm, nullptr);
+  EXPECT_GE((*lm)["found"].get<int>(), 12);
+  EXPECT_LT((*lm)["error_vs_truth"]["mean_mm"].get<double>(), 5.0);
+  const json* sample = Stage(report, "actor: sample");
+  ASSERT_NE(sample, nullptr);
+  EXPECT_EQ((*sample)["features"], 150);
+  const json* eval = Stage(report, "actor: eval");
+  ASSERT_NE(eval, nullptr);
+  EXPECT_EQ((*eval)["frames"], 5);
+  EXPECT_LT((*eval)["summary"]["mean_mm"].get<double>(), 0.5);
+  const json* corr = Stage(report, "correspond");
+  ASSERT_NE(corr, nullptr);
+  EXPECT_GE((*corr)["features_placed"].get<int>(), 140);
+  const json* ret = Stage(report, "retarget + export");
+  ASSERT_NE(ret, nullptr);
+  EXPECT_EQ((*ret)["frames"], 5);
+  const double mean = (*ret)["error_vs_truth_mm"]["mean_mm"], p95 = (*ret)["error_vs_truth_mm"]["p95_mm"];
+  std::printf("run: retarget error vs truth mean %.3f mm, p95 %.3f mm; rig eval mean %.3f mm\n", mean,
+              p95, (*eval)["summary"]["mean_mm"].get<double>());
+  EXPECT_GT(mean, 0.0);
+  EXPECT_LT(mean, 0.5);
+  EXPECT_LE(mean, p95);
+  // motion.json: the actor's feature motion, named frames.
+  const json motion = json::parse(Slurp(out / "motion.json"));
+  EXPECT_EQ(motion["format"], "facerig.motion");
+  // report.md has both tables and the retarget error.
+  const std::string md = Slurp(out / "report.md");
+  EXPECT_NE(md.find("| retarget + export |"), std::string::npos) << md;
+  EXPECT_NE(md.find("error_vs_truth_mm"), std::string::npos) << md;
+  EXPECT_TRUE(report.contains("viewer"));
+
+  // --out overrides "out"; the same file, a facerig.motion JSON as motion, no viewer.
+  json j = BaseConfig();
+  j["actor"]["motion"] = (out / "motion.json").string();
+  j["target"].erase("truth");
+  j["stages"]["viewer"] = false;
+  j["stages"]["retarget"] = {{"transfer", "direct"}, {"as", "morphs"}};
+  WriteJson(dir / "json_motion.json", j);
+  const Result r2 = Facerig(dir, "run --quiet --config " + (dir / "json_motion.json").string() +
+                                     " --out " + (dir / "out2").string());
+  ASSERT_EQ(r2.exit_code, 0) << r2.err;
+  EXPECT_TRUE(fs::exists(dir / "out2" / "animation.glb"));
+  EXPECT_FALSE(fs::exists(dir / "out2" / "report.html"));
+  EXPECT_FALSE(fs::exists(dir / "out2" / "actor" / "eval.json"));  // no motion meshes: no truth
+  const json report2 = json::parse(Slurp(dir / "out2" / "report.json"));
+  EXPECT_EQ((*Stage(report2, "retarget + export"))["as"], "morphs");
+}
+
+// Motion as a folder of actor meshes, truth as a folder of target meshes named alike.
+TEST(Run, MeshFolderMotionWithTruthFolder) {
+  const fs::path dir = TempDir();
+  Synth(dir);
+  if (HasFatalFailure()) return;
+  json j = BaseConfig();
+  j["actor"]["motion"] = "a/expressions";
+  j["target"]["truth"] = "b/expressions";
+  j["stages"]["viewer"] = false;
+  WriteJson(dir / "pipeline.json", j);
+  const Result r = Facerig(dir, "run --quiet --config " + (dir / "pipeline.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json report = json::parse(Slurp(dir / "out" / "report.json"));
+  const json* ret = Stage(report, "retarget + export");
+  ASSERT_NE(ret, nullptr);
+  EXPECT_EQ((*ret)["frames"], 2);
+  EXPECT_LT((*ret)["error_vs_truth_mm"]["mean_mm"].get<double>(), 0.5);
+  const json eval = json::parse(Slurp(dir / "out" / "actor" / "eval.json"));
+  ASSERT_EQ(eval["frames"].size(), 2u);
+  EXPECT_EQ(eval["frames"][0]["name"], "jaw_open");
+}
+
+// Bad pipeline files: exit 1, one line naming the problem, no report.json.
+TEST(Run, BadConfigsGiveOneErrorLine) {
+  const fs::path dir = TempDir();
+  Synth(dir);
+  if (HasFatalFailure()) return;
+  fs::create_directories(dir / "captures");
+  struct Case {
+    std::string name;
+    json config;
+    std::string expect;  // in the message
+  };
+  std::vector<Case> cases;
+  json j = BaseConfig();
+  j["format"] = "facerig.rig";
+  cases.push_back({"wrong_format", j, "\"format\""});
+  j = BaseConfig();
+  j["version"] = 2;
+  cases.push_back({"wrong_version", j, "version 2"});
+  j = BaseConfig();
+  j["stages"]["sample"]["cuont"] = 10;
+  cases.push_back({"unknown_key", j, "\"stages.sample.cuont\""});
+  j = BaseConfig();
+  j["actor"]["mesh"] = "a/no_such.ply";
+  cases.push_back({"missing_file", j, "no_such.ply"});
+  j = BaseConfig();
+  j["actor"]["motion"]["frames"][0]["weights"]["frown"] = 1.0;
+  cases.push_back({"missing_shape", j, "frown.ply"});
+  j = BaseConfig();
+  j["actor"].erase("mesh");
+  j["actor"]["capture"] = {{"structured_light", "captures"}};
+  cases.push_back({"capture_with_mesh_motion", j, "captured actor"});
+  j = BaseConfig();
+  j["stages"]["fit"] = {{"method", "bezier9"}};
+  cases.push_back({"unknown_fit_method", j, "bezier9"});
+  j = BaseConfig();
+  j["target"]["truth"] = "a";  // a folder without frames of the motion's names
+  cases.push_back({"truth_without_frames", j, "smile_l_5"});
+  for (const auto& c : cases) {
+    const fs::path cfg = dir / (c.name + ".json");
+    json config = c.config;
+    config["out"] = "out_" + c.name;
+    WriteJson(cfg, config);
+    const Result r = Facerig(dir, "run --config " + cfg.string());
+    EXPECT_EQ(r.exit_code, 1) << c.name << ": " << r.err;
+    EXPECT_EQ(Lines(r.err), 1) << c.name << ": " << r.err;
+    EXPECT_EQ(r.err.rfind("facerig run: error: ", 0), 0u) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.name << ": " << r.err;
+    EXPECT_FALSE(fs::exists(dir / ("out_" + c.name) / "report.json")) << c.name;
+  }
+  // Not JSON at all, and a pipeline file that does not exist.
+  std::ofstream(dir / "broken.json") << "{\"format\": \"facerig.pipeline\", ";
+  Result r = Facerig(dir, "run --config " + (dir / "broken.json").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("not valid JSON"), std::string::npos) << r.err;
+  r = Facerig(dir, "run --config " + (dir / "nothing.json").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  r = Facerig(dir, "run");  // --config is required: bad usage
+  EXPECT_EQ(r.exit_code, 2);
+}
+
+}  // namespace
