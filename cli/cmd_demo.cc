@@ -132,7 +132,7 @@ void RunDemoImpl(const std::string& out) {
   options.title = "demo: actor '" + BuiltinIdentity(0).name + "' retargeted onto '" +
                   BuiltinIdentity(3).name + "'";
   options.extra_stages = extra;
-  options.extra_previews = {{"scan/actor/clean.png", "scan track: the cleaned scan"},
+  options.extra_previews = {{"scan/actor/clean_preview.png", "scan track: the cleaned scan"},
                             {"scan/actor/landmarks.png", "scan track: landmarks"}};
   const nlohmann::json report = RunPipeline(ReadPipelineConfig(main_path), options);
 

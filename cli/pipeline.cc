@@ -466,8 +466,9 @@ json RunPipeline(const PipelineConfig& config, const PipelineRunOptions& run) {
     j["output"] = Path(adir, "clean.ply");
     WriteTextFileAtomically(Path(adir, "clean_report.json"), j.dump(2) + "\n");
   }
-  WriteImageAtomically(Path(adir, "clean.png"), RenderPreview(actor.mesh));
-  previews.push_back({"actor/clean.png", "actor: the cleaned mesh"});
+  // Not clean.png: that is clean.ply's texture when the mesh has one (core/ply_io.cc).
+  WriteImageAtomically(Path(adir, "clean_preview.png"), RenderPreview(actor.mesh));
+  previews.push_back({"actor/clean_preview.png", "actor: the cleaned mesh"});
   {
     json d = {{"out", Path(adir, "clean.ply")},
               {"vertices_before", actor.report.vertices_before},
@@ -553,7 +554,6 @@ json RunPipeline(const PipelineConfig& config, const PipelineRunOptions& run) {
     t0 = Clock::now();
     if (mesh_motion) {
       Blender blend(actor.input, A.motion.shapes_dir, A.units, "actor's input");
-      Progress progress("actor motion", static_cast<long long>(frame_names.size()));
       for (size_t f = 0; f < frame_names.size(); ++f) {
         RowMatrixX3d frame;
         if (A.motion.kind == PipelineMotion::Kind::kMeshes) {
@@ -572,7 +572,6 @@ json RunPipeline(const PipelineConfig& config, const PipelineRunOptions& run) {
         m.F = actor.mesh.F;
         m.V = ToCleanTopology(actor, frame);
         actor_frames.push_back(std::move(m));
-        progress.Update(static_cast<long long>(f + 1));
       }
       motion = MotionFromMeshes(features, actor_frames, frame_names);
     } else {
@@ -746,7 +745,11 @@ json RunPipeline(const PipelineConfig& config, const PipelineRunOptions& run) {
                 {{"out", Path(out, "actor.glb")}, {"frames", glb.frames}, {"joints", glb.joints}});
   }
 
-  report["total_seconds"] = Seconds(start);
+  // With stages run elsewhere (the demo's synth and scan), their time counts too.
+  double extra_seconds = 0;
+  for (const auto& st : run.extra_stages)
+    if (st.contains("seconds") && st["seconds"].is_number()) extra_seconds += st["seconds"].get<double>();
+  report["total_seconds"] = Seconds(start) + extra_seconds;
   if (viewer) {
     const auto tv = Clock::now();
     ViewerInputs vi;

@@ -23,12 +23,12 @@ struct Ctx {
   // "<what>, <where> "<key>"; <what to do>"
   [[noreturn]] void Bad(const std::string& key, const std::string& what,
                         const std::string& todo) const {
-    throw InvalidInput(what + ", " + where + (key.empty() ? "" : " \"" + key + "\"") + "; " + todo);
+    throw InvalidInput((key.empty() ? "" : "\"" + key + "\" ") + what + ", " + where + "; " + todo);
   }
   [[noreturn]] void Missing(const std::string& key, const std::string& path,
                             const std::string& kind) const {
-    throw IoError(kind + " " + path + " does not exist, " + where + " \"" + key +
-                  "\"; check the path (relative paths are relative to the pipeline file's folder)");
+    throw IoError(kind + " " + path + " (\"" + key + "\") does not exist, " + where +
+                  "; check the path (relative paths are relative to the pipeline file's folder)");
   }
 
   std::string Resolve(const std::string& p) const {
@@ -44,7 +44,7 @@ struct Ctx {
       std::string list;
       for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
       const std::string full = key.empty() ? item.key() : key + "." + item.key();
-      Bad(full, "unknown key", "allowed " + (key.empty() ? std::string("at the top") : "in \"" + key + "\"") +
+      Bad(full, "is an unknown key", "allowed " + (key.empty() ? std::string("at the top") : "in \"" + key + "\"") +
                                    ": " + list);
     }
   }
@@ -156,7 +156,7 @@ void ParseMotion(const Ctx& c, const json& v, PipelineMotion& m) {
   const std::vector<std::string> available = ShapeNames(m.shapes_dir);
   if (!v.contains("frames")) {
     if (available.empty())
-      c.Bad(key + ".shapes", "folder " + m.shapes_dir + " has no .ply shape", "put <shape>.ply meshes in it");
+      c.Bad(key + ".shapes", "(" + m.shapes_dir + ") has no <shape>.ply", "put the shape meshes in it");
     for (const auto& s : available) m.frames.push_back({s, {{s, 1.0}}});
     return;
   }
@@ -171,9 +171,9 @@ void ParseMotion(const Ctx& c, const json& v, PipelineMotion& m) {
     PipelineBlendFrame f;
     f.name = c.String(frames[i]["name"], fk + ".name");
     if (f.name.find_first_of("/\\") != std::string::npos || f.name == "." || f.name == "..")
-      c.Bad(fk + ".name", "frame name '" + f.name + "' is not a file name", "use letters, digits, _ or -");
+      c.Bad(fk + ".name", "('" + f.name + "') is not a file name", "use letters, digits, _ or -");
     if (!names.insert(f.name).second)
-      c.Bad(fk + ".name", "frame name '" + f.name + "' appears twice", "give every frame its own name");
+      c.Bad(fk + ".name", "repeats the frame name '" + f.name + "'", "give every frame its own name");
     if (frames[i].contains("weights")) {
       const json& w = frames[i]["weights"];
       if (!w.is_object()) c.Bad(fk + ".weights", "must be an object", "give {\"shape\": weight, ...}");
@@ -217,7 +217,7 @@ void ParseActor(const Ctx& c, const json& v, PipelineActor& a) {
     ParseMotion(c, v["motion"], a.motion);
     if (!a.capture_kind.empty() && a.motion.kind != PipelineMotion::Kind::kJson) {
       c.Bad("actor.motion",
-            "a captured actor has no fixed topology, so it cannot take mesh or blendshape motion",
+            "is mesh or blendshape motion, but a captured actor has no fixed topology to read it on",
             "give the actor as \"mesh\" (the topology of its motion meshes) or its motion as a "
             "facerig.motion file");
     }
@@ -321,15 +321,15 @@ PipelineConfig ParsePipelineConfig(const std::string& json_text, const std::stri
       msg = "byte " + std::to_string(pe->byte);
     throw InvalidInput("not valid JSON (" + msg + "), " + where + "; fix the file's syntax");
   }
-  if (!j.is_object()) c.Bad("", "is not a JSON object", "write {\"format\":\"facerig.pipeline\",\"version\":1,...}");
-  if (!j.contains("format") || !j["format"].is_string() || j["format"] != "facerig.pipeline") {
-    c.Bad("format", "is not a facerig.pipeline file (format " + (j.contains("format") ? j["format"].dump() : std::string("missing")) + ")",
-          "give \"format\": \"facerig.pipeline\"");
-  }
-  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"] != 1) {
-    c.Bad("version", "version " + (j.contains("version") ? j["version"].dump() : std::string("missing")) + " is not supported",
-          "this facerig reads version 1");
-  }
+  if (!j.is_object()) c.Bad("", "the file is not a JSON object", "write {\"format\":\"facerig.pipeline\",\"version\":1,...}");
+  auto shown = [&](const char* key) {
+    std::string v = j.contains(key) ? j[key].dump() : std::string("missing");
+    return v.size() > 40 ? v.substr(0, 40) + "..." : v;
+  };
+  if (!j.contains("format") || !j["format"].is_string() || j["format"] != "facerig.pipeline")
+    c.Bad("format", "is " + shown("format") + ", not \"facerig.pipeline\"", "is this a pipeline file? see docs/pipeline.md");
+  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"] != 1)
+    c.Bad("version", "is " + shown("version") + ", not 1", "this facerig reads version 1 pipeline files");
   c.Keys(j, "", {"format", "version", "out", "actor", "target", "stages"});
   PipelineConfig config;
   config.where = where;

@@ -101,7 +101,7 @@ TEST(Run, BlendshapeSequenceEndToEnd) {
   EXPECT_EQ(r.err, "");
   const fs::path out = dir / "out";
   for (const char* f :
-       {"actor/clean.ply", "actor/clean_report.json", "actor/clean.png", "actor/landmarks.json",
+       {"actor/clean.ply", "actor/clean_report.json", "actor/clean_preview.png", "actor/landmarks.json",
         "actor/landmarks.png", "actor/features.json", "actor/segments.json", "actor/actor.rig",
         "actor/eval.json", "actor/heatmap.png", "target/clean.ply", "target/landmarks.json",
         "target/features.json", "target/correspond.json", "target/target.rig", "motion.json",
@@ -204,7 +204,7 @@ TEST(Run, BadConfigsGiveOneErrorLine) {
   cases.push_back({"wrong_format", j, "\"format\""});
   j = BaseConfig();
   j["version"] = 2;
-  cases.push_back({"wrong_version", j, "version 2"});
+  cases.push_back({"wrong_version", j, "\"version\" is 2"});
   j = BaseConfig();
   j["stages"]["sample"]["cuont"] = 10;
   cases.push_back({"unknown_key", j, "\"stages.sample.cuont\""});

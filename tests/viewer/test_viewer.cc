@@ -494,9 +494,10 @@ TEST(ViewerBrowser, DemoReportPlaysInHeadlessChromium) {
     EXPECT_LT(disk, 0.002) << "view " << v << " differs from disk to http";
   }
   std::printf("viewer: screenshots in %s\n", shots.c_str());
-  // Keep the report and the screenshots; drop the actor's captures (200 MB) and the profile.
+  // Keep the report and the screenshots; drop the demo's inputs (the actor's captures, 200 MB)
+  // and the profile.
   if (!HasFailure()) {
-    fs::remove_all(out / "actor");
+    fs::remove_all(out / "inputs");
     fs::remove_all(dir / "profile");
   }
 }
