@@ -21,6 +21,11 @@ if(FACERIG_SANITIZE)
   add_compile_options(-O1 -g1 -fsanitize=address,undefined -fno-sanitize-recover=all
                       -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  # Eigen switches to its own aligned allocator under ASan (__SANITIZE_ADDRESS__), while the
+  # uninstrumented Debian libceres uses malloc: matrices that cross the boundary (e.g.
+  # ceres::GradientChecker's results) would be freed the wrong way. glibc's and ASan's malloc
+  # both return 16-byte-aligned memory on x86-64, so keep Eigen on malloc as in Release.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)

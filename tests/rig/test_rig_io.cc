@@ -10,6 +10,7 @@
 #include "rig/evaluate.h"
 #include "rig/fit_rig.h"
 #include "rig/rig.h"
+#include "rig/weight_matrix.h"
 #include "rig_test_util.h"
 
 namespace facerig {
@@ -157,6 +158,38 @@ TEST(Evaluate, HeatmapRamp) {
   EXPECT_EQ(c(2, 0), 210);  // red at the maximum
   EXPECT_EQ(c(3, 0), 160);  // masked out: grey
   EXPECT_GT(c(1, 1), c(0, 1));
+}
+
+}  // namespace
+}  // namespace facerig
+
+namespace facerig {
+namespace {
+
+// The packed eq. (6) product (rig/weight_matrix.h) equals the sparse product, with the SIMD
+// loop and the portable one, including rows wider than the packed slots (overflow CSR).
+TEST(PackedWeights, MatchesTheSparseProduct) {
+  const int rows = 500, cols = 40;
+  std::vector<WeightTriplet> t;
+  std::srand(7);
+  for (int r = 0; r < rows; ++r) {
+    const int n = r % 50 == 0 ? 11 : 1 + r % 6;  // every 50th row overflows six slots
+    for (int k = 0; k < n; ++k)
+      t.emplace_back(r, (r * 7 + k * 3) % cols, (std::rand() % 2001 - 1000) / 1000.0);
+  }
+  const WeightMatrix w = WeightsFromTriplets(rows, cols, t);
+  const PackedWeights packed = PackWeights(w);
+  EXPECT_EQ(packed.rows, rows);
+  EXPECT_EQ(packed.cols, cols);
+  EXPECT_LE(packed.slots, PackedWeights::kMaxSlots);
+  EXPECT_FALSE(packed.overflow_rows.empty());
+  const RowMatrixX3d rest = RowMatrixX3d::Random(rows, 3), disp = RowMatrixX3d::Random(cols, 3);
+  const RowMatrixX3d want = rest + w * disp;
+  for (const bool simd : {true, false}) {
+    RowMatrixX3d got(rows, 3);
+    ApplyPackedWeights(packed, rest.data(), disp.data(), got.data(), simd);
+    EXPECT_LT((got - want).cwiseAbs().maxCoeff(), 1e-12) << (simd ? PackedWeightsKernel() : "scalar");
+  }
 }
 
 }  // namespace
