@@ -1,5 +1,6 @@
 #include "core/camera.h"
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -33,10 +34,30 @@ cv::FileStorage OpenYamlForReading(const std::string& path) {
       throw IoError("cannot open calibration file, " + path +
                     "; check that the file exists and is readable");
   }
+  // OpenCV's YAML parser can run away on some malformed mappings (a fuzzer found
+  // "cols:Rp" making it allocate 2 GB): refuse what YAML itself forbids first, a mapping key
+  // followed by ':' and no space, and files far larger than any calibration.
+  {
+    const std::string text = ReadFileToString(path, 16LL << 20);
+    long line_no = 1;
+    for (size_t at = 0; at < text.size(); ++line_no) {
+      const size_t end = std::min(text.find('\n', at), text.size());
+      size_t i = at;
+      while (i < end && (text[i] == ' ' || text[i] == '\t')) ++i;
+      size_t k = i;
+      while (k < end && (std::isalnum(static_cast<unsigned char>(text[k])) || text[k] == '_')) ++k;
+      if (k > i && k + 1 < end && text[k] == ':' && text[k + 1] != ' ' && text[k + 1] != '\t' &&
+          text[k + 1] != '\r') {
+        throw InvalidInput("malformed OpenCV YAML (a space must follow ':'), " + path + ":" +
+                           std::to_string(line_no) + "; write the file with cv::FileStorage");
+      }
+      at = end + 1;
+    }
+  }
   cv::FileStorage fs;
   try {
     fs.open(path, cv::FileStorage::READ);
-  } catch (const cv::Exception& e) {
+  } catch (const std::exception& e) {  // cv::Exception, or std errors OpenCV rethrows
     throw InvalidInput("malformed OpenCV YAML (" + std::string(e.what()) + "), " + path +
                        "; write the file with cv::FileStorage");
   }
@@ -264,7 +285,7 @@ Eigen::MatrixXd ReadYamlMatrix(const cv::FileStorage& fs, const std::string& key
   if (shape_ok) {
     try {
       node >> m;
-    } catch (const cv::Exception&) {
+    } catch (const std::exception&) {
       m = cv::Mat();
     }
   }
@@ -302,9 +323,20 @@ void WriteCameraYaml(const std::string& path, const PinholeCamera& camera) {
   WriteTextFileAtomically(path, YamlFromStorage(fs));
 }
 
-PinholeCamera ReadCameraYaml(const std::string& path) {
+static PinholeCamera ReadCameraYamlImpl(const std::string& path) {
   cv::FileStorage fs = OpenYamlForReading(path);
   return ReadCameraKeys(fs, path, "K", "D", "R", "t", "width", "height");
+}
+
+PinholeCamera ReadCameraYaml(const std::string& path) {
+  try {
+    return ReadCameraYamlImpl(path);
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {  // OpenCV's parser can throw std errors on bad input
+    throw InvalidInput("malformed OpenCV YAML (" + std::string(e.what()) + "), " + path +
+                       "; write the file with cv::FileStorage");
+  }
 }
 
 StereoCalibration MakeStereoCalibration(const PinholeCamera& left, const PinholeCamera& right) {
@@ -330,7 +362,7 @@ void WriteStereoCalibrationYaml(const std::string& path, const StereoCalibration
   WriteTextFileAtomically(path, YamlFromStorage(fs));
 }
 
-StereoCalibration ReadStereoCalibrationYaml(const std::string& path) {
+static StereoCalibration ReadStereoCalibrationYamlImpl(const std::string& path) {
   cv::FileStorage fs = OpenYamlForReading(path);
   StereoCalibration c;
   c.left = ReadCameraKeys(fs, path, "K1", "D1", "R1w", "t1w", "image_width", "image_height");
@@ -338,6 +370,17 @@ StereoCalibration ReadStereoCalibrationYaml(const std::string& path) {
   c.R = ReadYamlMatrix(fs, "R", 3, 3, path);
   c.T = ReadYamlMatrix(fs, "T", 3, 1, path);
   return c;
+}
+
+StereoCalibration ReadStereoCalibrationYaml(const std::string& path) {
+  try {
+    return ReadStereoCalibrationYamlImpl(path);
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {  // OpenCV's parser can throw std errors on bad input
+    throw InvalidInput("malformed OpenCV YAML (" + std::string(e.what()) + "), " + path +
+                       "; write the file with cv::FileStorage");
+  }
 }
 
 void WriteStructuredLightCalibrationYaml(const std::string& path,
@@ -363,7 +406,7 @@ void WriteStructuredLightCalibrationYaml(const std::string& path,
   WriteTextFileAtomically(path, YamlFromStorage(fs));
 }
 
-StructuredLightCalibration ReadStructuredLightCalibrationYaml(const std::string& path) {
+static StructuredLightCalibration ReadStructuredLightCalibrationYamlImpl(const std::string& path) {
   cv::FileStorage fs = OpenYamlForReading(path);
   StructuredLightCalibration c;
   c.cam0 = ReadCameraKeys(fs, path, "K1", "D1", "R1w", "t1w", "image_width", "image_height");
@@ -371,6 +414,17 @@ StructuredLightCalibration ReadStructuredLightCalibrationYaml(const std::string&
   c.projector =
       ReadCameraKeys(fs, path, "Kp", "Dp", "Rpw", "tpw", "projector_width", "projector_height");
   return c;
+}
+
+StructuredLightCalibration ReadStructuredLightCalibrationYaml(const std::string& path) {
+  try {
+    return ReadStructuredLightCalibrationYamlImpl(path);
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {  // OpenCV's parser can throw std errors on bad input
+    throw InvalidInput("malformed OpenCV YAML (" + std::string(e.what()) + "), " + path +
+                       "; write the file with cv::FileStorage");
+  }
 }
 
 void WriteMultiviewCalibrationYaml(const std::string& path, const std::vector<NamedCamera>& cams) {
@@ -393,7 +447,7 @@ void WriteMultiviewCalibrationYaml(const std::string& path, const std::vector<Na
   WriteTextFileAtomically(path, YamlFromStorage(fs));
 }
 
-std::vector<NamedCamera> ReadMultiviewCalibrationYaml(const std::string& path) {
+static std::vector<NamedCamera> ReadMultiviewCalibrationYamlImpl(const std::string& path) {
   cv::FileStorage fs = OpenYamlForReading(path);
   const int n = ReadYamlInt(fs, "num_cameras", path);
   if (n <= 0 || n > 10000)
@@ -409,6 +463,17 @@ std::vector<NamedCamera> ReadMultiviewCalibrationYaml(const std::string& path) {
                                     "image_width", "image_height");
   }
   return cams;
+}
+
+std::vector<NamedCamera> ReadMultiviewCalibrationYaml(const std::string& path) {
+  try {
+    return ReadMultiviewCalibrationYamlImpl(path);
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {  // OpenCV's parser can throw std errors on bad input
+    throw InvalidInput("malformed OpenCV YAML (" + std::string(e.what()) + "), " + path +
+                       "; write the file with cv::FileStorage");
+  }
 }
 
 // ------------------------------------------------------------------------------ COLMAP text

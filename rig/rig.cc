@@ -264,7 +264,10 @@ Rig RigFromBytes(const std::string& bytes, const std::string& where) {
     if (rig.rest.F.data()[i] < 0 || rig.rest.F.data()[i] >= rig.rest.V.rows())
       throw bad("face index out of range");
   rig.rest_sha256 = MeshChecksum(rig.rest);
-  if (rig.rest_sha256 != h["mesh"].value("sha256", std::string()))
+  const auto mesh_it = h.find("mesh");
+  if (mesh_it == h.end() || !mesh_it->is_object() || !mesh_it->contains("sha256") ||
+      !(*mesh_it)["sha256"].is_string() ||
+      rig.rest_sha256 != (*mesh_it)["sha256"].get<std::string>())
     throw bad("rest mesh checksum mismatch");
   rig.Validate(where);
   return rig;
