@@ -323,20 +323,27 @@ void WriteCameraYaml(const std::string& path, const PinholeCamera& camera) {
   WriteTextFileAtomically(path, YamlFromStorage(fs));
 }
 
+// Runs a YAML reader: OpenCV's parser can throw std errors (not cv::Exception) on bad input;
+// they become InvalidInput naming the file, facerig errors pass through.
+template <typename F>
+auto GuardYaml(const std::string& path, F&& read) -> decltype(read()) {
+  try {
+    return read();
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw InvalidInput("malformed OpenCV YAML (" + std::string(e.what()) + "), " + path +
+                       "; write the file with cv::FileStorage");
+  }
+}
+
 static PinholeCamera ReadCameraYamlImpl(const std::string& path) {
   cv::FileStorage fs = OpenYamlForReading(path);
   return ReadCameraKeys(fs, path, "K", "D", "R", "t", "width", "height");
 }
 
 PinholeCamera ReadCameraYaml(const std::string& path) {
-  try {
-    return ReadCameraYamlImpl(path);
-  } catch (const Error&) {
-    throw;
-  } catch (const std::exception& e) {  // OpenCV's parser can throw std errors on bad input
-    throw InvalidInput("malformed OpenCV YAML (" + std::string(e.what()) + "), " + path +
-                       "; write the file with cv::FileStorage");
-  }
+  return GuardYaml(path, [&] { return ReadCameraYamlImpl(path); });
 }
 
 StereoCalibration MakeStereoCalibration(const PinholeCamera& left, const PinholeCamera& right) {
@@ -373,14 +380,7 @@ static StereoCalibration ReadStereoCalibrationYamlImpl(const std::string& path) 
 }
 
 StereoCalibration ReadStereoCalibrationYaml(const std::string& path) {
-  try {
-    return ReadStereoCalibrationYamlImpl(path);
-  } catch (const Error&) {
-    throw;
-  } catch (const std::exception& e) {  // OpenCV's parser can throw std errors on bad input
-    throw InvalidInput("malformed OpenCV YAML (" + std::string(e.what()) + "), " + path +
-                       "; write the file with cv::FileStorage");
-  }
+  return GuardYaml(path, [&] { return ReadStereoCalibrationYamlImpl(path); });
 }
 
 void WriteStructuredLightCalibrationYaml(const std::string& path,
@@ -417,14 +417,7 @@ static StructuredLightCalibration ReadStructuredLightCalibrationYamlImpl(const s
 }
 
 StructuredLightCalibration ReadStructuredLightCalibrationYaml(const std::string& path) {
-  try {
-    return ReadStructuredLightCalibrationYamlImpl(path);
-  } catch (const Error&) {
-    throw;
-  } catch (const std::exception& e) {  // OpenCV's parser can throw std errors on bad input
-    throw InvalidInput("malformed OpenCV YAML (" + std::string(e.what()) + "), " + path +
-                       "; write the file with cv::FileStorage");
-  }
+  return GuardYaml(path, [&] { return ReadStructuredLightCalibrationYamlImpl(path); });
 }
 
 void WriteMultiviewCalibrationYaml(const std::string& path, const std::vector<NamedCamera>& cams) {
@@ -466,14 +459,7 @@ static std::vector<NamedCamera> ReadMultiviewCalibrationYamlImpl(const std::stri
 }
 
 std::vector<NamedCamera> ReadMultiviewCalibrationYaml(const std::string& path) {
-  try {
-    return ReadMultiviewCalibrationYamlImpl(path);
-  } catch (const Error&) {
-    throw;
-  } catch (const std::exception& e) {  // OpenCV's parser can throw std errors on bad input
-    throw InvalidInput("malformed OpenCV YAML (" + std::string(e.what()) + "), " + path +
-                       "; write the file with cv::FileStorage");
-  }
+  return GuardYaml(path, [&] { return ReadMultiviewCalibrationYamlImpl(path); });
 }
 
 // ------------------------------------------------------------------------------ COLMAP text
