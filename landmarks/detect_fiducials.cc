@@ -1,11 +1,14 @@
 #include "landmarks/detect_fiducials.h"
 
 #include <algorithm>
+#include <array>
+#include <initializer_list>
 #include <cmath>
 #include <limits>
 #include <map>
 #include <optional>
 #include <queue>
+#include <tuple>
 
 #include "core/errors.h"
 #include "core/landmark_names.h"
@@ -37,6 +40,27 @@ std::optional<double> ArgBest(const Envelope& e, double lo, double hi, bool maxi
   return best_t;
 }
 
+// Walks an envelope from t0 toward t_end (either direction) and returns the parameter of the
+// first peak (maximum = true) or valley: the running extreme once the depth has come back by
+// `hysteresis` mm from it. NaN bins (holes) are skipped. nullopt when the walk reaches t_end
+// without turning (a monotone stretch has no peak).
+std::optional<double> WalkExtreme(const Envelope& e, double t0, double t_end, bool maximum,
+                                  double hysteresis) {
+  const double step = t_end >= t0 ? e.bin : -e.bin;
+  std::optional<double> best_t;
+  double best = 0.0;
+  for (double t = t0; step > 0 ? t <= t_end : t >= t_end; t += step) {
+    const double z = e.at(t);
+    if (std::isnan(z)) continue;
+    if (!best_t || (maximum ? z > best : z < best)) {
+      best = z;
+      best_t = t;
+    } else if (maximum ? z < best - hysteresis : z > best + hysteresis) {
+      return best_t;
+    }
+  }
+  return std::nullopt;
+}
 
 struct Candidate {
   Eigen::Vector3d head = Eigen::Vector3d::Zero();  // head frame, mm
@@ -61,9 +85,12 @@ std::vector<std::vector<int>> VertexNeighbors(const Mesh& mesh) {
 
 class FiducialFinder {
  public:
+  using Priors = std::array<std::optional<Eigen::Vector3d>, 68>;
+  /// `priors`: the image cue's 68 points in the head frame (may be null), used as search
+  /// windows where the geometry is ambiguous.
   FiducialFinder(const Mesh& mesh, const FaceFrame& frame, const DetectLandmarksOptions& opt,
-                 std::vector<std::string>* notes)
-      : mesh_(mesh), frame_(frame), opt_(opt), notes_(notes) {
+                 std::vector<std::string>* notes, const Priors* priors)
+      : mesh_(mesh), frame_(frame), opt_(opt), notes_(notes), priors_(priors) {
     H_ = ToHeadFrame(mesh, frame);
     grid_ = std::make_unique<PointGrid>(H_, 3.0);
   }
@@ -161,10 +188,21 @@ class FiducialFinder {
       const Eigen::Vector3d ext = hi - lo;
       if (ext.x() > 120.0 || ext.y() > 80.0) continue;  // the outer border, not a feature
       LoopInfo info{loop, c, lo, hi};
-      const double y_sn = Has(kSubnasale) ? Get(kSubnasale).y() : -15.0;
-      if (std::abs(c.x()) < 15.0 && c.y() < y_sn - 3.0 && c.y() > y_sn - 50.0 &&
-          ext.x() > 20.0 && ext.x() < 90.0) {
-        if (!mouth_loop_ || std::abs(c.x()) < std::abs(mouth_loop_->c.x())) mouth_loop_ = info;
+      // The mouth: a wide opening below the nose tip (not relative to the profile's
+      // subnasale, which full lips can pull down to the lip contact). With the image cue,
+      // the opening nearest dlib's mouth centre, within 15 mm of it.
+      const double yp = Has(kPronasale) ? Get(kPronasale).y() : 0.0;
+      if (std::abs(c.x()) < 20.0 && c.y() < yp - 8.0 && c.y() > yp - 75.0 && ext.x() > 20.0 &&
+          ext.x() < 90.0 && ext.y() < 60.0) {
+        const auto mc = PriorMean({48, 54, 62, 66});
+        auto score = [&](const LoopInfo& l) {
+          return mc ? (l.c - *mc).head<2>().norm() : std::abs(l.c.x());
+        };
+        if (mc && score(info) > 15.0) {
+          Note("mouth: an opening 15+ mm from the image cue's mouth skipped");
+        } else if (!mouth_loop_ || score(info) < score(*mouth_loop_)) {
+          mouth_loop_ = info;
+        }
       } else if (std::abs(c.x()) > 12.0 && std::abs(c.x()) < 60.0 && c.y() > -5.0 &&
                  c.y() < 60.0 && ext.x() > 12.0 && ext.x() < 50.0 && ext.y() < 30.0) {
         auto& slot = c.x() > 0 ? eye_loop_l_ : eye_loop_r_;
@@ -180,98 +218,87 @@ class FiducialFinder {
 
   void MouthFromLoopOrProfile() {
     if (!Has(kPronasale)) return;
-    const double y_sn = Has(kSubnasale) ? Get(kSubnasale).y() : Get(kPronasale).y() - 18.0;
+    const double yp = Get(kPronasale).y();
     double y_st_up = kNaN, y_st_low = kNaN;
+    double x_mid = 0.0;
     if (mouth_loop_) {
       const auto& L = mouth_loop_->loop;
-      int il = -1, ir = -1, up = -1, low = -1;
+      int il = -1, ir = -1;
       for (int v : L) {
         const Eigen::Vector3d p = H_.row(v).transpose();
         if (il < 0 || p.x() > H_(il, 0)) il = v;
         if (ir < 0 || p.x() < H_(ir, 0)) ir = v;
       }
-      // Midline crossings of the loop: the highest and the lowest point near x = 0.
+      Set(kCheilionL, H_.row(il).transpose(), 0.85, "boundary");
+      Set(kCheilionR, H_.row(ir).transpose(), 0.85, "boundary");
+      // The lips' own midline: an expression can shift the mouth sideways, and the labrale
+      // and stomion travel with it.
+      x_mid = 0.5 * (H_(il, 0) + H_(ir, 0));
+      int up = -1, low = -1;
       for (int v : L) {
-        if (std::abs(H_(v, 0)) > 3.0) continue;
+        if (std::abs(H_(v, 0) - x_mid) > 3.0) continue;
         if (up < 0 || H_(v, 1) > H_(up, 1)) up = v;
         if (low < 0 || H_(v, 1) < H_(low, 1)) low = v;
       }
-      Set(kCheilionL, H_.row(il).transpose(), 0.85, "boundary");
-      Set(kCheilionR, H_.row(ir).transpose(), 0.85, "boundary");
       if (up >= 0) {
         // The exact midline point on the upper side: interpolate along the loop.
-        Set(kStomion, MidlineOnLoop(L, up), 0.85, "boundary");
+        Set(kStomion, MidlineOnLoop(L, up, x_mid), 0.85, "boundary");
         y_st_up = Get(kStomion).y();
-        y_st_low = H_(low, 1);
+        y_st_low = MidlineOnLoop(L, low, x_mid, false).y();
       }
     }
-    // The lips' own midline: an expression can shift the mouth sideways, and the labrale
-    // and stomion travel with it.
-    Envelope prof = prof_;
-    double x_mid = 0.0;
-    if (Has(kCheilionL) && Has(kCheilionR)) {
-      x_mid = 0.5 * (Get(kCheilionL).x() + Get(kCheilionR).x());
-      if (std::abs(x_mid) > 1.0) {
-        prof = MidProfile(x_mid);
-        if (mouth_loop_) {
-          const auto& L = mouth_loop_->loop;
-          int up = -1, low = -1;
-          for (int v : L) {
-            if (std::abs(H_(v, 0) - x_mid) > 3.0) continue;
-            if (up < 0 || H_(v, 1) > H_(up, 1)) up = v;
-            if (low < 0 || H_(v, 1) < H_(low, 1)) low = v;
-          }
-          if (up >= 0) {
-            Set(kStomion, MidlineOnLoop(L, up, x_mid), 0.8, "boundary");
-            y_st_up = Get(kStomion).y();
-            y_st_low = H_(low, 1);
-          }
-        }
+    const Envelope prof = std::abs(x_mid) > 1.0 ? MidProfile(x_mid) : prof_;
+    if (std::isnan(y_st_up)) {
+      // Closed mouth without a slit: the lip contact is the deepest groove of the profile
+      // between the nose and the chin; the image cue's stomion (dlib 62/66) narrows the
+      // window where it exists, else it starts below the profile's subnasale corner.
+      double lo = yp - 60.0, hi = (Has(kSubnasale) ? Get(kSubnasale).y() : yp - 10.0) - 6.0;
+      if (const auto st = PriorMean({62, 66})) {
+        lo = st->y() - 8.0;
+        hi = std::min(st->y() + 8.0, yp - 12.0);
       }
-    }
-    const double yp = Get(kPronasale).y();
-    // Labrale superius: most protruding point of the upper lip (below the nose's underside).
-    const double ls_lo = std::isnan(y_st_up) ? y_sn - 26.0 : y_st_up + 0.5;
-    auto ls = ArgBest(prof, ls_lo, y_sn - 1.0, true, [&](double t) { return prof.at(t); });
-    if (ls) {
-      Set(kLabraleSuperius, prof.p[prof.index(*ls)], 0.75, "curvature");
-      // Subnasale: the deepest point between the upper lip and the nose tip.
-      auto sn = ArgBest(prof, *ls + 2.0, yp - 3.0, false, [&](double t) { return prof.at(t); });
-      if (sn) Set(kSubnasale, prof.p[prof.index(*sn)], 0.8, "curvature");
-    }
-    if (std::isnan(y_st_up) && ls) {
-      // Closed mouth without a slit: the lip contact is the deepest groove below ls.
-      auto st = ArgBest(prof, *ls - 14.0, *ls - 1.5, false,
-                        [&](double t) { return Concavity(prof, t, 2.5); });
+      auto st = ArgBest(prof, lo, hi, false, [&](double t) { return Concavity(prof, t, 2.5); });
       if (st && Concavity(prof, *st, 2.5) < -0.4) {
         Set(kStomion, prof.p[prof.index(*st)], 0.6, "curvature");
         y_st_up = y_st_low = *st;
+      } else {
+        Note("stomion: no mouth slit or lip groove");
+        return;
       }
     }
-    if (std::isnan(y_st_low)) {
-      Note("stomion: no mouth slit or lip groove");
+    // The upper lip, walking up its profile from the stomion: the first peak is labrale
+    // superius (the lip's most protruding point), the valley after it, on the nose's own
+    // midline profile, is subnasale (the deepest point under the nose). Walking, not an
+    // argmax over a window: a window that reaches the nose finds the columella instead.
+    const auto ls = WalkExtreme(prof, y_st_up + 0.5, yp - 3.0, true, 0.8);
+    if (ls) {
+      Set(kLabraleSuperius, prof.p[prof.index(*ls)], 0.75, "curvature");
+      const auto ls0 = std::abs(x_mid) > 1.0 ? WalkExtreme(prof_, y_st_up + 0.5, yp - 3.0, true, 0.8)
+                                             : ls;
+      const auto sn = ls0 ? WalkExtreme(prof_, *ls0 + 1.0, yp - 2.0, false, 1.0) : std::nullopt;
+      if (sn) {
+        Set(kSubnasale, prof_.p[prof_.index(*sn)], 0.8, "curvature");
+      } else if (Has(kSubnasale) && Get(kSubnasale).y() < *ls + 1.0) {
+        found_.erase(std::string(kSubnasale));
+        Note("subnasale: the profile's corner lies below the upper lip; dropped");
+      }
+    } else {
+      Note("labrale superius: no upper-lip peak above the stomion");
+      if (Has(kSubnasale) && Get(kSubnasale).y() < y_st_up + 4.0) {
+        found_.erase(std::string(kSubnasale));
+        Note("subnasale: the profile's corner lies at the mouth; dropped");
+      }
+    }
+    // The lower lip, walking down from the lower side of the mouth opening.
+    const auto li = WalkExtreme(prof, y_st_low - 0.5, y_st_low - 25.0, true, 0.8);
+    if (!li) {
+      Note("labrale inferius: no lower-lip peak below the stomion");
       return;
     }
-    auto li = ArgBest(prof, y_st_low - 20.0, y_st_low - 0.5, true,
-                      [&](double t) { return prof.at(t); });
-    if (!li) return;
     Set(kLabraleInferius, prof.p[prof.index(*li)], 0.75, "curvature");
     // Pogonion: most protruding chin point below the mentolabial sulcus (the deepest point
     // below the lower lip), on the face's midline.
-    std::optional<double> sulcus;
-    {
-      double run = std::numeric_limits<double>::infinity();
-      for (double t = *li - 2.0; t >= *li - 40.0; t -= prof_.bin) {
-        const double z = prof_.at(t);
-        if (std::isnan(z)) continue;
-        if (z < run) {
-          run = z;
-          sulcus = t;
-        } else if (z > run + 0.5) {
-          break;
-        }
-      }
-    }
+    std::optional<double> sulcus = WalkExtreme(prof_, *li - 2.0, *li - 40.0, false, 0.5);
     const double top = sulcus ? *sulcus - 1.0 : *li - 12.0;
     double bottom = top - 60.0;
     for (int i = std::max(0, prof_.index(bottom)); i < prof_.size(); ++i)
@@ -285,6 +312,18 @@ class FiducialFinder {
     } else {
       Note("pogonion: no chin protrusion below the lower lip");
     }
+  }
+
+  // Mean of the image cue's points (head frame) with these dlib indices; nullopt unless all
+  // of them back-projected.
+  std::optional<Eigen::Vector3d> PriorMean(std::initializer_list<int> ks) const {
+    if (!priors_) return std::nullopt;
+    Eigen::Vector3d m = Eigen::Vector3d::Zero();
+    for (int k : ks) {
+      if (!(*priors_)[k]) return std::nullopt;
+      m += *(*priors_)[k];
+    }
+    return m / static_cast<double>(ks.size());
   }
 
   // The point where the loop crosses x = x0 with the largest (upper) or smallest y.
@@ -307,7 +346,11 @@ class FiducialFinder {
 
   void Alare() {
     if (!Has(kPronasale) || !Has(kSubnasale)) return;
-    const double y0 = Get(kSubnasale).y(), y1 = Get(kPronasale).y();
+    // The alae lie in the lower part of the nose: from just under the subnasale level to half
+    // way up to the tip (higher, the nasal-cheek junction also looks like a groove and lies
+    // further out).
+    const double y0 = Get(kSubnasale).y(),
+                 y1 = y0 + 0.5 * (Get(kPronasale).y() - Get(kSubnasale).y()) - 2.0;
     // Only the triangles around the nose are cut (speed on dense scans).
     std::vector<int> tris;
     for (int f = 0; f < mesh_.num_faces(); ++f) {
@@ -541,6 +584,7 @@ class FiducialFinder {
   const FaceFrame& frame_;
   const DetectLandmarksOptions& opt_;
   std::vector<std::string>* notes_;
+  const Priors* priors_;
   RowMatrixX3d H_;
   std::unique_ptr<PointGrid> grid_;
   Envelope prof_;
@@ -566,14 +610,6 @@ int DlibIndexOf(std::string_view name) {
   return -1;
 }
 
-// The referee is used for the eye corners only: measured on the synthetic faces, dlib's
-// nose, lip and mouth-corner points are 3..6 mm off on renders, so replacing a geometric
-// estimate by them does more harm than good there.
-bool IsEyeCorner(std::string_view name) {
-  return name == kEndocanthionL || name == kEndocanthionR || name == kExocanthionL ||
-         name == kExocanthionR;
-}
-
 }  // namespace
 
 bool DetectLandmarksOptions::Check() const {
@@ -594,9 +630,44 @@ std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOpt
   FaceFrameOptions fo = options.frame;
   if (options.mm_per_unit > 0.0) fo.mm_per_unit = options.mm_per_unit;
   rep.frame = EstimateFaceFrame(mesh, fo);
-  const FaceFrame& frame = rep.frame;
+  FaceFrame& frame = rep.frame;
 
-  FiducialFinder finder(mesh, frame, options, &rep.notes);
+  // The image cue first: its points are search windows for the geometric cues.
+  FiducialFinder::Priors priors;
+  bool have_priors = false;
+  if (options.use_dlib) {
+    rep.dlib = DetectDlib68(mesh, frame, options.dlib);
+    if (rep.dlib.found()) {
+      auto prior = [&](int k) -> std::optional<Eigen::Vector3d> {
+        if (rep.dlib.vertex[k] < 0) return std::nullopt;
+        return frame.ToHead(rep.dlib.points[k]);
+      };
+      // The frame's nose tip is the most protruding cap; puckered lips or a chin can beat
+      // the nose. Where dlib's nose (bridge 27..29 above its tip 30, both eyes above) puts
+      // the tip 12+ mm away, the frame is re-centred on the most protruding vertex there.
+      const auto tip = prior(30), top = prior(27), el = prior(45), er = prior(36);
+      if (tip && top && el && er && tip->norm() > 12.0 && top->y() > tip->y() + 15.0 &&
+          el->y() > tip->y() + 15.0 && er->y() > tip->y() + 15.0) {
+        const RowMatrixX3d H = ToHeadFrame(mesh, frame);
+        int best = -1;
+        for (int i = 0; i < H.rows(); ++i) {
+          if ((H.row(i).head<2>() - tip->head<2>().transpose()).norm() > 8.0) continue;
+          if (std::abs(H(i, 2) - tip->z()) > 15.0) continue;
+          if (best < 0 || H(i, 2) > H(best, 2)) best = i;
+        }
+        if (best >= 0) {
+          rep.notes.push_back("face frame: nose tip moved " +
+                              std::to_string(H.row(best).norm()) +
+                              " mm to the image cue's nose (the frame had found another cap)");
+          frame.origin = mesh.V.row(best).transpose();
+        }
+      }
+      for (int k = 0; k < 68; ++k) priors[k] = prior(k);
+      have_priors = true;
+    }
+  }
+
+  FiducialFinder finder(mesh, frame, options, &rep.notes, have_priors ? &priors : nullptr);
   std::map<std::string, Candidate> cands = finder.Run();
   const RowMatrixX3d& H = finder.head();
 
@@ -611,26 +682,53 @@ std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOpt
     }
   }
 
-  if (options.use_dlib) {
-    rep.dlib = DetectDlib68(mesh, frame, options.dlib);
-    if (rep.dlib.found()) {
-      for (std::string_view name : kLandmarkNames) {
-        const int k = DlibIndexOf(name);
-        if (k < 0 || rep.dlib.vertex[k] < 0) continue;
-        const Eigen::Vector3d hp = frame.ToHead(rep.dlib.points[k]);
-        auto it = cands.find(std::string(name));
-        if (it == cands.end()) {
-          cands[std::string(name)] = Candidate{hp, 0.5, "dlib"};
-          rep.notes.push_back(std::string(name) + ": from dlib (no geometric cue)");
-        } else if (IsEyeCorner(name) && it->second.cue != "boundary" &&
-                   (it->second.head - hp).norm() > options.dlib_referee_mm) {
-          // Far apart: the geometric cue locked onto another feature (dlib's own error is a
-          // few mm); take the image cue.
-          rep.notes.push_back(std::string(name) + ": geometric and dlib cues disagree by " +
-                              std::to_string((it->second.head - hp).norm()) +
-                              " mm; dlib taken");
-          it->second = Candidate{hp, 0.45, "dlib"};
-        }
+  if (have_priors) {
+    for (std::string_view name : kLandmarkNames) {
+      const int k = DlibIndexOf(name);
+      if (k < 0 || !priors[k]) continue;
+      const Eigen::Vector3d hp = *priors[k];
+      auto it = cands.find(std::string(name));
+      if (it == cands.end()) {
+        cands[std::string(name)] = Candidate{hp, 0.5, "dlib"};
+        rep.notes.push_back(std::string(name) + ": from dlib (no geometric cue)");
+      }
+    }
+    // Eye corners: the colour / curvature pair of one eye against dlib's. A pair far from
+    // dlib's corners has locked onto another feature (a brow) when it also sits away from
+    // dlib's eye (the mean of its six contour points, robust where one corner of a closed
+    // eye drifts) or is not an eye (width, tilt); then dlib's corners are taken.
+    for (int side : {1, -1}) {
+      const std::string en(side > 0 ? kEndocanthionL : kEndocanthionR),
+          ex(side > 0 ? kExocanthionL : kExocanthionR);
+      const int ken = side > 0 ? 42 : 39, kex = side > 0 ? 45 : 36;
+      if (!cands.count(en) || !cands.count(ex) || !priors[ken] || !priors[kex]) continue;
+      Candidate& cn = cands[en];
+      Candidate& cx = cands[ex];
+      if (cn.cue == "dlib" || cx.cue == "dlib") continue;
+      const double dn = (cn.head - *priors[ken]).norm(), dx = (cx.head - *priors[kex]).norm();
+      if (std::max(dn, dx) <= options.dlib_referee_mm) continue;
+      Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+      int n = 0;
+      for (int k = side > 0 ? 42 : 36, e = k + 6; k < e; ++k)
+        if (priors[k]) centre += *priors[k], ++n;
+      centre /= std::max(n, 1);
+      const double width = side * (cx.head.x() - cn.head.x());
+      const double level = 0.5 * (cn.head.y() + cx.head.y()) - centre.y();
+      const bool eye_like = width > 18.0 && width < 45.0 &&
+                            std::abs(cx.head.y() - cn.head.y()) < 0.3 * width + 2.0;
+      if (eye_like && std::abs(level) < 5.0 && (cn.head.x() * side) > 0) {
+        rep.notes.push_back(en + "/" + ex + ": dlib's corners " + std::to_string(dn) + " / " +
+                            std::to_string(dx) +
+                            " mm away, but the geometric pair is an eye at dlib's eye level; "
+                            "kept");
+        continue;
+      }
+      for (auto [name, k, cand] : {std::make_tuple(en, ken, &cn), std::make_tuple(ex, kex, &cx)}) {
+        if (cand->cue == "boundary" || (cand->head - *priors[k]).norm() <= options.dlib_referee_mm)
+          continue;
+        rep.notes.push_back(name + ": geometric and dlib cues disagree by " +
+                            std::to_string((cand->head - *priors[k]).norm()) + " mm; dlib taken");
+        *cand = Candidate{*priors[k], 0.45, "dlib"};
       }
     }
   }

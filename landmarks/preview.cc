@@ -48,7 +48,10 @@ cv::Mat RenderLandmarkPreview(const Mesh& mesh_in, const FaceFrame& frame,
     const float zbuf = r.depth.at<float>(p.y, p.x);
     const bool visible = zbuf <= 0.0f || depth <= zbuf + 2.0;
     const bool is_dlib = lm.name.rfind("dlib68_", 0) == 0;
-    if (is_dlib) {
+    if (lm.cue == "truth") {
+      // Reference positions (e.g. ground truth in tests): a green ring, no label.
+      cv::circle(img, p, std::max(4, W / 160), cv::Scalar(0, 220, 0), 2, cv::LINE_AA);
+    } else if (is_dlib) {
       cv::circle(img, p, std::max(2, W / 400), cv::Scalar(255, 200, 0), visible ? -1 : 1,
                  cv::LINE_AA);
       if (options.label_dlib)

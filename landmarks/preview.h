@@ -21,7 +21,8 @@ struct LandmarkPreviewOptions {
 };
 
 /// BGR image of the frontal render with the landmarks (positions in mm in the mesh frame, as
-/// DetectLandmarks returns them). Landmarks hidden behind the surface are drawn hollow.
+/// DetectLandmarks returns them). Landmarks hidden behind the surface are drawn hollow; those
+/// with cue "truth" (reference positions, e.g. ground truth) as unlabelled green rings.
 cv::Mat RenderLandmarkPreview(const Mesh& mesh, const FaceFrame& frame,
                               const std::vector<Landmark>& landmarks,
                               const LandmarkPreviewOptions& options = {});

@@ -300,35 +300,71 @@ ErrorTable RunSynth(bool use_dlib, int resolution, const std::vector<int>& ident
   opt.use_dlib = use_dlib;
   opt.output_dlib68 = false;
   opt.dlib.yaw_deg = {0.0};  // one frontal view keeps the test fast
+  FILE* dump = std::getenv("FACERIG_LM_DUMP") ? std::fopen(std::getenv("FACERIG_LM_DUMP"), "w")
+                                                : nullptr;
   for (int id : identities) {
     for (const auto& w : exprs) {
       const SynthFace face = GenerateSynthFace(BuiltinIdentity(id), w, so);
       const Pose p = RandomPose(rng);
       Mesh m = PunchHoles(face.mesh, face.landmarks, 3, rng);
       m = ApplyPose(m, p, 0.1, rng);
+      const std::string expr = w.empty() ? "neutral" : w.begin()->first;
+      // Development: FACERIG_LM_ONLY="id:expr,id:expr,id" runs only those faces (the others
+      // are still generated, so the random poses stay those of the full sweep).
+      if (const char* only = std::getenv("FACERIG_LM_ONLY")) {
+        const std::string list = std::string(",") + only + ",";
+        if (list.find("," + std::to_string(id) + ",") == std::string::npos &&
+            list.find("," + std::to_string(id) + ":" + expr + ",") == std::string::npos)
+          continue;
+      }
       DetectLandmarksReport rep;
       const auto lms = DetectLandmarks(m, opt, &rep);
       if (std::getenv("FACERIG_LM_VERBOSE"))
-        for (const auto& note : rep.notes) std::printf("  id %d note: %s\n", id, note.c_str());
+        for (const auto& note : rep.notes)
+          std::printf("  id %d expr %s note: %s\n", id, expr.c_str(), note.c_str());
+      if (const char* dir = std::getenv("FACERIG_LM_PREVIEW_DIR")) {
+        // Development: the preview with the detections and the ground truth ("gt_" labels).
+        std::vector<Landmark> all = lms;
+        for (const auto& g : face.landmarks) {
+          Landmark l;
+          l.name = "gt_" + g.name;
+          l.vertex = g.vertex;
+          l.position = p.R * g.position + p.t;
+          l.cue = "truth";
+          all.push_back(l);
+        }
+        WriteLandmarkPreview(std::string(dir) + "/id" + std::to_string(id) + "_" + expr + ".png",
+                             m, rep.frame, all);
+      }
       for (size_t k = 0; k < face.landmarks.size(); ++k) {
         const auto& g = face.landmarks[k];
         const Landmark& lm = lms[k];
         EXPECT_EQ(lm.name, g.name);
         if (!lm.found()) {
           table.missing[g.name]++;
+          if (dump)
+            std::fprintf(dump, "%d\t%s\t%s\tmissing\tnan\tnan\tnan\tnan\t%.3f\t%.3f\t%.3f\t0\n", id,
+                         expr.c_str(), g.name.c_str(), g.position.x(), g.position.y(),
+                         g.position.z());
           continue;
         }
         // Back to the head frame (mm).
         const Eigen::Vector3d q = p.R.transpose() * (lm.position - p.t);
         const double e = (q - g.position).norm();
         table.Add(g.name, e);
+        if (dump)  // Development: FACERIG_LM_DUMP=file.tsv, one row per landmark.
+          std::fprintf(dump, "%d\t%s\t%s\t%s\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.2f\n",
+                       id, expr.c_str(), g.name.c_str(), lm.cue.c_str(), e, q.x(), q.y(), q.z(),
+                       g.position.x(), g.position.y(), g.position.z(), lm.confidence);
         if (e > 2.0 && std::getenv("FACERIG_LM_VERBOSE"))
-          std::printf("  id %d expr %s: %s error %.2f mm (cue %s)\n", id,
-                      w.empty() ? "neutral" : w.begin()->first.c_str(), g.name.c_str(), e,
-                      lm.cue.c_str());
+          std::printf("  id %d expr %s: %s error %.2f mm (cue %s) at %.1f %.1f %.1f, truth %.1f "
+                      "%.1f %.1f\n",
+                      id, expr.c_str(), g.name.c_str(), e, lm.cue.c_str(), q.x(), q.y(), q.z(),
+                      g.position.x(), g.position.y(), g.position.z());
       }
     }
   }
+  if (dump) std::fclose(dump);
   return table;
 }
 
@@ -494,8 +530,32 @@ TEST(Fiducials, IctFaceKit) {
   ErrorTable fid, d68;
   DetectLandmarksOptions opt;
   for (const auto& [name, m] : faces) {
-    const auto lms = DetectLandmarks(m, opt);
+    DetectLandmarksReport rep;
+    const auto lms = DetectLandmarks(m, opt, &rep);
     ScoreIct(m, ict->lm68, lms, &fid, &d68);
+    if (std::getenv("FACERIG_LM_VERBOSE")) {
+      for (const auto& note : rep.notes) std::printf("  %s note: %s\n", name.c_str(), note.c_str());
+      for (const auto& [fname, k] : IctFiducials())
+        for (const auto& l : lms)
+          if (l.name == fname && l.found()) {
+            const double e = (l.position - m.V.row(ict->lm68[k]).transpose()).norm();
+            if (e > 2.0)
+              std::printf("  %s: %s error %.2f mm (cue %s)\n", name.c_str(), fname.c_str(), e,
+                          l.cue.c_str());
+          }
+    }
+    if (const char* dir = std::getenv("FACERIG_LM_PREVIEW_DIR")) {
+      std::vector<Landmark> all = lms;
+      for (const auto& [fname, k] : IctFiducials()) {
+        Landmark l;
+        l.name = "gt_" + fname;
+        l.vertex = ict->lm68[k];
+        l.position = m.V.row(ict->lm68[k]).transpose();
+        l.cue = "truth";
+        all.push_back(l);
+      }
+      WriteLandmarkPreview(std::string(dir) + "/ict_" + name + ".png", m, rep.frame, all);
+    }
   }
   fid.Print("ICT-FaceKit fiducials vs Multi-PIE vertices (neutral, 12 expressions, 6 identities)");
   d68.Print("ICT-FaceKit dlib68 points 17..67");
