@@ -228,6 +228,7 @@ struct Placement {
   int face = -1;
   Eigen::Vector3d point = Eigen::Vector3d::Zero();
   double distance = 0;
+  bool normal_checked = false;
   std::string reason;
 };
 
@@ -302,6 +303,11 @@ Correspondence Correspond(const Mesh& actor, const Features& actor_features,
   const double cos_limit = std::cos(options.max_normal_angle_deg * M_PI / 180.0);
 
   std::vector<Placement> place(nf);
+  // The target's faces may wind the other way round (normals inward, e.g. the Lee Perry-Smith
+  // OBJ): decided once, on the landmark warp, by the majority of the features whose target
+  // normal clearly agrees or clearly disagrees with the warped actor normal.
+  double orientation = 0.0;  // 0 = not decided yet, +1 same winding, -1 reversed
+  std::vector<double> dots(nf);
   auto project_all = [&]() {
     for (int k = 0; k < nf; ++k) {
       const Feature& f = actor_features.items[k];
@@ -324,10 +330,23 @@ Correspondence Correspond(const Mesh& actor, const Features& actor_features,
         Eigen::Vector3d wn = J.inverse().transpose() * an;
         if (wn.norm() > 0 && wn.allFinite()) {
           wn.normalize();
-          if (FaceNormal(target, hit.face).dot(wn) < cos_limit) p.reason = "normal";
+          dots[k] = FaceNormal(target, hit.face).dot(wn);
+          p.normal_checked = true;
         }
       }
     }
+    if (orientation == 0.0) {
+      int agree = 0, disagree = 0;
+      for (int k = 0; k < nf; ++k) {
+        if (!place[k].normal_checked) continue;
+        agree += dots[k] >= cos_limit;
+        disagree += -dots[k] >= cos_limit;
+      }
+      orientation = disagree > agree ? -1.0 : 1.0;
+      out.target_winding_reversed = orientation < 0;
+    }
+    for (int k = 0; k < nf; ++k)
+      if (place[k].normal_checked && orientation * dots[k] < cos_limit) place[k].reason = "normal";
   };
   project_all();
 
@@ -435,6 +454,7 @@ std::string CorrespondenceReportJson(const Correspondence& c) {
   j["projection_distance"] = {{"mean", c.mean_projection_distance},
                               {"max", c.max_projection_distance}};
   j["snap_distance"] = {{"mean", c.mean_snap_distance}, {"max", c.max_snap_distance}};
+  j["target_winding_reversed"] = c.target_winding_reversed;
   return j.dump();
 }
 

@@ -13,7 +13,8 @@
 //  4. Each warped actor feature is projected onto the target surface (exact closest point on
 //     the triangles, uniform-grid accelerated). A feature is not placed when the projection is
 //     farther than `max_distance` or the surface normal there turns away from the warped actor
-//     normal by more than `max_normal_angle_deg`; the vertex is the nearest vertex of the hit
+//     normal by more than `max_normal_angle_deg` (a target whose faces wind the other way round,
+//     normals inward, is detected and compared reversed: `target_winding_reversed`); the vertex is the nearest vertex of the hit
 //     triangle (co-located duplicate vertices, e.g. a closed mouth slit, are disambiguated by
 //     the side of the actor's surface the feature lies on), and two features never share a
 //     vertex (the later one takes the next-nearest free vertex of the triangle or is dropped).
@@ -117,6 +118,10 @@ struct Correspondence {
   /// "duplicate").
   std::vector<int> unplaced_ids;
   std::vector<std::string> unplaced_reasons;
+  /// True when the target's faces wind the other way round from the actor's (normals
+  /// inward): the normal test of step 4 then compares with the target normals reversed.
+  /// Decided by the majority of the features whose normals clearly agree or disagree.
+  bool target_winding_reversed = false;
   /// Names of the landmarks used.
   std::vector<std::string> landmark_names;
   /// The actor -> target map: warp(similarity(x)).

@@ -153,5 +153,27 @@ TEST(Correspond, ReportsUnplacedFeaturesAndRejectsBadInput) {
                InvalidInput);
 }
 
+TEST(Correspond, TargetWithReversedWindingIsDetected) {
+  // A target whose faces wind clockwise (normals inward, as the Lee Perry-Smith OBJ) must place
+  // the same features as the same target wound counter-clockwise.
+  const SynthFace a = GenerateSynthFace(BuiltinIdentity(0), {}, SynthOptions(3000));
+  const SynthFace b = GenerateSynthFace(BuiltinIdentity(2), {}, SynthOptions(4000));
+  Mesh flipped = b.mesh;
+  flipped.F.col(1).swap(flipped.F.col(2));
+  flipped.N.resize(0, 3);
+  LandmarkSet lf = TruthLandmarks(b);
+  lf.mesh_sha256.clear();
+  const Features fa = SynthFeatures(a, 120);
+  const Correspondence c = Correspond(a.mesh, fa, TruthLandmarks(a), b.mesh, TruthLandmarks(b));
+  const Correspondence r = Correspond(a.mesh, fa, TruthLandmarks(a), flipped, lf);
+  EXPECT_FALSE(c.target_winding_reversed);
+  EXPECT_TRUE(r.target_winding_reversed);
+  ASSERT_EQ(r.target_features.size(), c.target_features.size());
+  for (int i = 0; i < c.target_features.size(); ++i)
+    EXPECT_EQ(r.target_features.items[i].vertex, c.target_features.items[i].vertex);
+  EXPECT_NE(CorrespondenceReportJson(r).find("\"target_winding_reversed\":true"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace facerig

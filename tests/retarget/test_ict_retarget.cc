@@ -1,0 +1,77 @@
+// ICT-FaceKit identity -> identity retargeting (issue 6), a few shapes of the
+// ict_retarget_table protocol (tests/retarget/ict_retarget.h): the pipeline a user runs, scored
+// against the exact truth (target neutral + the same ICT delta). Skips without ../shared/data.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "tests/retarget/ict_retarget.h"
+
+namespace facerig {
+namespace {
+
+using namespace facerig::testing;
+
+const IctRetargetResult* GetResult() {
+  static const IctRetargetResult* result = [] () -> const IctRetargetResult* {
+    const IctData& d = LoadIctData(FACERIG_SHARED_DATA, FACERIG_TEST_TMP);
+    if (!d.ok) return nullptr;
+    const IctIdentityModes& m = LoadIctIdentityModes(d, FACERIG_SHARED_DATA, FACERIG_TEST_TMP);
+    if (!m.ok) return nullptr;
+    IctRetargetOptions o;
+    o.shapes = {"jawOpen", "mouthSmile_L", "mouthPucker", "browInnerUp_L", "eyeBlink_R",
+                "cheekPuff_R"};
+    return new IctRetargetResult(RunIctRetarget(d, m, o));
+  }();
+  return result;
+}
+
+void Print(const TransferRow& row) {
+  std::printf("  %-60s mean %.3f  p95 %.3f  max %.2f mm\n", row.label.c_str(), row.pooled.mean,
+              row.pooled.p95, row.pooled.max);
+  for (const ShapeError& e : row.shapes)
+    std::printf("      %-16s %.3f / %.3f\n", e.name.c_str(), e.mean, e.p95);
+}
+
+TEST(IctRetarget, CorrespondencePlacesFeaturesNearTheirCounterparts) {
+  const IctRetargetResult* r = GetResult();
+  if (!r) GTEST_SKIP() << "ICT-FaceKit (with identities) not found under " FACERIG_SHARED_DATA;
+  std::printf("correspondence: %s\nplaced feature -> actor index vertex on target: mean %.2f, "
+              "max %.2f mm\n",
+              CorrespondenceReportJson(r->corr).c_str(), r->placement_mean_mm,
+              r->placement_max_mm);
+  EXPECT_GE(r->corr.target_features.size(), 290u);
+  EXPECT_LT(r->corr.mean_projection_distance, 1.5);
+  // Scoring only (the shared numbering is not used by the pipeline): a placed feature lies
+  // near where the same-index vertex is on the target (the identities differ by ~4.6 mm).
+  EXPECT_LT(r->placement_mean_mm, 2.5);
+  EXPECT_EQ(r->target_rig.num_features(), static_cast<int>(r->corr.target_features.size()));
+}
+
+TEST(IctRetarget, TransfersAreCloseToTheTruth) {
+  const IctRetargetResult* r = GetResult();
+  if (!r) GTEST_SKIP() << "ICT-FaceKit (with identities) not found under " FACERIG_SHARED_DATA;
+  std::printf("ICT identity -> identity, %zu shapes, all %d target face vertices (features "
+              "included):\n",
+              r->names.size(), r->target.num_vertices());
+  for (const TransferRow* row : {&r->zero, &r->oracle, &r->direct, &r->local, &r->neighbour})
+    Print(*row);
+  // The rig's limit is well below doing nothing.
+  EXPECT_LT(r->oracle.pooled.mean, 0.2 * r->zero.pooled.mean);
+  // direct: ICT deltas are identical on every identity, so direct is near the limit.
+  EXPECT_LT(r->direct.pooled.mean, 0.2 * r->zero.pooled.mean);
+  EXPECT_LT(r->direct.pooled.mean, 1.3 * r->oracle.pooled.mean + 0.02);
+  EXPECT_LT(r->direct.pooled.p95, 0.25 * r->zero.pooled.p95);
+  // local (default): clearly below doing nothing on the pool and on every shape that moves.
+  EXPECT_LT(r->local.pooled.mean, 0.35 * r->zero.pooled.mean);
+  EXPECT_LT(r->local.pooled.p95, 0.35 * r->zero.pooled.p95);
+  EXPECT_LT(r->local.pooled.mean, 0.6);
+  for (size_t i = 0; i < r->names.size(); ++i) {
+    if (r->zero.shapes[i].mean < 0.5) continue;
+    EXPECT_LT(r->local.shapes[i].mean, 0.4 * r->zero.shapes[i].mean) << r->names[i];
+    EXPECT_LT(r->direct.shapes[i].mean, 0.3 * r->zero.shapes[i].mean) << r->names[i];
+  }
+}
+
+}  // namespace
+}  // namespace facerig
