@@ -270,24 +270,37 @@ class FiducialFinder {
     // superius (the lip's most protruding point), the valley after it, on the nose's own
     // midline profile, is subnasale (the deepest point under the nose). Walking, not an
     // argmax over a window: a window that reaches the nose finds the columella instead.
-    const auto ls = WalkExtreme(prof, y_st_up + 0.5, yp - 3.0, true, 0.8);
-    if (ls) {
-      Set(kLabraleSuperius, prof.p[prof.index(*ls)], 0.75, "curvature");
-      const auto ls0 = std::abs(x_mid) > 1.0 ? WalkExtreme(prof_, y_st_up + 0.5, yp - 3.0, true, 0.8)
-                                             : ls;
-      const auto sn = ls0 ? WalkExtreme(prof_, *ls0 + 1.0, yp - 2.0, false, 1.0) : std::nullopt;
-      if (sn) {
-        Set(kSubnasale, prof_.p[prof_.index(*sn)], 0.8, "curvature");
-      } else if (Has(kSubnasale) && Get(kSubnasale).y() < *ls + 1.0) {
-        found_.erase(std::string(kSubnasale));
-        Note("subnasale: the profile's corner lies below the upper lip; dropped");
+    auto ls = WalkExtreme(prof, y_st_up + 0.5, yp - 3.0, true, 0.8);
+    const auto ls0 =
+        std::abs(x_mid) > 1.0 ? WalkExtreme(prof_, y_st_up + 0.5, yp - 3.0, true, 0.8) : ls;
+    std::optional<double> sn =
+        ls0 ? WalkExtreme(prof_, *ls0 + 1.0, yp - 2.0, false, 1.0) : std::nullopt;
+    double sn_conf = 0.8, ls_conf = 0.75;
+    if (!sn) {
+      // No valley (a smile can flatten the upper lip into a slope up to the nose): the
+      // sharpest concave corner between the lip and the nose tip.
+      const double lo = (ls0 ? *ls0 : y_st_up) + 4.0;
+      auto c = ArgBest(prof_, lo, yp - 3.0, false, [&](double t) { return Concavity(prof_, t, 4.0); });
+      if (c && Concavity(prof_, *c, 4.0) < -0.8) {
+        sn = c;
+        sn_conf = 0.6;
+      }
+    }
+    if (sn) {
+      Set(kSubnasale, prof_.p[prof_.index(*sn)], sn_conf, "curvature");
+      if (!ls || *ls > *sn - 1.0) {
+        // The upper lip then is the most protruding point between the mouth and that corner.
+        ls = ArgBest(prof, y_st_up + 0.5, *sn - 1.5, true, [&](double t) { return prof.at(t); });
+        ls_conf = 0.6;
       }
     } else {
+      found_.erase(std::string(kSubnasale));
+      Note("subnasale: no valley or corner between the upper lip and the nose tip");
+    }
+    if (ls) {
+      Set(kLabraleSuperius, prof.p[prof.index(*ls)], ls_conf, "curvature");
+    } else {
       Note("labrale superius: no upper-lip peak above the stomion");
-      if (Has(kSubnasale) && Get(kSubnasale).y() < y_st_up + 4.0) {
-        found_.erase(std::string(kSubnasale));
-        Note("subnasale: the profile's corner lies at the mouth; dropped");
-      }
     }
     // The lower lip, walking down from the lower side of the mouth opening.
     const auto li = WalkExtreme(prof, y_st_low - 0.5, y_st_low - 25.0, true, 0.8);
@@ -404,9 +417,57 @@ class FiducialFinder {
         Set(ex, H_.row(out).transpose(), 0.85, "boundary");
         continue;
       }
-      if (opt_.use_colour && EyeFromColour(side, y_ref, en, ex)) continue;
-      EyeFromCreases(side, y_ref, en, ex);
+      // Colour, then creases: each pair must look like an eye and, with the image cue, lie at
+      // the level of dlib's eye (a closed eye has no sclera, and the colour cue then finds the
+      // brow; the lid crease is still there).
+      if (opt_.use_colour && EyeFromColour(side, y_ref, en, ex) && EyePairOk(side, en, ex)) continue;
+      if (EyeFromCreases(side, y_ref, en, ex) && EyePairOk(side, en, ex)) continue;
+      found_.erase(std::string(en));
+      found_.erase(std::string(ex));
     }
+    // Symmetry: the eye corners barely move with an expression and mirror each other about
+    // the mid-sagittal plane. A closed eye (blink) has neither sclera nor a clean fissure; where
+    // the other eye was found by a stronger cue (its boundary or colour) and this one's pair
+    // is missing, weaker, and more than 4 mm from the mirror image, the mirror image is taken.
+    auto strength = [&](std::string_view n) {
+      if (!Has(n)) return 0;
+      const std::string& c = found_.at(std::string(n)).cue;
+      return c == "boundary" ? 3 : c == "colour" ? 2 : 1;
+    };
+    auto mirror = [](Eigen::Vector3d p) {
+      p.x() = -p.x();
+      return p;
+    };
+    for (int side : {1, -1}) {
+      std::string_view en = side > 0 ? kEndocanthionL : kEndocanthionR;
+      std::string_view ex = side > 0 ? kExocanthionL : kExocanthionR;
+      std::string_view on = side > 0 ? kEndocanthionR : kEndocanthionL;
+      std::string_view ox = side > 0 ? kExocanthionR : kExocanthionL;
+      const int s_this = strength(en), s_other = strength(on);
+      if (s_other < 2 || s_this >= s_other) continue;
+      const Eigen::Vector3d mn = mirror(Get(on)), mx = mirror(Get(ox));
+      if (s_this > 0 && std::max((Get(en) - mn).norm(), (Get(ex) - mx).norm()) <= 4.0) continue;
+      Note(std::string("eye corners: the ") + (side > 0 ? "left" : "right") +
+           " pair mirrored from the other eye (" + (s_this ? "its own cue disagreed" : "no own cue") +
+           ")");
+      Set(en, mn, 0.5, "symmetry");
+      Set(ex, mx, 0.5, "symmetry");
+    }
+  }
+
+  // An eye-corner pair is plausible: 18..40 mm wide (Farkas' ex-en is 26..36 mm), level
+  // within 0.3 of its width, the medial corner on its own side of the midline.
+  bool EyePairOk(int side, std::string_view en, std::string_view ex) {
+    if (!Has(en) || !Has(ex)) return false;
+    const Eigen::Vector3d a = Get(en), b = Get(ex);
+    const double width = side * (b.x() - a.x());
+    const bool ok = width > 18.0 && width < 40.0 &&
+                    std::abs(b.y() - a.y()) < 0.3 * width + 2.0 && side * a.x() > 0.0;
+    if (!ok)
+      Note(std::string("eye corners: the ") + found_.at(std::string(en)).cue + " pair on the " +
+           (side > 0 ? "left" : "right") + " is not an eye (width " + std::to_string(width) +
+           " mm); next cue");
+    return ok;
   }
 
   // The open eye (sclera and iris) differs from the skin around it in colour: the connected
@@ -435,7 +496,7 @@ class FiducialFinder {
     if (nb_.empty()) nb_ = VertexNeighbors(mesh_);
     std::vector<char> mark(mesh_.num_vertices(), 0);
     for (int i : region)
-      if ((lab_.row(i).transpose() - skin).norm() > 22.0) mark[i] = 1;
+      if ((lab_.row(i).transpose() - skin).norm() > 15.0) mark[i] = 1;
     std::vector<char> seen(mesh_.num_vertices(), 0);
     std::vector<int> best;
     double best_y = std::numeric_limits<double>::infinity();
@@ -460,6 +521,10 @@ class FiducialFinder {
       }
       const double ext = xmax - xmin, cy = ysum / comp.size();
       if (ext < 14.0 || ext > 50.0 || comp.size() < 20) continue;
+      // An open eye shows sclera, lighter than the skin; a brow or lashes are only darker.
+      int light = 0;
+      for (int v : comp) light += lab_(v, 0) > skin[0] + 8.0;
+      if (light < 5) continue;
       if (cy < y_ref - 30.0) continue;
       if (cy < best_y) {
         best_y = cy;
@@ -479,7 +544,7 @@ class FiducialFinder {
 
   // The palpebral fissure as the largest connected set of concave crease vertices in the
   // orbit region; its medial / lateral ends are the eye corners.
-  void EyeFromCreases(int side, double y_ref, std::string_view en, std::string_view ex) {
+  bool EyeFromCreases(int side, double y_ref, std::string_view en, std::string_view ex) {
     std::vector<int> region;
     const double zt = Has(kPronasale) ? Get(kPronasale).z() : 0.0;
     for (int i = 0; i < H_.rows(); ++i) {
@@ -487,7 +552,7 @@ class FiducialFinder {
       if (ax > 6.0 && ax < 75.0 && y > y_ref - 35.0 && y < y_ref + 12.0 && z > zt - 75.0)
         region.push_back(i);
     }
-    if (region.empty()) return;
+    if (region.empty()) return false;
     CurvatureOptions co;
     co.radius_mm = opt_.curvature_radius_mm;
     co.mm_per_unit = frame_.mm_per_unit;
@@ -535,7 +600,7 @@ class FiducialFinder {
     if (best_comp < 0) {
       Note(std::string("eye corners: no palpebral fissure crease on the ") +
            (side > 0 ? "left" : "right"));
-      return;
+      return false;
     }
     int in = -1, out = -1;
     for (int v : comps[best_comp]) {
@@ -544,6 +609,7 @@ class FiducialFinder {
     }
     Set(en, H_.row(in).transpose(), 0.7, "curvature");
     Set(ex, H_.row(out).transpose(), 0.7, "curvature");
+    return true;
   }
 
   // Anthropometric plausibility (Farkas-range-based, with generous margins); a failing
@@ -707,21 +773,20 @@ std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOpt
       if (cn.cue == "dlib" || cx.cue == "dlib") continue;
       const double dn = (cn.head - *priors[ken]).norm(), dx = (cx.head - *priors[kex]).norm();
       if (std::max(dn, dx) <= options.dlib_referee_mm) continue;
-      Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-      int n = 0;
-      for (int k = side > 0 ? 42 : 36, e = k + 6; k < e; ++k)
-        if (priors[k]) centre += *priors[k], ++n;
-      centre /= std::max(n, 1);
-      const double width = side * (cx.head.x() - cn.head.x());
-      const double level = 0.5 * (cn.head.y() + cx.head.y()) - centre.y();
-      const bool eye_like = width > 18.0 && width < 45.0 &&
-                            std::abs(cx.head.y() - cn.head.y()) < 0.3 * width + 2.0;
-      if (eye_like && std::abs(level) < 5.0 && (cn.head.x() * side) > 0) {
-        rep.notes.push_back(en + "/" + ex + ": dlib's corners " + std::to_string(dn) + " / " +
-                            std::to_string(dx) +
-                            " mm away, but the geometric pair is an eye at dlib's eye level; "
-                            "kept");
-        continue;
+      // The other eye's geometric pair, mirrored, vouches for this one (dlib's corners drift
+      // by 5..10 mm on a closed eye).
+      const std::string on(side > 0 ? kEndocanthionR : kEndocanthionL),
+          ox(side > 0 ? kExocanthionR : kExocanthionL);
+      if (cands.count(on) && cands.count(ox) && cands[on].cue != "dlib" &&
+          cands[ox].cue != "dlib") {
+        const Eigen::Vector3d mn(-cands[on].head.x(), cands[on].head.y(), cands[on].head.z());
+        const Eigen::Vector3d mx(-cands[ox].head.x(), cands[ox].head.y(), cands[ox].head.z());
+        if (std::max((cn.head - mn).norm(), (cx.head - mx).norm()) <= 4.0) {
+          rep.notes.push_back(en + "/" + ex + ": dlib's corners " + std::to_string(dn) + " / " +
+                              std::to_string(dx) +
+                              " mm away, but the pair mirrors the other eye's; kept");
+          continue;
+        }
       }
       for (auto [name, k, cand] : {std::make_tuple(en, ken, &cn), std::make_tuple(ex, kex, &cx)}) {
         if (cand->cue == "boundary" || (cand->head - *priors[k]).norm() <= options.dlib_referee_mm)
