@@ -16,6 +16,9 @@ target_link_libraries(bench_kernels PRIVATE facerig::capture facerig::landmarks 
 # Fit and apply time against vertex and feature count (synthetic faces).
 add_executable(bench_scaling bench_scaling.cc)
 target_link_libraries(bench_scaling PRIVATE facerig::rig facerig::fixtures benchmark::benchmark)
+# Retargeting one frame of a 100k-vertex target after the fit (transfer + eq. 6).
+add_executable(bench_retarget bench_retarget.cc)
+target_link_libraries(bench_retarget PRIVATE facerig::retarget facerig::fixtures benchmark::benchmark)
 # Google Benchmark JSON -> bench/results.json, results.md, gnuplot data (used by bench/run).
 add_executable(bench_report bench_report.cc)
 target_link_libraries(bench_report PRIVATE nlohmann_json::nlohmann_json)
