@@ -1,9 +1,9 @@
 // Retargeting the ICT actor (tests/retarget/ict_retarget.h: the sample identity, 300 features,
 // `bezier2`) onto characters of other topology from ../shared/data (issue 6):
-//  - the MediaPipe canonical face (468 vertices, cm): the landmark detector needs a surface
-//    dense enough for curvature and a face dlib can see in a render, which a 468-vertex mask
-//    without a face texture is not, so its 68 landmarks come from the documented MediaPipe ->
-//    dlib-68 vertex correspondence below (given as --target-landmarks would be);
+//  - the MediaPipe canonical face (468 vertices, cm): landmarks detected as for any target
+//    (dlib finds the face on the renders of the 468-vertex mask); since vertex i is MediaPipe
+//    landmark i, the detected dlib68 points are also scored against the documented MediaPipe ->
+//    dlib-68 vertex table below;
 //  - the Lee Perry-Smith head scan (6,670 vertices, scan units ~ dm, textured): units from
 //    EstimateMmPerUnit, landmarks detected (DetectLandmarks with dlib on rendered views),
 //    exactly as `facerig correspond` does without --target-landmarks.
@@ -31,8 +31,7 @@ namespace facerig::testing {
 // from the subject's right, brows 17-26, nose 27-35, eyes 36-47, outer lips 48-59, inner lips
 // 60-67). Where two MediaPipe points straddle a dlib point the landmark is their midpoint
 // (second entry, -1 if none). After the correspondence table of PeizhiYan/
-// Mediapipe_2_Dlib_Landmarks (github), checked here against the ICT landmarks: the similarity
-// fit of the 68 pairs leaves an RMS residual of a few mm (IctOnto.MediaPipe prints it).
+// Mediapipe_2_Dlib_Landmarks (github). Used only to score the detected landmarks.
 constexpr int kMediaPipeDlib68[68][2] = {
     {127, -1}, {234, -1}, {93, -1},  {132, 58},  {58, 172},  {136, -1}, {150, -1}, {176, -1},
     {152, -1}, {400, -1}, {379, -1}, {365, -1}, {397, 288}, {361, -1}, {323, -1}, {454, -1},
@@ -50,41 +49,59 @@ struct OtherTarget {
   LandmarkSet landmarks;
   std::string landmark_source;
   double mm_per_unit = 1.0;
-  int landmarks_found = 0;
+  int landmarks_found = 0;  ///< dlib68 points found
+  /// MediaPipe only: detected dlib68 points against kMediaPipeDlib68 (mm): mean, max, and the
+  /// mean over points 17..67 (the jaw contour of a face mask is not well defined).
+  double table_error_mean = 0, table_error_max = 0, table_error_inner_mean = 0;
 };
 
 inline std::string SharedPath(const std::string& shared_data, const std::string& rel) {
   return (std::filesystem::path(shared_data) / rel).string();
 }
 
-/// The MediaPipe canonical face in mm with its 68 landmarks from kMediaPipeDlib68; false when
-/// the file is absent.
+/// The 68 points of kMediaPipeDlib68 on a MediaPipe-topology mesh (#V = 468).
+inline std::vector<Eigen::Vector3d> MediaPipeTablePoints(const Mesh& m) {
+  std::vector<Eigen::Vector3d> p;
+  for (const auto& e : kMediaPipeDlib68) {
+    Eigen::Vector3d x = m.V.row(e[0]).transpose();
+    if (e[1] >= 0) x = 0.5 * (x + m.V.row(e[1]).transpose());
+    p.push_back(x);
+  }
+  return p;
+}
+
+/// The MediaPipe canonical face in mm (units estimated) with detected landmarks, read as
+/// `facerig landmarks` reads it (its texture is a UV-layout chart; it is dropped after the
+/// detection so that previews are grey). The detected dlib68 points are scored against the
+/// documented vertex table (table_error_*). False when the file is absent.
 inline bool LoadMediaPipeTarget(const std::string& shared_data, OtherTarget* t) {
   const std::string path = SharedPath(shared_data, "mediapipe-canonical/canonical_face_model.obj");
   if (!std::filesystem::exists(path)) return false;
-  ReadMeshOptions ro;
-  ro.load_texture = false;  // its texture is a UV-layout chart, not a face
-  ro.scale = 10.0;          // cm -> mm
+  Mesh raw = ReadMesh(path);
+  t->mm_per_unit = EstimateMmPerUnit(raw);
+  raw.V *= t->mm_per_unit;
   t->name = "MediaPipe canonical face";
-  t->mesh = ReadMesh(path, ro);
-  t->mm_per_unit = 10.0;
-  std::vector<Landmark> lms;
-  for (int k = 0; k < 68; ++k) {
-    Landmark l;
-    char name[16];
-    std::snprintf(name, sizeof name, "dlib68_%02d", k);
-    l.name = name;
-    const int a = kMediaPipeDlib68[k][0], b = kMediaPipeDlib68[k][1];
-    l.vertex = a;
-    l.position = t->mesh.V.row(a).transpose();
-    if (b >= 0) l.position = 0.5 * (l.position + t->mesh.V.row(b).transpose());
-    l.confidence = 1.0;
-    l.cue = "given";
-    lms.push_back(l);
+  t->mesh = std::move(raw);
+  DetectLandmarksOptions o;
+  o.mm_per_unit = 1.0;
+  t->landmarks = MakeLandmarkSet(t->mesh, DetectLandmarks(t->mesh, o));
+  t->mesh.texture = cv::Mat();
+  t->mesh.texture_path.clear();
+  t->landmark_source = "detected (DetectLandmarks: curvature, colour, dlib on rendered views)";
+  const std::vector<Eigen::Vector3d> table = MediaPipeTablePoints(t->mesh);
+  double sum = 0;
+  int n = 0;
+  for (const Landmark& l : t->landmarks.landmarks) {
+    if (!l.found() || l.name.rfind("dlib68_", 0) != 0) continue;
+    const int k = std::stoi(l.name.substr(7));
+    const double e = (l.position - table[k]).norm();
+    ++t->landmarks_found;
+    sum += e;
+    t->table_error_max = std::max(t->table_error_max, e);
+    if (k >= 17) t->table_error_inner_mean += e, ++n;
   }
-  t->landmarks = MakeLandmarkSet(t->mesh, lms);
-  t->landmark_source = "given: the MediaPipe -> dlib-68 vertex table (kMediaPipeDlib68)";
-  t->landmarks_found = 68;
+  t->table_error_mean = t->landmarks_found ? sum / t->landmarks_found : 0.0;
+  t->table_error_inner_mean = n ? t->table_error_inner_mean / n : 0.0;
   return true;
 }
 

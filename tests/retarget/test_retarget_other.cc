@@ -1,6 +1,6 @@
 // The ICT actor retargeted onto characters of other topology (tests/retarget/other_targets.h):
-// the MediaPipe canonical face (468 vertices, landmarks from the documented vertex table) and
-// the Lee Perry-Smith scan (landmarks detected). No ground truth: end to end without error,
+// the MediaPipe canonical face (468 vertices) and the Lee Perry-Smith scan, landmarks detected
+// on both (MediaPipe's also scored against the documented vertex table). No ground truth: end to end without error,
 // the correspondence report (placed / unplaced), no flipped or degenerate segments, and the
 // feature motion neither flipped nor rescaled. Skips without ../shared/data.
 #include <gtest/gtest.h>
@@ -80,13 +80,20 @@ TEST(IctOnto, MediaPipeCanonicalFace) {
   OtherTarget t;
   if (!GetActor() || !LoadMediaPipeTarget(FACERIG_SHARED_DATA, &t))
     GTEST_SKIP() << "ICT-FaceKit or MediaPipe data not found under " FACERIG_SHARED_DATA;
+  std::printf("MediaPipe: %d dlib68 points detected, against the vertex table mean %.2f mm "
+              "(17..67: %.2f), max %.2f mm\n",
+              t.landmarks_found, t.table_error_mean, t.table_error_inner_mean,
+              t.table_error_max);
+  EXPECT_EQ(t.landmarks_found, 68);
+  EXPECT_LT(t.table_error_inner_mean, 5.0);
+  EXPECT_LT(t.table_error_mean, 7.0);
   const OtherRun r = RunAndCheck(t);
   // The mask covers the face from brows to chin: actor features on the neck, the forehead top
   // and the ears find no surface ("distance"); every inner-face landmark feature is placed.
   EXPECT_GE(r.corr.target_features.size(), 130u);
   EXPECT_EQ(r.unplaced_inner_landmarks, 0);
   EXPECT_FALSE(r.corr.target_winding_reversed);
-  EXPECT_LT(r.corr.similarity_rms, 8.0);  // the 68 given landmark pairs agree after the similarity
+  EXPECT_LT(r.corr.similarity_rms, 10.0);
 }
 
 TEST(IctOnto, LeePerrySmithScan) {
