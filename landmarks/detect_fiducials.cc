@@ -273,8 +273,22 @@ class FiducialFinder {
     auto ls = WalkExtreme(prof, y_st_up + 0.5, yp - 3.0, true, 0.8);
     const auto ls0 =
         std::abs(x_mid) > 1.0 ? WalkExtreme(prof_, y_st_up + 0.5, yp - 3.0, true, 0.8) : ls;
-    std::optional<double> sn =
-        ls0 ? WalkExtreme(prof_, *ls0 + 1.0, yp - 2.0, false, 1.0) : std::nullopt;
+    // Subnasale: the sharpest concave corner between the lip peak and the nose tip, where the
+    // columella meets the lip (not the deepest point: a flat or receding upper lip has its
+    // deepest point low on the lip; not the first valley: a philtrum bulge or the white roll
+    // above the vermilion makes shallow valleys on the lip).
+    // The corner is looked for within 1 mm (depth) of the deepest point of that stretch: up on
+    // the columella a rounded nose has sharper bends than its corner.
+    std::optional<double> sn;
+    if (ls0) {
+      const auto deep =
+          ArgBest(prof_, *ls0 + 1.0, yp - 3.0, false, [&](double t) { return prof_.at(t); });
+      const double z_max = deep ? prof_.at(*deep) + 1.0 : kNaN;
+      sn = ArgBest(prof_, *ls0 + 2.0, yp - 3.0, false, [&](double t) {
+        return prof_.at(t) <= z_max ? Concavity(prof_, t, 3.0) : kNaN;
+      });
+      if (sn && !(Concavity(prof_, *sn, 3.0) < -0.8)) sn.reset();
+    }
     double sn_conf = 0.8, ls_conf = 0.75;
     if (!sn) {
       // No valley (a smile can flatten the upper lip into a slope up to the nose): the

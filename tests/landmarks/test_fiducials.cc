@@ -540,8 +540,10 @@ TEST(Fiducials, IctFaceKit) {
           if (l.name == fname && l.found()) {
             const double e = (l.position - m.V.row(ict->lm68[k]).transpose()).norm();
             if (e > 2.0)
-              std::printf("  %s: %s error %.2f mm (cue %s)\n", name.c_str(), fname.c_str(), e,
-                          l.cue.c_str());
+              std::printf("  %s: %s error %.2f mm (cue %s) at %.1f %.1f %.1f, truth %.1f %.1f %.1f\n",
+                          name.c_str(), fname.c_str(), e, l.cue.c_str(), l.position.x(),
+                          l.position.y(), l.position.z(), m.V(ict->lm68[k], 0),
+                          m.V(ict->lm68[k], 1), m.V(ict->lm68[k], 2));
           }
     }
     if (const char* dir = std::getenv("FACERIG_LM_PREVIEW_DIR")) {
