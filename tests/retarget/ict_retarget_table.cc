@@ -105,7 +105,7 @@ int main(int argc, char** argv) {
      << Fmt("- Times (one run, shared 2-core machine): actor sample + fit %.2f s, correspond "
             "%.2f s, ",
             r.seconds_actor, r.seconds_correspond)
-     << Fmt("target fit %.2f s, both transfers of %.0f shapes ", r.seconds_target,
+     << Fmt("target fit %.2f s, the three transfers of %.0f shapes ", r.seconds_target,
             static_cast<double>(r.names.size()))
      << Fmt("with eq. (6) %.3f s.\n\n", r.seconds_transfer);
 
