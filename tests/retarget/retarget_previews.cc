@@ -94,6 +94,19 @@ int main(int argc, char** argv) {
                   r.max_target_disp[0]);
     md << b;
     if (diag) {
+      // The same shapes with the neighbour-similarity local frame: largest target motion.
+      TransferOptions nb;
+      nb.local_frame = LocalFrame::kNeighbourSimilarity;
+      std::vector<Mesh> frames;
+      for (const auto& s : shapes) frames.push_back(IctActorExpression(d, actor, s));
+      const RetargetResult rn = RetargetMotion(
+          BuildFeatureTransfer(r.corr, actor, features, r.target_rig, nb),
+          MotionFromMeshes(features, frames, shapes), features);
+      for (size_t i = 0; i < shapes.size(); ++i)
+        std::fprintf(stderr, "  %-28s largest motion: actor %.1f, local %.1f, neighbour frame %.1f, direct %.1f mm\n",
+                     shapes[i].c_str(), r.max_actor_disp[i], r.max_target_disp[i],
+                     (r.target_rig.Apply(rn.feature_displacements[i]) - t.mesh.V).rowwise().norm().maxCoeff(),
+                     (r.direct_v[i] - t.mesh.V).rowwise().norm().maxCoeff());
       // The target vertex that moves most in the first shape: its weights and features.
       Eigen::Index v;
       (r.local_v[0] - t.mesh.V).rowwise().norm().maxCoeff(&v);
