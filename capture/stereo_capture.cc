@@ -7,6 +7,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/ximgproc/disparity_filter.hpp>
 #include <vector>
 
 #include "core/errors.h"
@@ -37,6 +38,48 @@ cv::Ptr<cv::StereoSGBM> MakeMatcher(int min_disp, int num_disp, const StereoCapt
                                      o.disp12_max_diff, 0, o.uniqueness_ratio, o.speckle_window,
                                      o.speckle_range, cv::StereoSGBM::MODE_SGBM_3WAY);
   return sgbm;
+}
+
+// Disparities of every pixel of `left` in [min_disp, min_disp + num_disp) (CV_16S, x16;
+// unmatched: below min_disp * 16). StereoSGBM leaves the first minDisparity + numDisparities
+// columns of the left image unmatched, and with zero-disparity rectification that is half
+// the image: shift the right image right by min_disp and pad both images on the left by
+// num_disp columns, so every column gets the full search. With `options.wls_filter` the
+// result is DisparityWLSFilter's, kept where its left-right confidence is high enough.
+cv::Mat MatchFullWidth(const cv::Mat& left, const cv::Mat& right, int min_disp, int num_disp,
+                       const StereoCaptureOptions& o) {
+  const int w = left.cols, h = left.rows;
+  cv::Mat shifted(right.size(), right.type(), cv::Scalar(0));
+  if (min_disp < w) {
+    right(cv::Rect(0, 0, w - min_disp, h)).copyTo(shifted(cv::Rect(min_disp, 0, w - min_disp, h)));
+  }
+  cv::Mat lp, rp;
+  cv::copyMakeBorder(left, lp, 0, 0, num_disp, 0, cv::BORDER_REPLICATE);
+  cv::copyMakeBorder(shifted, rp, 0, 0, num_disp, 0, cv::BORDER_REPLICATE);
+  cv::Ptr<cv::StereoSGBM> matcher = MakeMatcher(0, num_disp, o);
+  cv::Mat padded;
+  matcher->compute(lp, rp, padded);
+  if (o.wls_filter) {
+    cv::Ptr<cv::StereoMatcher> right_matcher = cv::ximgproc::createRightMatcher(matcher);
+    cv::Mat right_disp, filtered;
+    right_matcher->compute(rp, lp, right_disp);
+    cv::Ptr<cv::ximgproc::DisparityWLSFilter> wls =
+        cv::ximgproc::createDisparityWLSFilter(matcher);
+    wls->setLambda(o.wls_lambda);
+    wls->setSigmaColor(o.wls_sigma_color);
+    wls->filter(padded, lp, filtered, right_disp);
+    const cv::Mat conf = wls->getConfidenceMap();
+    filtered.setTo(-16, conf < o.wls_min_confidence);
+    padded = filtered;
+  }
+  cv::Mat disp = padded(cv::Rect(num_disp, 0, w, h)).clone();
+  for (int y = 0; y < h; ++y) {
+    short* row = disp.ptr<short>(y);
+    for (int x = 0; x < w; ++x)
+      row[x] = row[x] >= 0 ? static_cast<short>(row[x] + 16 * min_disp)
+                           : static_cast<short>(16 * (min_disp - 1));
+  }
+  return disp;
 }
 
 // Gauss-Newton refinement of the disparity of every valid pixel: minimises the sum of squared
@@ -114,8 +157,9 @@ bool StereoCaptureOptions::Check() const {
   return min_depth_mm > 0 && max_depth_mm > min_depth_mm && coarse_factor >= 1 && block_size >= 1 &&
          block_size <= 11 && block_size % 2 == 1 && uniqueness_ratio >= 0 &&
          uniqueness_ratio <= 100 && disp12_max_diff >= 0 && speckle_window >= 0 &&
-         speckle_range >= 0 && edge_erosion >= 0 && max_disparity_step > 0 && refine_window >= 3 &&
-         refine_window % 2 == 1 && min_texture >= 0 && mesh.Check();
+         speckle_range >= 0 && edge_erosion >= 0 && max_step_factor > 1 && refine_window >= 3 &&
+         refine_window % 2 == 1 && min_texture >= 0 && wls_lambda >= 0 && wls_sigma_color > 0 &&
+         wls_min_confidence >= 0 && wls_min_confidence <= 255 && mesh.Check();
 }
 
 cv::Mat ReadImageOrThrow(const std::string& path) {
@@ -202,17 +246,16 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
     cv::resize(lg, lc, cv::Size(), 1.0 / s, 1.0 / s, cv::INTER_AREA);
     cv::resize(rg, rc, cv::Size(), 1.0 / s, 1.0 / s, cv::INTER_AREA);
     const int cmin = min_disp / s;
-    // SGBM needs min + num disparities well inside the image width.
-    const int cnum = std::min(((max_disp / s - cmin + 1 + 15) / 16) * 16,
-                              ((lc.cols - cmin - options.block_size - 2) / 16) * 16);
-    if (cnum < 16) {
+    const int cnum = ((max_disp / s - cmin + 1 + 15) / 16) * 16;
+    if (cmin + cnum >= lc.cols) {
       throw InvalidInput(
           "stereo depth range needs disparities beyond the image width, "
           "ComputeStereoPoints; raise min_depth_mm");
     }
     StereoCaptureOptions coarse = options;
     coarse.block_size = 5;
-    MakeMatcher(cmin, cnum, coarse)->compute(lc, rc, dc);
+    coarse.wls_filter = false;
+    dc = MatchFullWidth(lc, rc, cmin, cnum, coarse);
     std::vector<float> values;
     for (int y = 0; y < dc.rows; ++y) {
       const short* row = dc.ptr<short>(y);
@@ -227,15 +270,13 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
       max_disp = std::min(max_disp, static_cast<int>(std::ceil(hi * s)) + 2 * s + 4);
     }
   }
-  const int num_disp = std::min(std::max(16, ((max_disp - min_disp + 1 + 15) / 16) * 16),
-                                ((size.width - min_disp - options.block_size - 2) / 16) * 16);
-  if (num_disp < 16) {
+  const int num_disp = std::max(16, ((max_disp - min_disp + 1 + 15) / 16) * 16);
+  if (min_disp + num_disp >= size.width) {
     throw InvalidInput(
         "stereo depth range needs disparities beyond the image width, "
         "ComputeStereoPoints; raise min_depth_mm");
   }
-  cv::Mat disp16;
-  MakeMatcher(min_disp, num_disp, options)->compute(lg, rg, disp16);
+  cv::Mat disp16 = MatchFullWidth(lg, rg, min_disp, num_disp, options);
   cv::Mat disparity;
   disp16.convertTo(disparity, CV_32F, 1.0 / 16.0);
   // Drop unmatched pixels, and textureless ones (background, saturated areas).
@@ -245,6 +286,7 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
   cv::boxFilter(lgf, mean, CV_32F, cv::Size(5, 5));
   cv::boxFilter(lgf.mul(lgf), sq, CV_32F, cv::Size(5, 5));
   const float invalid = std::numeric_limits<float>::quiet_NaN();
+  int valid_sgbm = 0, valid_inside = 0, valid_textured = 0;
   for (int y = 0; y < disparity.rows; ++y) {
     float* d = disparity.ptr<float>(y);
     const short* d16 = disp16.ptr<short>(y);
@@ -252,28 +294,42 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
     const float* q = sq.ptr<float>(y);
     for (int x = 0; x < disparity.cols; ++x) {
       const float var = q[x] - m[x] * m[x];
-      if (d16[x] <= min_disp * 16 || d16[x] >= (min_disp + num_disp) * 16 ||
-          !inside.at<uchar>(y, x) || var < options.min_texture * options.min_texture) {
-        d[x] = invalid;
-      }
+      const bool matched = d16[x] > min_disp * 16 && d16[x] < (min_disp + num_disp) * 16;
+      const bool in = matched && inside.at<uchar>(y, x);
+      const bool textured = in && var >= options.min_texture * options.min_texture;
+      valid_sgbm += matched;
+      valid_inside += in;
+      valid_textured += textured;
+      if (!textured) d[x] = invalid;
     }
   }
-  // Flying pixels: drop `edge_erosion` pixels on each side of a disparity jump, where
-  // matching windows straddle two surfaces.
+  // Flying pixels: drop `edge_erosion` pixels on each side of a depth discontinuity, where
+  // matching windows straddle two surfaces. A step between neighbours p, q is a
+  // discontinuity when the depth step exceeds max_step_factor pixel footprints
+  // (|d_q - d_p| > max_step_factor * min(d) / f) and the step is inconsistent, by as much, with
+  // the slope on each side (p - its other neighbour, q's next - q): the sides of the face seen
+  // at a grazing angle change disparity steeply but smoothly and are kept.
   if (options.edge_erosion > 0) {
+    const float factor = static_cast<float>(options.max_step_factor / f);
+    const int h = disparity.rows, w = disparity.cols;
+    auto value = [&](int y, int x) {
+      return (y < 0 || x < 0 || y >= h || x >= w) ? invalid : disparity.at<float>(y, x);
+    };
+    auto discontinuity = [&](int y, int x, int dy, int dx) {
+      const float d0 = value(y, x), d1 = value(y + dy, x + dx);
+      if (!(d1 > 0)) return false;
+      const float step = d1 - d0, limit = factor * std::min(d0, d1);
+      if (!(std::abs(step) > limit)) return false;
+      const float before = value(y - dy, x - dx), after = value(y + 2 * dy, x + 2 * dx);
+      const bool smooth_before = before > 0 && std::abs(step - (d0 - before)) <= limit;
+      const bool smooth_after = after > 0 && std::abs(step - (after - d1)) <= limit;
+      return !smooth_before && !smooth_after;
+    };
     cv::Mat bad(disparity.size(), CV_8U, cv::Scalar(0));
-    for (int y = 0; y < disparity.rows; ++y) {
-      for (int x = 0; x < disparity.cols; ++x) {
-        const float d = disparity.at<float>(y, x);
-        if (!(d > 0)) continue;
-        if (x + 1 < disparity.cols) {
-          const float e = disparity.at<float>(y, x + 1);
-          if (e > 0 && std::abs(e - d) > options.max_disparity_step) bad.at<uchar>(y, x) = 255;
-        }
-        if (y + 1 < disparity.rows) {
-          const float e = disparity.at<float>(y + 1, x);
-          if (e > 0 && std::abs(e - d) > options.max_disparity_step) bad.at<uchar>(y, x) = 255;
-        }
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        if (!(disparity.at<float>(y, x) > 0)) continue;
+        if (discontinuity(y, x, 0, 1) || discontinuity(y, x, 1, 0)) bad.at<uchar>(y, x) = 255;
       }
     }
     const int k = 2 * options.edge_erosion + 1;
@@ -314,6 +370,9 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
     }
   }
   out.num_valid = valid;
+  out.valid_sgbm = valid_sgbm;
+  out.valid_inside = valid_inside;
+  out.valid_textured = valid_textured;
   if (valid == 0) {
     throw InvalidInput(
         "stereo disparity is empty (no pixel matched), ComputeStereoPoints; check "

@@ -21,15 +21,26 @@ struct StereoCaptureOptions {
   /// The disparity range is first found on images downscaled by this factor (>= 1; 1 searches
   /// the whole depth range at full resolution).
   int coarse_factor = 4;
-  /// SGBM matching block size (odd, 1..11).
-  int block_size = 5;
+  /// SGBM matching block size (odd, 1..11). Small blocks keep matching on surfaces the two
+  /// cameras see foreshortened differently (the sides of the face, 70..85 degrees from the
+  /// normal), where a 5x5 block no longer fits both views.
+  int block_size = 3;
   /// SGBM uniqueness margin (percent, 0..100) and left-right check tolerance (pixels, >= 0).
   int uniqueness_ratio = 5;
   int disp12_max_diff = 1;
   /// Speckle filter: regions under this many pixels whose disparity varies by more than
-  /// speckle_range pixels are removed (0 = off).
+  /// speckle_range pixels between neighbours are removed (0 = off). A surface seen at a
+  /// grazing angle changes disparity by 2..3 pixels per pixel: a range of 2 breaks it up.
   int speckle_window = 400;
-  int speckle_range = 2;
+  int speckle_range = 4;
+  /// Optional ximgproc DisparityWLSFilter (edge-aware smoothing guided by the left image, with
+  /// the left-right confidence of a right-view matcher); pixels whose confidence (0..255) is
+  /// below `wls_min_confidence` are dropped. Off by default: on the synthetic fixture it
+  /// lowers coverage and does not improve accuracy (README, capture table).
+  bool wls_filter = false;
+  double wls_lambda = 8000.0;
+  double wls_sigma_color = 1.5;
+  double wls_min_confidence = 128.0;
   /// Refine each disparity to sub-pixel precision by a Gauss-Newton (Lucas-Kanade) fit of a
   /// window of `refine_window` pixels (odd, >= 3); off when false.
   bool subpixel_refine = true;
@@ -37,12 +48,21 @@ struct StereoCaptureOptions {
   /// Pixels whose local intensity standard deviation (5x5 box, 8-bit levels) is below this are
   /// dropped as unreliable (no texture, e.g. the background). >= 0.
   double min_texture = 3.0;
-  /// Pixels within `edge_erosion` pixels (>= 0) of a disparity step larger than
-  /// `max_disparity_step` pixels (> 0) are dropped (flying pixels at silhouettes).
+  /// Flying pixels at depth discontinuities: pixels within `edge_erosion` pixels (>= 0) of a
+  /// disparity step are dropped. A step between neighbours is a discontinuity when it implies
+  /// a surface seen more obliquely than `max_step_factor` times its facing spacing (> 1; the
+  /// step exceeds max_step_factor * d / f pixels, i.e. the depth step exceeds that many pixel
+  /// footprints: 32 is about 88 degrees from the normal) and it disagrees by as much with the
+  /// disparity slope on both sides (a steep but smooth surface is not a discontinuity).
   int edge_erosion = 1;
-  double max_disparity_step = 1.5;
-  /// Grid meshing; its pixel_angle is set from the rectified focal length.
-  OrganizedMeshOptions mesh;
+  double max_step_factor = 32.0;
+  /// Grid meshing; its pixel_angle is set from the rectified focal length. Edges up to 16
+  /// footprints long (surfaces seen up to about 86 degrees from the normal) are kept.
+  OrganizedMeshOptions mesh = [] {
+    OrganizedMeshOptions m;
+    m.max_edge_factor = 16.0;
+    return m;
+  }();
   bool Check() const;
 };
 
@@ -58,6 +78,10 @@ struct StereoPoints {
   double focal_px = 0.0;
   /// Number of valid points.
   int num_valid = 0;
+  /// Valid pixels after each step (of the rectified left image): SGBM (with its uniqueness,
+  /// left-right and speckle checks; after WLS when on), inside the original image, textured,
+  /// and after the discontinuity erosion (= num_valid).
+  int valid_sgbm = 0, valid_inside = 0, valid_textured = 0;
 };
 
 /// Dense points from two images (same size as the cameras) of two calibrated cameras (world

@@ -140,15 +140,51 @@ TEST(Capture, StereoFaceMeetsAccuracyTargets) {
   const auto region = FacesVisibleFrom(Face(), {rig.left, rig.right}, 2);
   const SurfaceDistanceReport r = MeasureSurfaceDistance(scan, Face(), region);
   Print("stereo", r);
-  // Known limit: faces seen at more than ~75 degrees from their normal (the sides of the mask
-  // toward the ears) are not matched by SGBM; the face seen within 70 degrees is covered.
+  // Every step keeps most of the face: SGBM matches every column (full-width search), the
+  // discontinuity erosion and the mesh keep the sides of the face seen at grazing angles.
+  const StereoPoints sp = ComputeStereoPoints(cv::imread(dir + "/left.png"),
+                                              cv::imread(dir + "/right.png"), rig.left, rig.right);
+  std::printf("  valid pixels: SGBM %d, inside %d, textured %d, after erosion %d\n",
+              sp.valid_sgbm, sp.valid_inside, sp.valid_textured, sp.num_valid);
+  EXPECT_GT(sp.num_valid, 0.98 * sp.valid_textured);
+  // The faces seen within 70 degrees of their normal are all covered; beyond that (the sides
+  // of the mask toward the ears) most are.
   const auto frontal = FacesVisibleFrom(Face(), {rig.left, rig.right}, 2, 1, 70.0);
   const double frontal_coverage = MeasureSurfaceDistance(scan, Face(), frontal).coverage;
   std::printf("  coverage of the faces seen within 70 deg: %.1f%%\n", 100 * frontal_coverage);
   EXPECT_LE(r.median_mm, 0.4);
   EXPECT_LE(r.p95_mm, 1.2);
-  EXPECT_GE(r.coverage, 0.75);
-  EXPECT_GE(frontal_coverage, 0.90);
+  EXPECT_GE(r.coverage, 0.90);
+  EXPECT_GE(frontal_coverage, 0.99);
+}
+
+// The stereo settings are not tuned to one face: other identities and head poses (turned,
+// tilted) meet the same targets.
+TEST(Capture, StereoOtherFacesAndPosesMeetAccuracyTargets) {
+  struct Case {
+    int identity;
+    double yaw_deg, pitch_deg;
+  };
+  for (const Case& c : {Case{3, 0, 0}, Case{6, 20, 0}, Case{8, -15, 10}}) {
+    Mesh face = MakeFace(BuiltinIdentity(c.identity));
+    const Eigen::Matrix3d rot =
+        (Eigen::AngleAxisd(c.yaw_deg * M_PI / 180, Eigen::Vector3d::UnitY()) *
+         Eigen::AngleAxisd(c.pitch_deg * M_PI / 180, Eigen::Vector3d::UnitX()))
+            .toRotationMatrix();
+    face.V = (face.V * rot.transpose()).eval();
+    if (face.N.rows() == face.V.rows()) face.N = (face.N * rot.transpose()).eval();
+    const std::string dir = TempDir("stereo_pose");
+    const StereoRig rig = WriteStereoCapture(face, dir);
+    const Mesh scan = CaptureStereo(dir);
+    const auto region = FacesVisibleFrom(face, {rig.left, rig.right}, 2);
+    const SurfaceDistanceReport r = MeasureSurfaceDistance(scan, face, region);
+    const std::string what = "stereo id " + std::to_string(c.identity) + " yaw " +
+                             std::to_string(static_cast<int>(c.yaw_deg));
+    Print(what.c_str(), r);
+    EXPECT_LE(r.median_mm, 0.4) << what;
+    EXPECT_LE(r.p95_mm, 1.2) << what;
+    EXPECT_GE(r.coverage, 0.90) << what;
+  }
 }
 
 TEST(Capture, StructuredLightFaceMeetsAccuracyTargets) {
