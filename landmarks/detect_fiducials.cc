@@ -234,6 +234,7 @@ class FiducialFinder {
       // The lips' own midline: an expression can shift the mouth sideways, and the labrale
       // and stomion travel with it.
       x_mid = 0.5 * (H_(il, 0) + H_(ir, 0));
+      x_mid = LipCrest(L, x_mid);
       int up = -1, low = -1;
       for (int v : L) {
         if (std::abs(H_(v, 0) - x_mid) > 3.0) continue;
@@ -302,9 +303,11 @@ class FiducialFinder {
     }
     if (sn) {
       Set(kSubnasale, prof_.p[prof_.index(*sn)], sn_conf, "curvature");
-      if (!ls || *ls > *sn - 1.0) {
-        // The upper lip then is the most protruding point between the mouth and that corner.
-        ls = ArgBest(prof, y_st_up + 0.5, *sn - 1.5, true, [&](double t) { return prof.at(t); });
+      if (!ls || *ls > *sn - 3.0) {
+        // No peak, or one up at the nose (a profile off the midline can pass the nostril): the
+        // upper lip then is the most protruding point between the mouth and 3 mm under that
+        // corner.
+        ls = ArgBest(prof, y_st_up + 0.5, *sn - 3.0, true, [&](double t) { return prof.at(t); });
         ls_conf = 0.6;
       }
     } else {
@@ -339,6 +342,42 @@ class FiducialFinder {
     } else {
       Note("pogonion: no chin protrusion below the lower lip");
     }
+  }
+
+  // The lips' midline: a sideways expression moves the middle of the lips further than their
+  // corners, so the corners' midpoint `x0` lags. The upper lip arcs forward around the teeth:
+  // the crest of a parabola fitted to its front envelope (horizontal section 2.5 mm above the
+  // opening, +-8 mm about x0) is its midline; x0 where the fit has no crest within 6 mm.
+  double LipCrest(const std::vector<int>& L, double x0) {
+    double y_up = -std::numeric_limits<double>::infinity();
+    for (int v : L)
+      if (std::abs(H_(v, 0) - x0) < 3.0) y_up = std::max(y_up, H_(v, 1));
+    if (!std::isfinite(y_up)) return x0;
+    const double y = y_up + 2.5;
+    constexpr double kHalf = 8.0;
+    const Eigen::Vector3d lo(x0 - 14, y - 2, -200), hi(x0 + 14, y + 2, 200);
+    const Envelope e = MakeEnvelope(PlaneSection(H_, mesh_.F, 1, y, 0.2, lo, hi), 0, 2,
+                                    x0 - kHalf, x0 + kHalf, 0.5);
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+    int n = 0;
+    for (int i = 0; i < e.size(); ++i) {
+      if (std::isnan(e.z[i])) continue;
+      const double t = e.param(i) - x0;
+      const Eigen::Vector3d b(t * t, t, 1.0);
+      A += b * b.transpose();
+      rhs += b * e.z[i];
+      ++n;
+    }
+    if (n < 12) return x0;
+    const Eigen::Vector3d c = A.ldlt().solve(rhs);
+    if (!(c[0] < -1e-3)) return x0;
+    // Only outward (the lips slid further than their corners) and only for a mouth that has
+    // moved (on a centred mouth the crest is noise of a flat arc; a one-sided smile pulls one
+    // corner out and tilts the arc the other way, the middle staying put).
+    const double crest = -c[1] / (2.0 * c[0]);
+    const bool outward = std::abs(x0) > 1.5 && crest * x0 > 0.0 && std::abs(crest) < 6.0;
+    return outward ? x0 + crest : x0;
   }
 
   // Mean of the image cue's points (head frame) with these dlib indices; nullopt unless all
@@ -763,6 +802,34 @@ std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOpt
   }
 
   if (have_priors) {
+    // A corner found on an opening's boundary is the fiducial only where the opening is a
+    // slit in the surface. Where the lips or lids roll inward around the opening (a mesh with
+    // a mouth or eye socket cut out), its boundary lies behind the visible corner: surface
+    // within 4 mm sideways stands well in front of it. There dlib's point, which sees the
+    // visible corner, is taken. Not for the lateral eye corner: the lids meet at the end of
+    // the opening, and what stands in front of it is the lid and the orbit rim (on ICT-FaceKit
+    // the boundary's lateral end is within 1.1 mm of the Multi-PIE vertex, dlib's 2-3 mm).
+    for (std::string_view name : {kCheilionL, kCheilionR, kEndocanthionL, kEndocanthionR}) {
+      auto it = cands.find(std::string(name));
+      const int k = DlibIndexOf(name);
+      if (it == cands.end() || it->second.cue != "boundary" || k < 0 || !priors[k]) continue;
+      const Eigen::Vector3d c = it->second.head;
+      std::vector<int> nb;
+      finder.grid().Radius(c, 9.0, &nb);
+      double front = 0.0;
+      for (int i : nb)
+        if ((H.row(i).head<2>().transpose() - c.head<2>()).norm() < 4.0)
+          front = std::max(front, H(i, 2) - c.z());
+      // Lips protrude around a slit too (puckered or sideways lips: up to 3.4 mm on the
+      // synthetic faces, 7+ mm on ICT's cut-out mouth); lids are thin (ICT's eye holes 3.6+).
+      const bool mouth = name == kCheilionL || name == kCheilionR;
+      if (front > (mouth ? 4.5 : 3.0)) {
+        rep.notes.push_back(std::string(name) + ": the opening's boundary lies " +
+                            std::to_string(front) +
+                            " mm behind the surface around it (recessed); dlib taken");
+        it->second = Candidate{*priors[k], 0.5, "dlib"};
+      }
+    }
     for (std::string_view name : kLandmarkNames) {
       const int k = DlibIndexOf(name);
       if (k < 0 || !priors[k]) continue;

@@ -377,27 +377,29 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   const ErrorTable t = RunSynth(true, 20000, ids, true, 11);
   t.Print("Synthetic faces (every identity x neutral + every expression, random pose/units, "
           "0.1 mm noise, holes), all cues (dlib: one frontal view)");
-  // Issue 4 asks for every fiducial within 2 mm, mean <= 1 mm; these bounds are what the
-  // detector reaches today (see the closing note), so a regression fails the test.
+  // Issue 4 asks for every fiducial within 2 mm, mean <= 1 mm. The overall mean is reached;
+  // the per-landmark bounds are what the detector reaches today (README, Landmarks), with a
+  // small margin, so a regression fails the test.
   int missing = 0;
   for (const auto& [n, c] : t.missing) missing += c;
-  EXPECT_LE(missing, 45);
+  EXPECT_LE(missing, 3);
   double all = 0;
   int count = 0;
   for (std::string_view name : kLandmarkNames) {
     const std::string n(name);
     ASSERT_TRUE(t.err.count(n)) << n;
-    EXPECT_LE(t.Mean(n), 5.0) << n;
+    EXPECT_LE(t.Mean(n), 2.0) << n;
+    EXPECT_LE(t.Percentile(n, 0.95), 4.5) << n;  // the outliers (p95 was up to 24 mm)
     for (double e : t.err.at(n)) all += e, ++count;
   }
-  EXPECT_LE(all / count, 2.5);
-  EXPECT_LE(t.Mean("pronasale"), 0.6);
-  EXPECT_LE(t.Mean("nasion"), 1.0);
-  EXPECT_LE(t.Mean("pogonion"), 0.6);
-  EXPECT_LE(t.Mean("endocanthion_l"), 2.0);
-  EXPECT_LE(t.Mean("endocanthion_r"), 2.0);
-  EXPECT_LE(t.Mean("cheilion_l"), 1.0);
-  EXPECT_LE(t.Mean("cheilion_r"), 1.0);
+  EXPECT_LE(all / count, 1.0);
+  const std::map<std::string, double> mean_bound = {
+      {"pronasale", 0.3},        {"nasion", 0.6},          {"subnasale", 1.4},
+      {"alare_l", 1.8},          {"alare_r", 1.8},         {"endocanthion_l", 1.5},
+      {"endocanthion_r", 1.2},   {"exocanthion_l", 1.0},   {"exocanthion_r", 1.0},
+      {"cheilion_l", 0.3},       {"cheilion_r", 0.3},      {"labrale_superius", 1.3},
+      {"labrale_inferius", 1.8}, {"stomion", 1.0},         {"pogonion", 0.6}};
+  for (const auto& [n, b] : mean_bound) EXPECT_LE(t.Mean(n), b) << n;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -563,11 +565,19 @@ TEST(Fiducials, IctFaceKit) {
   d68.Print("ICT-FaceKit dlib68 points 17..67");
   // Issue 4 asks for 2 mm mean on the fiducials and 3 mm mean on dlib68 17..67; these bounds
   // are what is reached today (definitions differ: ICT's mouth corners are the outer
-  // vermilion corners, the boundary cue finds the commissure of the mouth opening).
-  for (const auto& [name, k] : IctFiducials()) EXPECT_LE(fid.Mean(name), 6.0) << name;
-  EXPECT_LE(fid.Mean("pronasale"), 1.0);
-  EXPECT_LE(fid.Mean("exocanthion_l"), 1.5);
-  EXPECT_LE(fid.Mean("exocanthion_r"), 1.5);
+  // vermilion corners, the boundary cue finds the commissure of the mouth opening deeper in;
+  // its inner eye corners lie ~3 mm medial of the eye opening's end).
+  for (const auto& [name, k] : IctFiducials()) EXPECT_LE(fid.Mean(name), 5.5) << name;
+  EXPECT_LE(fid.Mean("pronasale"), 0.5);
+  EXPECT_LE(fid.Mean("subnasale"), 1.5);
+  EXPECT_LE(fid.Percentile("subnasale", 0.95), 6.0);  // was 18.4
+  EXPECT_LE(fid.Mean("labrale_superius"), 2.5);
+  EXPECT_LE(fid.Percentile("labrale_superius", 0.95), 9.0);  // was 14.6
+  EXPECT_LE(fid.Percentile("labrale_inferius", 0.95), 11.0);  // was 16.0
+  EXPECT_LE(fid.Mean("endocanthion_l"), 3.0);
+  EXPECT_LE(fid.Mean("endocanthion_r"), 3.0);
+  EXPECT_LE(fid.Mean("exocanthion_l"), 1.0);
+  EXPECT_LE(fid.Mean("exocanthion_r"), 1.0);
   double sum = 0;
   int n = 0;
   for (int k = 27; k < 68; ++k) {
@@ -578,7 +588,7 @@ TEST(Fiducials, IctFaceKit) {
   }
   ASSERT_GT(n, 0);
   std::printf("ICT dlib68 27..67 (brows excluded) mean %.2f mm over %d points\n", sum / n, n);
-  EXPECT_LE(sum / n, 4.0);
+  EXPECT_LE(sum / n, 3.2);
 }
 
 }  // namespace
@@ -702,6 +712,28 @@ TEST(Fiducials, DlibOnTexturedSyntheticFaceAndPreview) {
   cv::Mat gray;
   cv::cvtColor(diff, gray, cv::COLOR_BGR2GRAY);
   EXPECT_GT(cv::countNonZero(gray > 40), 500);
+}
+
+TEST(Fiducials, SpeedOn100kVertices) {
+  // Issue 4: landmarks on a 100k-vertex mesh <= 3 s including the image cue (model loaded
+  // once). The bound here is twice that: the test machine is shared.
+  SynthFaceOptions so;
+  so.resolution = 100000;
+  so.texture_size = 1024;
+  const SynthFace face = GenerateSynthFace(BuiltinIdentity(0), {}, so);
+  DetectLandmarksOptions opt;
+  PreloadDlibModel(opt.dlib.model_path);
+  const auto t0 = std::chrono::steady_clock::now();
+  DetectLandmarksReport rep;
+  const auto lms = DetectLandmarks(face.mesh, opt, &rep);
+  const double s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("landmarks on %d vertices (textured, %d dlib views): %.2f s\n",
+              face.mesh.num_vertices(), rep.dlib.views, s);
+  int found = 0;
+  for (const auto& lm : lms) found += LandmarkIndex(lm.name) >= 0 && lm.found();
+  EXPECT_EQ(found, kNumLandmarks);
+  EXPECT_LT(s, 6.0);
 }
 
 TEST(Fiducials, LeePerrySmithDlibFindsAll68) {
