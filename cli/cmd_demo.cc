@@ -6,6 +6,9 @@
 // two pipeline files, and runs them:
 //  - pipeline_scan.json -> scan/: the actor's structured-light capture -> clean -> landmarks ->
 //    sample -> segment -> fit, scored against the true surface and landmarks;
+//  - stereo/: the actor's stereo capture -> clean (same options as the scan track), and a
+//    "scan accuracy" stage scoring both captures and both cleaned scans the same way (median,
+//    p95 and coverage over the true surface seen by both cameras of each rig);
 //  - pipeline.json -> .: the actor mesh -> clean -> landmarks -> sample -> segment -> fit, a
 //    blendshape sequence of five expressions eased in and out (50 frames) -> eval; the target
 //    -> clean -> landmarks -> correspond -> fit -> retarget -> animation.glb, scored against the
@@ -17,10 +20,16 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "capture/clean_mesh.h"
+#include "capture/stereo_capture.h"
+#include "capture/surface_distance.h"
 #include "cli/cli_common.h"
 #include "cli/commands.h"
 #include "cli/pipeline.h"
 #include "core/atomic_file.h"
+#include "core/camera.h"
+#include "core/mesh_io.h"
+#include "core/preview.h"
 #include "core/progress.h"
 #include "fixtures/synth_dataset.h"
 #include "fixtures/synthface.h"
@@ -49,6 +58,15 @@ const nlohmann::json* FindStage(const nlohmann::json& report, const std::string&
 double At(const nlohmann::json* stage, const nlohmann::json::json_pointer& p) {
   if (!stage || !stage->contains(p) || !stage->at(p).is_number()) return NAN;
   return stage->at(p).get<double>();
+}
+
+// Distance of `scan` to the true surface over `region` (capture protocol of the README):
+// median / p95 / mean (mm) and coverage (share of the region's area within 2 mm).
+nlohmann::json Accuracy(const Mesh& scan, const Mesh& truth, const std::vector<bool>& region) {
+  const SurfaceDistanceReport r = MeasureSurfaceDistance(scan, truth, region);
+  return {{"distance_to_truth_mm", {{"median", r.median_mm}, {"p95", r.p95_mm}, {"mean", r.mean_mm}}},
+          {"coverage", r.coverage},
+          {"vertices", scan.num_vertices()}};
 }
 
 }  // namespace
@@ -127,27 +145,89 @@ void RunDemoImpl(const std::string& out) {
     s["stage"] = "scan: " + s.value("stage", std::string());
     extra.push_back(s);
   }
+
+  // The stereo track: capture and clean only (the rig continues from the structured-light
+  // scan, the more accurate of the two), then both captures scored the same way.
+  t0 = Clock::now();
+  const std::string stereo_dir = Path(out, "stereo");
+  MakeDirectories(stereo_dir);
+  const std::string stereo_capture = Path(actor_dir, "captures/stereo");
+  const Mesh stereo_scan = CaptureStereo(stereo_capture);
+  WriteMesh(Path(stereo_dir, "scan.ply"), stereo_scan);
+  stage("stereo: capture", t0,
+        {{"out", Path(stereo_dir, "scan.ply")},
+         {"vertices", stereo_scan.num_vertices()},
+         {"faces", stereo_scan.num_faces()}});
+  t0 = Clock::now();
+  Mesh stereo_clean = stereo_scan;
+  CleanOptions clean_options;
+  clean_options.target_vertices = scan_config["stages"]["clean"]["target_vertices"].get<int>();
+  const CleanReport stereo_clean_report = CleanMesh(stereo_clean, clean_options);
+  WriteMesh(Path(stereo_dir, "clean.ply"), stereo_clean);
+  {
+    nlohmann::json j = ToJson(stereo_clean_report);
+    j["format"] = "facerig.clean_report";
+    j["version"] = 1;
+    j["input"] = Path(stereo_dir, "scan.ply");
+    j["output"] = Path(stereo_dir, "clean.ply");
+    WriteTextFileAtomically(Path(stereo_dir, "clean_report.json"), j.dump(2) + "\n");
+  }
+  WriteImageAtomically(Path(stereo_dir, "clean_preview.png"), RenderPreview(stereo_clean));
+  stage("stereo: clean", t0,
+        {{"out", Path(stereo_dir, "clean.ply")},
+         {"vertices_before", stereo_clean_report.vertices_before},
+         {"vertices", stereo_clean.num_vertices()},
+         {"faces", stereo_clean.num_faces()},
+         {"holes_filled", stereo_clean_report.holes_filled},
+         {"islands_removed", stereo_clean_report.islands_removed}});
+  t0 = Clock::now();
+  {
+    const Mesh truth = ReadMesh(Path(actor_dir, "neutral.ply"));
+    const StereoCalibration sc =
+        ReadStereoCalibrationYaml(Path(stereo_capture, "calibration.yml"));
+    const StructuredLightCalibration slc = ReadStructuredLightCalibrationYaml(
+        Path(actor_dir, "captures/structured_light/calibration.yml"));
+    const std::vector<bool> stereo_region = FacesVisibleFrom(truth, {sc.left, sc.right}, 2);
+    const std::vector<bool> sl_region = FacesVisibleFrom(truth, {slc.cam0, slc.projector}, 2);
+    const std::string scan_actor = Path(out, "scan/actor");
+    stage("scan accuracy", t0,
+          {{"visible",
+            "true faces seen by both cameras of the rig (stereo: left + right; structured "
+            "light: cam0 + projector); coverage: share of their area within 2 mm of the scan"},
+           {"structured_light",
+            {{"capture", Accuracy(ReadMesh(Path(scan_actor, "scan.ply")), truth, sl_region)},
+             {"clean", Accuracy(ReadMesh(Path(scan_actor, "clean.ply")), truth, sl_region)}}},
+           {"stereo",
+            {{"capture", Accuracy(stereo_scan, truth, stereo_region)},
+             {"clean", Accuracy(stereo_clean, truth, stereo_region)}}}});
+  }
+
   PipelineRunOptions options;
   options.log_prefix = "demo";
   options.title = "demo: actor '" + BuiltinIdentity(0).name + "' retargeted onto '" +
                   BuiltinIdentity(3).name + "'";
   options.extra_stages = extra;
   options.extra_previews = {{"scan/actor/clean_preview.png", "scan track: the cleaned scan"},
-                            {"scan/actor/landmarks.png", "scan track: landmarks"}};
+                            {"scan/actor/landmarks.png", "scan track: landmarks"},
+                            {"stereo/clean_preview.png", "stereo: the cleaned scan"}};
   const nlohmann::json report = RunPipeline(ReadPipelineConfig(main_path), options);
 
   using P = nlohmann::json::json_pointer;
   const nlohmann::json* eval = FindStage(report, "actor: eval");
   const nlohmann::json* ret = FindStage(report, "retarget + export");
-  const nlohmann::json* scan = FindStage(report, "scan: actor: clean");
+  const nlohmann::json* acc = FindStage(report, "scan accuracy");
   std::printf(
       "demo: rig error over %d frames: mean %.3f mm, p95 %.3f mm, max %.3f mm; "
-      "retargeted onto '%s': mean %.3f mm, p95 %.3f mm; scan median distance %.3f mm; "
+      "retargeted onto '%s': mean %.3f mm, p95 %.3f mm; cleaned scans: structured light "
+      "median %.3f mm, coverage %.1f%%; stereo median %.3f mm, coverage %.1f%%; "
       "%.1f s in all; report %s\n",
       eval ? eval->value("frames", 0) : 0, At(eval, P("/summary/mean_mm")),
       At(eval, P("/summary/p95_mm")), At(eval, P("/summary/max_mm")), BuiltinIdentity(3).name.c_str(),
       At(ret, P("/error_vs_truth_mm/mean_mm")), At(ret, P("/error_vs_truth_mm/p95_mm")),
-      At(scan, P("/distance_to_truth_mm/median")), Seconds(start), Path(out, "report.json").c_str());
+      At(acc, P("/structured_light/clean/distance_to_truth_mm/median")),
+      100 * At(acc, P("/structured_light/clean/coverage")),
+      At(acc, P("/stereo/clean/distance_to_truth_mm/median")),
+      100 * At(acc, P("/stereo/clean/coverage")), Seconds(start), Path(out, "report.json").c_str());
 }
 
 int RunDemo(int argc, char** argv) {
