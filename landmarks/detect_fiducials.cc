@@ -315,7 +315,11 @@ class FiducialFinder {
       Note("subnasale: no valley or corner between the upper lip and the nose tip");
     }
     if (ls) {
-      Set(kLabraleSuperius, prof.p[prof.index(*ls)], ls_conf, "curvature");
+      if (const auto b = VermilionBorder(prof, *ls, +1)) {
+        Set(kLabraleSuperius, prof.p[prof.index(*b)], 0.8, "colour");
+      } else {
+        Set(kLabraleSuperius, prof.p[prof.index(*ls)], ls_conf, "curvature");
+      }
     } else {
       Note("labrale superius: no upper-lip peak above the stomion");
     }
@@ -325,7 +329,11 @@ class FiducialFinder {
       Note("labrale inferius: no lower-lip peak below the stomion");
       return;
     }
-    Set(kLabraleInferius, prof.p[prof.index(*li)], 0.75, "curvature");
+    if (const auto b = VermilionBorder(prof, *li, -1)) {
+      Set(kLabraleInferius, prof.p[prof.index(*b)], 0.8, "colour");
+    } else {
+      Set(kLabraleInferius, prof.p[prof.index(*li)], 0.6, "curvature");
+    }
     // Pogonion: most protruding chin point below the mentolabial sulcus (the deepest point
     // below the lower lip), on the face's midline.
     std::optional<double> sulcus = WalkExtreme(prof_, *li - 2.0, *li - 40.0, false, 0.5);
@@ -378,6 +386,39 @@ class FiducialFinder {
     const double crest = -c[1] / (2.0 * c[0]);
     const bool outward = std::abs(x0) > 1.5 && crest * x0 > 0.0 && std::abs(crest) < 6.0;
     return outward ? x0 + crest : x0;
+  }
+
+  // Labrale superius / inferius are the midpoints of the vermilion lines (Farkas): the lip's
+  // red ends there. Walking the profile from the lip's peak `t_peak` away from the mouth
+  // (dir +1 up, -1 down), the last point whose CIELAB a* is above the midpoint between the
+  // peak's and the skin's (the least red point 6..14 mm further on); nullopt without colour or
+  // contrast (< 6 a*).
+  std::optional<double> VermilionBorder(const Envelope& prof, double t_peak, int dir) {
+    if (!opt_.use_colour || (!mesh_.has_colors() && !mesh_.has_texture())) return std::nullopt;
+    if (lab_.rows() == 0) lab_ = VertexLab(mesh_);
+    if (lab_.rows() == 0) return std::nullopt;
+    auto redness = [&](double t) {
+      const int i = prof.index(t);
+      if (i < 0 || i >= prof.size() || std::isnan(prof.z[i])) return kNaN;
+      const int v = grid_->Nearest(prof.p[i], 2.0);
+      return v < 0 ? kNaN : lab_(v, 1);
+    };
+    const double a_lip = redness(t_peak);
+    double a_skin = kNaN;
+    for (double d = 6.0; d <= 14.0; d += prof.bin) {
+      const double a = redness(t_peak + dir * d);
+      if (!std::isnan(a) && !(a >= a_skin)) a_skin = a;
+    }
+    if (std::isnan(a_lip) || std::isnan(a_skin) || a_lip - a_skin < 6.0) return std::nullopt;
+    const double thr = 0.5 * (a_lip + a_skin);
+    std::optional<double> last;
+    for (double t = t_peak; dir * (t - t_peak) <= 14.0; t += dir * prof.bin) {
+      const double a = redness(t);
+      if (std::isnan(a)) continue;
+      if (a < thr) return last;
+      last = t;
+    }
+    return std::nullopt;
   }
 
   // Mean of the image cue's points (head frame) with these dlib indices; nullopt unless all
