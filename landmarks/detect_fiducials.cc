@@ -329,8 +329,16 @@ class FiducialFinder {
       Note("labrale inferius: no lower-lip peak below the stomion");
       return;
     }
+    const auto d57 = PriorMean({57});
     if (const auto b = VermilionBorder(prof, *li, -1)) {
       Set(kLabraleInferius, prof.p[prof.index(*b)], 0.8, "colour");
+    } else if (!mesh_.has_colors() && !mesh_.has_texture() && d57 && d57->y() < *li &&
+               d57->y() > *li - 8.0 && !std::isnan(prof.at(d57->y()))) {
+      // A mesh without colour does not show the vermilion line; dlib's lower-lip point (which
+      // sees the shading of the lip's underside) gives its height on the profile, when it lies
+      // within 8 mm under the lip's peak. (With colour but no contrast: the peak; dlib's
+      // lower lip is 3..6 mm off on the textured synthetic faces.)
+      Set(kLabraleInferius, prof.p[prof.index(d57->y())], 0.6, "dlib");
     } else {
       Set(kLabraleInferius, prof.p[prof.index(*li)], 0.6, "curvature");
     }
