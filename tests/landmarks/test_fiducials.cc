@@ -389,16 +389,16 @@ TEST(Fiducials, SyntheticFacesGeometry) {
     const std::string n(name);
     ASSERT_TRUE(t.err.count(n)) << n;
     EXPECT_LE(t.Mean(n), 2.0) << n;
-    EXPECT_LE(t.Percentile(n, 0.95), 4.5) << n;  // the outliers (p95 was up to 24 mm)
+    EXPECT_LE(t.Percentile(n, 0.95), 3.6) << n;  // the outliers (p95 was up to 24 mm)
     for (double e : t.err.at(n)) all += e, ++count;
   }
-  EXPECT_LE(all / count, 1.0);
+  EXPECT_LE(all / count, 0.9);
   const std::map<std::string, double> mean_bound = {
       {"pronasale", 0.3},        {"nasion", 0.6},          {"subnasale", 1.4},
       {"alare_l", 1.8},          {"alare_r", 1.8},         {"endocanthion_l", 1.5},
       {"endocanthion_r", 1.2},   {"exocanthion_l", 1.0},   {"exocanthion_r", 1.0},
-      {"cheilion_l", 0.3},       {"cheilion_r", 0.3},      {"labrale_superius", 1.3},
-      {"labrale_inferius", 1.8}, {"stomion", 1.0},         {"pogonion", 0.6}};
+      {"cheilion_l", 0.3},       {"cheilion_r", 0.3},      {"labrale_superius", 1.2},
+      {"labrale_inferius", 1.2}, {"stomion", 0.6},         {"pogonion", 0.6}};
   for (const auto& [n, b] : mean_bound) EXPECT_LE(t.Mean(n), b) << n;
 }
 
@@ -564,18 +564,21 @@ TEST(Fiducials, IctFaceKit) {
   fid.Print("ICT-FaceKit fiducials vs Multi-PIE vertices (neutral, 12 expressions, 6 identities)");
   d68.Print("ICT-FaceKit dlib68 points 17..67");
   // Issue 4 asks for 2 mm mean on the fiducials and 3 mm mean on dlib68 17..67; these bounds
-  // are what is reached today (definitions differ: ICT's mouth corners are the outer
-  // vermilion corners, the boundary cue finds the commissure of the mouth opening deeper in;
-  // its inner eye corners lie ~3 mm medial of the eye opening's end).
-  for (const auto& [name, k] : IctFiducials()) EXPECT_LE(fid.Mean(name), 5.5) << name;
+  // are what is reached today (README, Landmarks), with a small margin. ICT's mouth and eye
+  // openings are cut out, their boundaries recessed: the mouth and inner eye corners come from
+  // dlib; its lower lip has no colour: its height comes from dlib too.
+  for (const auto& [name, k] : IctFiducials()) EXPECT_LE(fid.Mean(name), 3.0) << name;
   EXPECT_LE(fid.Mean("pronasale"), 0.5);
   EXPECT_LE(fid.Mean("subnasale"), 1.5);
   EXPECT_LE(fid.Percentile("subnasale", 0.95), 6.0);  // was 18.4
   EXPECT_LE(fid.Mean("labrale_superius"), 2.5);
   EXPECT_LE(fid.Percentile("labrale_superius", 0.95), 9.0);  // was 14.6
-  EXPECT_LE(fid.Percentile("labrale_inferius", 0.95), 11.0);  // was 16.0
-  EXPECT_LE(fid.Mean("endocanthion_l"), 3.0);
-  EXPECT_LE(fid.Mean("endocanthion_r"), 3.0);
+  EXPECT_LE(fid.Mean("labrale_inferius"), 3.0);
+  EXPECT_LE(fid.Percentile("labrale_inferius", 0.95), 10.0);  // was 16.0
+  EXPECT_LE(fid.Mean("cheilion_l"), 2.5);
+  EXPECT_LE(fid.Mean("cheilion_r"), 2.5);
+  EXPECT_LE(fid.Mean("endocanthion_l"), 1.8);
+  EXPECT_LE(fid.Mean("endocanthion_r"), 1.8);
   EXPECT_LE(fid.Mean("exocanthion_l"), 1.0);
   EXPECT_LE(fid.Mean("exocanthion_r"), 1.0);
   double sum = 0;
