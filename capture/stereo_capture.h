@@ -52,15 +52,17 @@ struct StereoCaptureOptions {
   /// disparity step are dropped. A step between neighbours is a discontinuity when it implies
   /// a surface seen more obliquely than `max_step_factor` times its facing spacing (> 1; the
   /// step exceeds max_step_factor * d / f pixels, i.e. the depth step exceeds that many pixel
-  /// footprints: 32 is about 88 degrees from the normal) and it disagrees by as much with the
-  /// disparity slope on both sides (a steep but smooth surface is not a discontinuity).
+  /// footprints: 64 is about 89 degrees from the normal, 16 mm at 500 mm) and it disagrees by
+  /// as much with the disparity slope on both sides (a steep but smooth surface is not a
+  /// discontinuity).
   int edge_erosion = 1;
-  double max_step_factor = 32.0;
-  /// Grid meshing; its pixel_angle is set from the rectified focal length. Edges up to 16
-  /// footprints long (surfaces seen up to about 86 degrees from the normal) are kept.
+  double max_step_factor = 64.0;
+  /// Grid meshing; its pixel_angle is set from the rectified focal length. Edges up to 24
+  /// footprints (surfaces seen up to about 87.5 degrees from the normal) and 8 mm are kept.
   OrganizedMeshOptions mesh = [] {
     OrganizedMeshOptions m;
-    m.max_edge_factor = 16.0;
+    m.max_edge_factor = 24.0;
+    m.max_edge_mm = 8.0;
     return m;
   }();
   bool Check() const;
