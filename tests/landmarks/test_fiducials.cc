@@ -374,7 +374,9 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   const int n_ids = std::getenv("FACERIG_LM_IDS") ? std::atoi(std::getenv("FACERIG_LM_IDS"))
                                                   : NumBuiltinIdentities();
   for (int i = 0; i < std::min(n_ids, NumBuiltinIdentities()); ++i) ids.push_back(i);
-  const ErrorTable t = RunSynth(true, 20000, ids, true, 11);
+  // FACERIG_LM_NO_DLIB: the geometric and colour cues alone (development; the bounds below
+  // are for all cues).
+  const ErrorTable t = RunSynth(!std::getenv("FACERIG_LM_NO_DLIB"), 20000, ids, true, 11);
   t.Print("Synthetic faces (every identity x neutral + every expression, random pose/units, "
           "0.1 mm noise, holes), all cues (dlib: one frontal view)");
   // Issue 4 asks for every fiducial within 2 mm, mean <= 1 mm. The overall mean is reached;
