@@ -388,12 +388,14 @@ class FiducialFinder {
     if (n < 12) return x0;
     const Eigen::Vector3d c = A.ldlt().solve(rhs);
     if (!(c[0] < -1e-3)) return x0;
-    // Only outward (the lips slid further than their corners) and only for a mouth that has
-    // moved (on a centred mouth the crest is noise of a flat arc; a one-sided smile pulls one
-    // corner out and tilts the arc the other way, the middle staying put).
+    // Outward (the lips slid further than their corners) only for a mouth that has moved: on
+    // a centred mouth the crest is the noise of a flat arc.
     const double crest = -c[1] / (2.0 * c[0]);
-    const bool outward = std::abs(x0) > 1.5 && crest * x0 > 0.0 && std::abs(crest) < 6.0;
-    return outward ? x0 + crest : x0;
+    if (std::abs(crest) >= 6.0) return x0;
+    if (std::abs(x0) > 1.5 && crest * x0 > 0.0) return x0 + crest;
+    // Inward: the arc's middle stayed nearer the face's midline than the corners' midpoint
+    // (a one-sided smile); it is taken, but not past the midline.
+    return x0 > 0.0 ? std::clamp(x0 + crest, 0.0, x0) : std::clamp(x0 + crest, x0, 0.0);
   }
 
   // Labrale superius / inferius are the midpoints of the vermilion lines (Farkas): the lip's
