@@ -14,9 +14,18 @@
 //    medial / lateral ends are the eye corners; the red lips (a*, landmarks/colour_cues.h)
 //    bound the mouth corners when the geometry has no slit;
 //  - "dlib": the 68-point shape predictor on rendered views, back-projected
-//    (landmarks/dlib_landmarks.h); used for a fiducial where the other cues failed or were
-//    rejected by the anthropometric checks, as a referee for the eye corners, and reported
-//    as dlib68_00..67.
+//    (landmarks/dlib_landmarks.h), run first: its points are search windows for the other
+//    cues (the mouth opening nearest its mouth centre, the stomion groove of a closed mouth,
+//    the nose tip when the face frame locked onto puckered lips); the fiducial itself where
+//    the other cues failed or were rejected, where an opening's corner is recessed (a cut-out
+//    mouth or eye socket: the visible corner lies in front of the boundary), for the lower
+//    lip's vermilion line on a mesh without colour, and as a referee for the eye corners;
+//    reported as dlib68_00..67;
+//  - "symmetry": a closed eye's corners mirrored from the other eye's (found by boundary or
+//    colour) about the mid-sagittal plane.
+// The lips: walking the mid-sagittal profile of the lips' own midline (the upper lip's arc
+// crest) from the mouth opening to each lip's peak, then to the vermilion line by redness;
+// subnasale the columella-lip corner above the upper lip.
 // Anthropometric checks (Farkas ranges with generous margins; left/right symmetry about the
 // mid-sagittal plane) reject a candidate; the next cue is then tried; a fiducial with no
 // acceptable candidate is reported missing (vertex -1), never guessed.

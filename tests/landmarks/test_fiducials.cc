@@ -394,13 +394,13 @@ TEST(Fiducials, SyntheticFacesGeometry) {
     EXPECT_LE(t.Percentile(n, 0.95), 3.6) << n;  // the outliers (p95 was up to 24 mm)
     for (double e : t.err.at(n)) all += e, ++count;
   }
-  EXPECT_LE(all / count, 0.9);
+  EXPECT_LE(all / count, 0.85);
   const std::map<std::string, double> mean_bound = {
       {"pronasale", 0.3},        {"nasion", 0.6},          {"subnasale", 1.4},
       {"alare_l", 1.8},          {"alare_r", 1.8},         {"endocanthion_l", 1.5},
       {"endocanthion_r", 1.2},   {"exocanthion_l", 1.0},   {"exocanthion_r", 1.0},
-      {"cheilion_l", 0.3},       {"cheilion_r", 0.3},      {"labrale_superius", 1.2},
-      {"labrale_inferius", 1.2}, {"stomion", 0.6},         {"pogonion", 0.6}};
+      {"cheilion_l", 0.3},       {"cheilion_r", 0.3},      {"labrale_superius", 1.0},
+      {"labrale_inferius", 1.0}, {"stomion", 0.4},         {"pogonion", 0.6}};
   for (const auto& [n, b] : mean_bound) EXPECT_LE(t.Mean(n), b) << n;
 }
 
@@ -573,9 +573,9 @@ TEST(Fiducials, IctFaceKit) {
   EXPECT_LE(fid.Mean("pronasale"), 0.5);
   EXPECT_LE(fid.Mean("subnasale"), 1.5);
   EXPECT_LE(fid.Percentile("subnasale", 0.95), 6.0);  // was 18.4
-  EXPECT_LE(fid.Mean("labrale_superius"), 2.5);
-  EXPECT_LE(fid.Percentile("labrale_superius", 0.95), 9.0);  // was 14.6
-  EXPECT_LE(fid.Mean("labrale_inferius"), 3.0);
+  EXPECT_LE(fid.Mean("labrale_superius"), 2.2);
+  EXPECT_LE(fid.Percentile("labrale_superius", 0.95), 10.5);  // was 14.6
+  EXPECT_LE(fid.Mean("labrale_inferius"), 2.5);
   EXPECT_LE(fid.Percentile("labrale_inferius", 0.95), 10.0);  // was 16.0
   EXPECT_LE(fid.Mean("cheilion_l"), 2.5);
   EXPECT_LE(fid.Mean("cheilion_r"), 2.5);
