@@ -6,7 +6,8 @@
 // two pipeline files, and runs them:
 //  - pipeline_scan.json -> scan/: the actor's structured-light capture -> clean -> landmarks ->
 //    sample -> segment -> fit, scored against the true surface and landmarks;
-//  - stereo/: the actor's stereo capture -> clean (same options as the scan track), and a
+//  - stereo/: the actor's stereo capture -> clean (the scan track's options, spike rule at 12
+//    median edges), and a
 //    "scan accuracy" stage scoring both captures and both cleaned scans the same way (median,
 //    p95 and coverage over the true surface seen by both cameras of each rig);
 //  - pipeline.json -> .: the actor mesh -> clean -> landmarks -> sample -> segment -> fit, a
@@ -162,6 +163,10 @@ void RunDemoImpl(const std::string& out) {
   Mesh stereo_clean = stereo_scan;
   CleanOptions clean_options;
   clean_options.target_vertices = scan_config["stages"]["clean"]["target_vertices"].get<int>();
+  // The stereo scan's border along the grazing sides is long thin triangles by nature (mesh
+  // edges up to 24 pixel footprints); the default spike rule (4 local median edges) trims
+  // them and the strips it cuts off (coverage 91.8% -> 86.7%); 12 still trims real spikes.
+  clean_options.spike_threshold = 12.0;
   const CleanReport stereo_clean_report = CleanMesh(stereo_clean, clean_options);
   WriteMesh(Path(stereo_dir, "clean.ply"), stereo_clean);
   {

@@ -277,9 +277,8 @@ TEST(Run, DemoScoresStructuredLightAndStereoScans) {
       const bool sl = std::string(method) == "structured_light";
       EXPECT_LE(median, sl ? 0.3 : 0.4) << method << " " << step;
       EXPECT_LE(p95, sl ? 0.8 : 1.2) << method << " " << step;
-      // Coverage >= 90% of the surface both cameras see; cleaning keeps the face component,
-      // which drops strips of the stereo scan's grazing sides that are cut off from it.
-      EXPECT_GE(coverage, std::string(step) == "capture" || sl ? 0.90 : 0.8) << method << " " << step;
+      // Coverage >= 90% of the surface both cameras see, also after cleaning (stereo: 90.5%).
+      EXPECT_GE(coverage, 0.90) << method << " " << step;
     }
   }
 }
