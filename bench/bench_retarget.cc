@@ -1,6 +1,6 @@
 // Speed of retargeting one frame after the fit (issue 6: <= 1 ms for a 100k-vertex target):
-// the actor's feature displacements mapped through the `local` transfer (one 3x3 map per
-// target feature), then eq. (6) on the target rig, one thread.
+// the actor's feature displacements mapped through the `local` transfer (the default frame:
+// one 3x3 map per target feature), then eq. (6) on the target rig, one thread.
 //
 // Actor: synthetic identity 0 (10k vertices), 300 features by FPS seeded with the fiducials;
 // target: synthetic identity 3 at 100k vertices (another topology), features placed by
@@ -29,7 +29,7 @@ struct Setup {
   PackedWeights packed;
   FeatureMotion motion;          // one frame
   RowMatrixX3d actor_disp;       // #Fa by 3
-  double correspond_s = 0, fit_s = 0;
+  double correspond_s = 0, fit_s = 0, transfer_build_s = 0;
 };
 
 const Setup& GetSetup() {
@@ -49,7 +49,9 @@ const Setup& GetSetup() {
     x.target_rig = FitRig(target.mesh, c.target_features, nullptr, FitOptions{});
     x.fit_s = bench::Now() - t1;
     x.correspond_s = t1 - t0;
+    const double t2 = bench::Now();
     x.transfer = BuildFeatureTransfer(c, actor.mesh, x.actor_features, x.target_rig);
+    x.transfer_build_s = bench::Now() - t2;
     x.packed = PackWeights(x.target_rig.weights);
     const Mesh frame = MakeFace(BuiltinIdentity(0), {{"jaw_open", 0.5}, {"smile_l", 1.0},
                                                       {"smile_r", 1.0}},
@@ -68,9 +70,11 @@ void Counters(benchmark::State& state) {
   state.counters["nnz"] = s.target_rig.weights.nonZeros();
   state.counters["correspond_s"] = s.correspond_s;
   state.counters["fit_s"] = s.fit_s;
+  state.counters["transfer_build_s"] = s.transfer_build_s;
 }
 
-// Transfer (`local`) + eq. (6), packed product (the kernel `facerig reconstruct` uses).
+// Transfer (`local`) + eq. (6), packed product (the kernel `facerig reconstruct` and
+// `facerig retarget` use).
 void BM_RetargetFramePacked(benchmark::State& state) {
   const Setup& s = GetSetup();
   std::vector<double> out(3 * s.target_rig.num_vertices());
@@ -100,8 +104,24 @@ void BM_RetargetFrameCsr(benchmark::State& state) {
 BENCHMARK(BM_RetargetFrameCsr)->Unit(benchmark::kMicrosecond);
 
 // What `facerig retarget` calls per frame: RetargetMotion (feature motion -> actor
-// displacements -> transfer) and Rig::Apply (allocates the #V by 3 result).
+// displacements -> transfer) and RigEvaluator::Apply (the packed product, packed once per rig;
+// allocates the #V by 3 result).
 void BM_RetargetFrameApi(benchmark::State& state) {
+  const Setup& s = GetSetup();
+  static const RigEvaluator eval(s.target_rig);
+  for (auto _ : state) {
+    const RetargetResult r = RetargetMotion(s.transfer, s.motion, s.actor_features);
+    RowMatrixX3d V = eval.Apply(r.feature_displacements[0]);
+    benchmark::DoNotOptimize(V.data());
+    benchmark::ClobberMemory();
+  }
+  Counters(state);
+  state.SetLabel(PackedWeightsKernel());
+}
+BENCHMARK(BM_RetargetFrameApi)->Unit(benchmark::kMicrosecond);
+
+// The same through Rig::Apply (the CSR product `facerig retarget` used before).
+void BM_RetargetFrameApiCsr(benchmark::State& state) {
   const Setup& s = GetSetup();
   for (auto _ : state) {
     const RetargetResult r = RetargetMotion(s.transfer, s.motion, s.actor_features);
@@ -111,7 +131,7 @@ void BM_RetargetFrameApi(benchmark::State& state) {
   }
   Counters(state);
 }
-BENCHMARK(BM_RetargetFrameApi)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RetargetFrameApiCsr)->Unit(benchmark::kMicrosecond);
 
 // The transfer alone (300 3x3 maps).
 void BM_TransferLocal(benchmark::State& state) {

@@ -138,7 +138,8 @@ int RunRetarget(int argc, char** argv) {
       ExportMeshSequence(out, target, result.feature_displacements, result.frame_names, format);
     } else if (blendshapes) {
       std::vector<RowMatrixX3d> shapes;
-      for (const auto& d : result.feature_displacements) shapes.push_back(target.Apply(d));
+      const RigEvaluator eval(target);  // eq. (6): PackWeights once, ApplyPackedWeights per shape
+      for (const auto& d : result.feature_displacements) shapes.push_back(eval.Apply(d));
       ExportBlendshapesGltf(out, target.rest, shapes, result.frame_names, gltf);
     } else {
       gltf.mode = as == "morphs" ? GltfAnimation::kMorphs : GltfAnimation::kSkin;

@@ -443,7 +443,8 @@ GltfExportStats ExportAnimationGltf(const std::string& path, const Rig& rig,
     m.scenes.push_back(scene);
   } else {
     std::vector<RowMatrixX3d> deltas;
-    for (const RowMatrixX3d& d : disp) deltas.push_back(rig.Apply(d) - rig.rest.V);
+    const RigEvaluator eval(rig);  // eq. (6), packed once
+    for (const RowMatrixX3d& d : disp) deltas.push_back(eval.Apply(d) - rig.rest.V);
     AddMorphTargets(b, mesh_index, deltas, o);
     st.morph_targets = frames;
     tinygltf::Value::Array names;
@@ -532,8 +533,9 @@ std::vector<std::string> ExportMeshSequence(const std::string& dir, const Rig& r
   std::vector<std::string> paths;
   Mesh frame = rig.rest;
   frame.N.resize(0, 3);
+  const RigEvaluator eval(rig);  // eq. (6), packed once
   for (size_t f = 0; f < disp.size(); ++f) {
-    frame.V = rig.Apply(disp[f]);
+    frame.V = eval.Apply(disp[f]);
     const std::string p = (std::filesystem::path(dir) / (frame_names[f] + "." + ext)).string();
     WriteMesh(p, frame);
     paths.push_back(p);

@@ -16,8 +16,9 @@
 // The animation has one translation channel per feature joint (LINEAR, one key per frame at
 // t = frame / fps).
 //
-// Morph mode: one morph target per frame (POSITION deltas = Rig::Apply - rest, sparse
-// accessors over the vertices that move more than `sparse_epsilon`), and a weights animation
+// Morph mode: one morph target per frame (POSITION deltas = eq. (6) - rest, eq. (6) through
+// RigEvaluator, the packed product; sparse accessors over the vertices that move more than
+// `sparse_epsilon`), and a weights animation
 // that is one-hot per frame. Blendshape mode (ExportBlendshapesGltf): given named shapes, one
 // named morph target per shape (mesh.extras.targetNames), no animation.
 //

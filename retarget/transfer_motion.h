@@ -3,10 +3,20 @@
 // Transfer (eq. 6 states of the target rig, #Ft by 3 feature displacements per frame):
 //   direct: d_target = R d_actor  (R = rotation of the actor->target similarity: the actor's
 //           displacements unchanged in size, only re-expressed in the target's orientation);
-//   local:  d_target = J_k d_actor (J_k = 3 by 3 local map of the correspondence at the
-//           feature: the Jacobian of the actor->target warp (LocalFrame::kWarpJacobian), or
-//           the least-squares similarity of the feature's neighbourhood
-//           (kNeighbourSimilarity), so a small-mouthed character gets a smaller mouth motion).
+//   local:  d_target = M_k d_actor (M_k = 3 by 3 local map of the correspondence at the
+//           feature, so a small-mouthed character gets a smaller mouth motion). M_k is, by
+//           LocalFrame:
+//     kSmoothSimilarity (default): s_k R_k, a similarity of the feature's neighbourhood (the
+//       `neighbours` nearest placed actor features, actor rest -> target rest): R_k the
+//       least-squares rotation, s_k the symmetric (RMS spread ratio) scale, replaced by the
+//       median of the neighbours' scales and clamped to [s_g / max_scale_ratio, s_g *
+//       max_scale_ratio] with s_g the same scale over all placed features. No shear or
+//       anisotropic stretch, so closely spaced landmarks on one face that are not on the other
+//       cannot blow a displacement up;
+//     kNeighbourSimilarity: the neighbourhood's least-squares similarity (Umeyama, scale
+//       included), unsmoothed and unclamped;
+//     kWarpJacobian: the Jacobian of the actor->target warp at the feature (the full 3 by 3:
+//       shear and anisotropic stretch included; spikes where the warp stretches).
 #pragma once
 
 #include <Eigen/Core>
@@ -32,13 +42,27 @@ enum class TransferMode { kDirect, kLocal };
 /// "direct" / "local"; throws InvalidInput otherwise.
 TransferMode ParseTransferMode(const std::string& name);
 std::string TransferModeName(TransferMode mode);
-enum class LocalFrame { kWarpJacobian, kNeighbourSimilarity };
+enum class LocalFrame { kSmoothSimilarity, kNeighbourSimilarity, kWarpJacobian };
+/// kSmoothSimilarity's scale estimate: the symmetric RMS spread ratio sqrt(sum |y - mean y|^2 /
+/// sum |x - mean x|^2) (what the default uses), or the least-squares (Umeyama) scale, which
+/// shrinks with the residual of the fit (about 3% on ICT identity pairs: a 3.4 mm landmark RMS).
+enum class SimilarityScale { kSpreadRatio, kLeastSquares };
 
 struct TransferOptions {
   TransferMode mode = TransferMode::kLocal;
-  LocalFrame local_frame = LocalFrame::kWarpJacobian;
-  /// kNeighbourSimilarity: number of nearest actor features (by rest distance) used.
-  int neighbours = 12;
+  LocalFrame local_frame = LocalFrame::kSmoothSimilarity;
+  /// kSmoothSimilarity / kNeighbourSimilarity: number of nearest placed actor features (by
+  /// rest distance, the feature itself included) a neighbourhood fit uses, and over which
+  /// kSmoothSimilarity takes the median scale.
+  int neighbours = 20;
+  /// kSmoothSimilarity: the scale stays within [s_g / r, s_g * r] (r >= 1; 1 = the global
+  /// scale everywhere).
+  double max_scale_ratio = 1.25;
+  SimilarityScale scale = SimilarityScale::kSpreadRatio;
+  /// kSmoothSimilarity: the rotation of each neighbourhood (true) or the actor->target
+  /// similarity's (false, default: neighbourhood rotations are noisy; on ICT they cost 0.025 mm
+  /// of the 0.15 mm mean).
+  bool local_rotation = false;
   bool Check() const;
 };
 

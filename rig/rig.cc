@@ -28,6 +28,26 @@ RowMatrixX3d Rig::Apply(const RowMatrixX3d& disp) const {
   return out;
 }
 
+RigEvaluator::RigEvaluator(const Rig& rig) : rig_(rig), packed_(PackWeights(rig.weights)) {}
+
+RowMatrixX3d RigEvaluator::Apply(const RowMatrixX3d& disp) const {
+  if (disp.rows() != rig_.num_features()) {
+    throw InvalidInput("motion has " + std::to_string(disp.rows()) + " feature displacements, " +
+                       "the rig has " + std::to_string(rig_.num_features()) +
+                       " features, reconstruct; use motion for this rig's features");
+  }
+  if (!disp.allFinite())
+    throw InvalidInput("motion has non-finite feature displacements, reconstruct; give finite "
+                       "motion");
+  RowMatrixX3d out(rig_.num_vertices(), 3);
+  ApplyInto(disp.data(), out.data());
+  return out;
+}
+
+void RigEvaluator::ApplyInto(const double* disp, double* out) const {
+  ApplyPackedWeights(packed_, rig_.rest.V.data(), disp, out);
+}
+
 void Rig::ApplyInto(const double* disp, double* out) const {
   const int* outer = weights.outerIndexPtr();
   const int* inner = weights.innerIndexPtr();

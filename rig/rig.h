@@ -57,6 +57,26 @@ struct Rig {
   void Validate(const std::string& where) const;
 };
 
+/// Eq. (6) for many frames of one rig: the weights packed once (PackWeights), each frame
+/// through ApplyPackedWeights (AVX2/FMA where the CPU has it), the product `facerig reconstruct`
+/// and `facerig retarget` use. Same positions as Rig::Apply to rounding (FMA vs separate
+/// multiply-add: ~1e-13 mm). Keeps a reference to `rig`, which must outlive it and not change.
+class RigEvaluator {
+ public:
+  explicit RigEvaluator(const Rig& rig);
+  const Rig& rig() const { return rig_; }
+  const PackedWeights& packed() const { return packed_; }
+  /// #V by 3 positions for #F by 3 feature displacements. Throws InvalidInput on a wrong shape
+  /// or non-finite displacements.
+  RowMatrixX3d Apply(const RowMatrixX3d& feature_displacements) const;
+  /// Without allocation or checks: out (#V*3) = rest + W * disp (#F*3, finite), row-major.
+  void ApplyInto(const double* feature_displacements, double* out_positions) const;
+
+ private:
+  const Rig& rig_;
+  PackedWeights packed_;
+};
+
 /// Serialises to the .rig byte layout above / parses it (`where` names the source in errors).
 std::string RigToBytes(const Rig& rig);
 Rig RigFromBytes(const std::string& bytes, const std::string& where);

@@ -37,6 +37,7 @@
 #include "retarget/transfer_motion.h"
 #include "rig/fit_rig.h"
 #include "tests/extract_archive.h"
+#include "tests/retarget/retarget_test_util.h"
 #include "tests/rig/ict_data.h"
 
 namespace facerig::testing {
@@ -165,6 +166,8 @@ struct IctRetargetOptions {
   unsigned target_seed = 1;
   /// Expression names to run (empty: all 57).
   std::vector<std::string> shapes;
+  /// More `local` variants scored next to the default (label, options).
+  std::vector<std::pair<std::string, TransferOptions>> variants = DefaultLocalVariants();
 };
 
 struct ShapeError {
@@ -191,10 +194,10 @@ struct IctRetargetResult {
   std::vector<std::string> names;
   std::vector<RowMatrixX3d> truth;              ///< target positions per shape
   std::vector<RowMatrixX3d> direct_v, local_v;  ///< retargeted target positions per shape
-  std::vector<RowMatrixX3d> neighbour_v;        ///< `local` with LocalFrame::kNeighbourSimilarity
-  TransferRow zero, oracle, direct, local, neighbour;
-  /// `local` maps (warp Jacobians): singular values' median / max over features, and the
-  /// largest ratio of largest to smallest singular value.
+  TransferRow zero, oracle, direct, local;
+  std::vector<TransferRow> variants;  ///< per IctRetargetOptions::variants (scored, not kept)
+  /// The default `local` maps: singular values' median / max over features, and the largest
+  /// ratio of largest to smallest singular value.
   double jacobian_sv_median = 0, jacobian_sv_max = 0, jacobian_condition_max = 0;
   double seconds_actor = 0, seconds_correspond = 0, seconds_target = 0, seconds_transfer = 0;
 };
@@ -308,16 +311,17 @@ inline IctRetargetResult RunIctRetarget(const IctData& d, const IctIdentityModes
   const auto t4 = clock::now();
   TransferOptions direct;
   direct.mode = TransferMode::kDirect;
-  TransferOptions neighbour;
-  neighbour.local_frame = LocalFrame::kNeighbourSimilarity;
-  const TransferOptions modes[] = {direct, TransferOptions{}, neighbour};
-  std::vector<RowMatrixX3d>* outs[] = {&r.direct_v, &r.local_v, &r.neighbour_v};
-  for (int t = 0; t < 3; ++t) {
+  std::vector<TransferOptions> modes = {direct, TransferOptions{}};
+  for (const auto& v : o.variants) modes.push_back(v.second);
+  for (size_t t = 0; t < modes.size(); ++t) {
+    std::vector<RowMatrixX3d> variant_v;
+    std::vector<RowMatrixX3d>* out = t == 0 ? &r.direct_v : t == 1 ? &r.local_v : &variant_v;
     const FeatureTransfer ft =
         BuildFeatureTransfer(r.corr, r.actor, r.actor_features, r.target_rig, modes[t]);
     const RetargetResult rr = RetargetMotion(ft, motion, r.actor_features);
     for (const RowMatrixX3d& fd : rr.feature_displacements)
-      outs[t]->push_back(r.target_rig.Apply(fd));
+      out->push_back(r.target_rig.Apply(fd));
+    if (t >= 2) r.variants.push_back(ScoreRow(o.variants[t - 2].first, variant_v, r));
     if (t == 1) {
       std::vector<double> sv;
       for (const Eigen::Matrix3d& M : ft.maps) {
@@ -353,8 +357,6 @@ inline IctRetargetResult RunIctRetarget(const IctData& d, const IctIdentityModes
   r.oracle = ScoreRow("target's own feature motion (the rig's limit)", oracle, r);
   r.direct = ScoreRow("`direct`", r.direct_v, r);
   r.local = ScoreRow("`local` (default)", r.local_v, r);
-  r.neighbour = ScoreRow("`local`, neighbour-similarity frame (`LocalFrame::kNeighbourSimilarity`)",
-                         r.neighbour_v, r);
   return r;
 }
 

@@ -51,11 +51,14 @@ int main(int argc, char** argv) {
     else if (a == "--markdown") markdown = next();
     else if (a == "--preview") preview = next();
     else if (a == "--worst") worst = std::stoi(next());
+    else if (a == "--grid") {
+      for (auto& v : LocalVariantGrid()) o.variants.push_back(v);
+    }
     else {
       std::fprintf(stderr,
                    "usage: ict_retarget_table [--features 300] [--method bezier2] "
                    "[--actor-seed 0] [--target-seed 1] [--shapes a,b] [--worst N] "
-                   "[--markdown F.md] [--preview F.png]\n");
+                   "[--grid] [--markdown F.md] [--preview F.png]\n");
       return 2;
     }
   }
@@ -105,20 +108,25 @@ int main(int argc, char** argv) {
      << Fmt("- Times (one run, shared 2-core machine): actor sample + fit %.2f s, correspond "
             "%.2f s, ",
             r.seconds_actor, r.seconds_correspond)
-     << Fmt("target fit %.2f s, the three transfers of %.0f shapes ", r.seconds_target,
+     << Fmt("target fit %.2f s, the %.0f transfers ", r.seconds_target,
+            static_cast<double>(2 + r.variants.size()))
+     << Fmt("of %.0f shapes ",
             static_cast<double>(r.names.size()))
      << Fmt("with eq. (6) %.3f s.\n\n", r.seconds_transfer);
 
   md << "## Pooled over " << r.names.size() << " shapes\n\n"
      << "| transfer | mean | p95 | max | mean, features left out |\n|---|---|---|---|---|\n";
-  for (const TransferRow* row : {&r.zero, &r.oracle, &r.direct, &r.local, &r.neighbour}) {
+  std::vector<const TransferRow*> rows = {&r.zero, &r.oracle, &r.direct, &r.local};
+  for (const TransferRow& v : r.variants) rows.push_back(&v);
+  for (const TransferRow* row : rows) {
     char b[160];
     std::snprintf(b, sizeof b, "| %s | %.3f | %.3f | %.2f | %.3f |\n", row->label.c_str(),
                   row->pooled.mean, row->pooled.p95, row->pooled.max,
                   row->pooled.mean_non_feature);
     md << b;
   }
-  md << Fmt("\n`local` maps (warp Jacobians at the actor features): singular values median %.3f, "
+  md << Fmt("\nThe default `local` maps (smoothed neighbour similarities s_k R_k at the actor "
+            "features): singular values median %.3f, "
             "max %.3f; ", r.jacobian_sv_median, r.jacobian_sv_max)
      << Fmt("largest condition number %.1f.\n", r.jacobian_condition_max);
   // Worst shapes by local mean.

@@ -26,14 +26,15 @@ std::string Fmt2(const char* f, double a, double b, double c) {
 
 int main(int argc, char** argv) {
   std::string out_dir, markdown;
-  bool diag = false;
+  bool diag = false, diag_grid = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--out" && i + 1 < argc) out_dir = argv[++i];
     else if (a == "--markdown" && i + 1 < argc) markdown = argv[++i];
     else if (a == "--diag") diag = true;
+    else if (a == "--diag-grid") diag = diag_grid = true;
     else {
-      std::fprintf(stderr, "usage: retarget_previews --out DIR [--markdown F.md]\n");
+      std::fprintf(stderr, "usage: retarget_previews --out DIR [--markdown F.md] [--diag | --diag-grid]\n");
       return 2;
     }
   }
@@ -94,19 +95,33 @@ int main(int argc, char** argv) {
                   r.max_target_disp[0]);
     md << b;
     if (diag) {
-      // The same shapes with the neighbour-similarity local frame: largest target motion.
-      TransferOptions nb;
-      nb.local_frame = LocalFrame::kNeighbourSimilarity;
+      // The largest target motion per shape with every `local` frame (and direct).
       std::vector<Mesh> frames;
       for (const auto& s : shapes) frames.push_back(IctActorExpression(d, actor, s));
-      const RetargetResult rn = RetargetMotion(
-          BuildFeatureTransfer(r.corr, actor, features, r.target_rig, nb),
-          MotionFromMeshes(features, frames, shapes), features);
+      const FeatureMotion fm = MotionFromMeshes(features, frames, shapes);
+      std::vector<std::pair<std::string, TransferOptions>> variants = {{"local (default)", {}}};
+      for (const auto& v : DefaultLocalVariants()) variants.push_back(v);
+      if (diag_grid)
+        for (const auto& v : LocalVariantGrid()) variants.push_back(v);
+      for (const auto& [label, to] : variants) {
+        const RetargetResult rv =
+            RetargetMotion(BuildFeatureTransfer(r.corr, actor, features, r.target_rig, to), fm,
+                           features);
+        std::fprintf(stderr, "  %-72s largest motion (mm):", label.c_str());
+        for (size_t i = 0; i < shapes.size(); ++i)
+          std::fprintf(stderr, " %.1f",
+                       (r.target_rig.Apply(rv.feature_displacements[i]) - t.mesh.V)
+                           .rowwise()
+                           .norm()
+                           .maxCoeff());
+        std::fprintf(stderr, "\n");
+      }
+      std::fprintf(stderr, "  %-72s largest motion (mm):", "direct");
       for (size_t i = 0; i < shapes.size(); ++i)
-        std::fprintf(stderr, "  %-28s largest motion: actor %.1f, local %.1f, neighbour frame %.1f, direct %.1f mm\n",
-                     shapes[i].c_str(), r.max_actor_disp[i], r.max_target_disp[i],
-                     (r.target_rig.Apply(rn.feature_displacements[i]) - t.mesh.V).rowwise().norm().maxCoeff(),
-                     (r.direct_v[i] - t.mesh.V).rowwise().norm().maxCoeff());
+        std::fprintf(stderr, " %.1f", (r.direct_v[i] - t.mesh.V).rowwise().norm().maxCoeff());
+      std::fprintf(stderr, "\n  %-72s largest motion (mm):", "actor");
+      for (size_t i = 0; i < shapes.size(); ++i) std::fprintf(stderr, " %.1f", r.max_actor_disp[i]);
+      std::fprintf(stderr, "\n");
       // The target vertex that moves most in the first shape: its weights and features.
       Eigen::Index v;
       (r.local_v[0] - t.mesh.V).rowwise().norm().maxCoeff(&v);

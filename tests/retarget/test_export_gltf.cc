@@ -12,6 +12,7 @@
 #include "core/mesh_io.h"
 #include "retarget/export_gltf.h"
 #include "retarget_test_util.h"
+#include "rig/fit_rig.h"
 #include "rig/weight_matrix.h"
 
 namespace facerig {
@@ -295,6 +296,46 @@ TEST(ExportGltf, MeshSequenceKeepsFrameNames) {
   EXPECT_EQ(ReadMesh(obj[3]).num_vertices(), t.rig.num_vertices());
   EXPECT_THROW(ExportMeshSequence(dir, t.rig, t.disp, t.names, "fbx"), InvalidInput);
   EXPECT_THROW(ExportMeshSequence(dir, t.rig, t.disp, {"a/b", "c", "d", "e"}, "ply"), InvalidInput);
+}
+
+// The exports and `facerig retarget` evaluate eq. (6) through RigEvaluator (PackWeights once,
+// ApplyPackedWeights per frame): the same positions as the CSR product (Rig::Apply) within
+// 1e-9 mm, on the hand-made rig (rows wider than the packed slots: the overflow CSR) and on a
+// fitted `bezier2` rig.
+TEST(ExportGltf, PackedProductMatchesTheCsrProduct) {
+  const TestRig& t = GetTestRig();
+  const RigEvaluator hand(t.rig);
+  EXPECT_FALSE(hand.packed().overflow_rows.empty());
+  for (const RowMatrixX3d& d : t.disp)
+    EXPECT_LT((hand.Apply(d) - t.rig.Apply(d)).cwiseAbs().maxCoeff(), 1e-9);
+  const SynthFace face = GenerateSynthFace(BuiltinIdentity(2), {}, testing::SynthOptions(8000));
+  const Rig fitted = FitRig(face.mesh, testing::SynthFeatures(face, 120), nullptr, FitOptions{});
+  const RigEvaluator eval(fitted);
+  std::srand(11);
+  for (int f = 0; f < 3; ++f) {
+    const RowMatrixX3d d = 10.0 * RowMatrixX3d::Random(fitted.num_features(), 3);
+    const RowMatrixX3d got = eval.Apply(d), want = fitted.Apply(d);
+    EXPECT_LT((got - want).cwiseAbs().maxCoeff(), 1e-9) << PackedWeightsKernel();
+    EXPECT_GT((got - fitted.rest.V).cwiseAbs().maxCoeff(), 1.0);  // it moved
+  }
+  EXPECT_THROW(eval.Apply(RowMatrixX3d::Zero(fitted.num_features() + 1, 3)), InvalidInput);
+  RowMatrixX3d bad = RowMatrixX3d::Zero(fitted.num_features(), 3);
+  bad(0, 1) = std::nan("");
+  EXPECT_THROW(eval.Apply(bad), InvalidInput);
+  // The morph export's targets are eq. (6) - rest (float): the CSR positions to float rounding.
+  std::filesystem::create_directories(kTmp);
+  GltfExportOptions o;
+  o.mode = GltfAnimation::kMorphs;
+  o.sparse_epsilon = 0;
+  ExportAnimationGltf(kTmp + "/packed_morphs.glb", t.rig, t.disp, t.names, o);
+  const tinygltf::Model m = Load(kTmp + "/packed_morphs.glb");
+  const auto d2 = Read<float>(m, m.meshes[0].primitives[0].targets[2].at("POSITION"), 3);
+  const RowMatrixX3d want = t.rig.Apply(t.disp[2]) - t.rig.rest.V;
+  double worst = 0;
+  for (int v = 0; v < t.rig.num_vertices(); ++v)
+    for (int c = 0; c < 3; ++c)
+      worst = std::max(worst, std::abs(d2[3 * v + c] / o.scale - want(v, c)));
+  EXPECT_LT(worst, 1e-4);
 }
 
 }  // namespace

@@ -54,8 +54,8 @@ TEST(IctRetarget, TransfersAreCloseToTheTruth) {
   std::printf("ICT identity -> identity, %zu shapes, all %d target face vertices (features "
               "included):\n",
               r->names.size(), r->target.num_vertices());
-  for (const TransferRow* row : {&r->zero, &r->oracle, &r->direct, &r->local, &r->neighbour})
-    Print(*row);
+  for (const TransferRow* row : {&r->zero, &r->oracle, &r->direct, &r->local}) Print(*row);
+  for (const TransferRow& row : r->variants) Print(row);
   // The rig's limit is well below doing nothing.
   EXPECT_LT(r->oracle.pooled.mean, 0.2 * r->zero.pooled.mean);
   // direct: ICT deltas are identical on every identity, so direct is near the limit.
@@ -66,6 +66,12 @@ TEST(IctRetarget, TransfersAreCloseToTheTruth) {
   EXPECT_LT(r->local.pooled.mean, 0.35 * r->zero.pooled.mean);
   EXPECT_LT(r->local.pooled.p95, 0.35 * r->zero.pooled.p95);
   EXPECT_LT(r->local.pooled.mean, 0.6);
+  // The default `local` frame (smoothed similarity) stays near `direct`, the exact model here,
+  // and throws no vertex far (measured on these six shapes: mean 0.221 vs 0.204, p95 1.21 vs
+  // 1.04, max 10.3 vs 9.6 mm; the former warp-Jacobian default 0.360 / 1.83 / 20.5).
+  EXPECT_LT(r->local.pooled.mean, 1.2 * r->direct.pooled.mean);
+  EXPECT_LT(r->local.pooled.p95, 1.3 * r->direct.pooled.p95);
+  EXPECT_LT(r->local.pooled.max, 1.25 * r->direct.pooled.max);
   for (size_t i = 0; i < r->names.size(); ++i) {
     if (r->zero.shapes[i].mean < 0.5) continue;
     EXPECT_LT(r->local.shapes[i].mean, 0.4 * r->zero.shapes[i].mean) << r->names[i];

@@ -2,7 +2,7 @@
 // the MediaPipe canonical face (468 vertices) and the Lee Perry-Smith scan, landmarks detected
 // on both (MediaPipe's also scored against the documented vertex table). No ground truth: end to end without error,
 // the correspondence report (placed / unplaced), no flipped or degenerate segments, and the
-// feature motion neither flipped nor rescaled. Skips without ../shared/data.
+// feature motion neither flipped nor rescaled, no vertex thrown far (a spike). Skips without ../shared/data.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -73,6 +73,15 @@ OtherRun RunAndCheck(const OtherTarget& t) {
   EXPECT_GT(r.mean_cosine, 0.9);
   EXPECT_GT(r.median_ratio, 0.7);
   EXPECT_LT(r.median_ratio, 1.4);
+  // No spike: with the default `local` frame (smoothed similarity) no target vertex moves much
+  // more than the actor's largest motion in any shape, nor much more than `direct` moves it
+  // (the former warp-Jacobian frame threw a MediaPipe lower-lip vertex 82.6 mm on jawOpen,
+  // actor 42.0, direct 41.6; now 44.0).
+  for (size_t i = 0; i < kShapes.size(); ++i) {
+    const double direct = (r.direct_v[i] - t.mesh.V).rowwise().norm().maxCoeff();
+    EXPECT_LT(r.max_target_disp[i], 1.15 * r.max_actor_disp[i] + 0.5) << kShapes[i];
+    EXPECT_LT(r.max_target_disp[i], 1.15 * direct + 0.5) << kShapes[i];
+  }
   return r;
 }
 

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 
 #include "retarget/correspond.h"
 #include "retarget/transfer_motion.h"
@@ -22,6 +23,7 @@ constexpr int kTargetResolution = 9000;
 constexpr int kFeatures = 300;
 
 struct SynthSetup {
+  Identity target_identity;
   SynthFace actor, target;
   Features actor_features;
   Correspondence corr;
@@ -33,12 +35,15 @@ struct SynthSetup {
 
 // `scale` shrinks the target about the origin (a smaller character: its truth is the scaled
 // expression, since every expression is defined relative to the face's own size).
-SynthSetup MakeSetup(double scale, const CorrespondOptions& co = {}) {
+SynthSetup MakeSetup(double scale, const CorrespondOptions& co = {},
+                     const Identity& target_identity = BuiltinIdentity(3)) {
   {
     const auto t0 = std::chrono::steady_clock::now();
     SynthSetup s;
+    s.target_identity = target_identity;
     s.actor = GenerateSynthFace(BuiltinIdentity(0), {}, SynthOptions(kActorResolution));
-    s.target = GenerateSynthFace(BuiltinIdentity(3), {}, SynthOptions(kTargetResolution));
+    s.target = GenerateSynthFace(target_identity, {},
+                                 SynthOptions(kTargetResolution));
     s.target.mesh.V *= scale;
     for (auto& l : s.target.landmarks) l.position *= scale;
     s.actor_features = SynthFeatures(s.actor, kFeatures);
@@ -62,7 +67,9 @@ SynthSetup MakeSetup(double scale, const CorrespondOptions& co = {}) {
       names.push_back("expr_" + std::to_string(e));
       s.truth.push_back(
           scale *
-          MakeFace(BuiltinIdentity(3), s.expressions[e], SynthOptions(kTargetResolution)).V);
+          MakeFace(target_identity, s.expressions[e],
+                   SynthOptions(kTargetResolution))
+              .V);
     }
     s.motion = MotionFromMeshes(s.actor_features, frames, names);
     const auto t3 = std::chrono::steady_clock::now();
@@ -95,7 +102,7 @@ const SynthSetup& GetSmallSetup() {
 }
 
 struct Errors {
-  double mean = 0, p95 = 0, max_mean = 0;
+  double mean = 0, p95 = 0, max_mean = 0, max = 0;
   double moving_mean = 0;  ///< over vertices the truth moves by more than 0.2 mm
 };
 
@@ -108,6 +115,7 @@ Errors Evaluate(const SynthSetup& s, const std::vector<RowMatrixX3d>& target_dis
     const Eigen::VectorXd err = (V - s.truth[f]).rowwise().norm();
     e.mean += err.mean() / target_disp.size();
     e.max_mean = std::max(e.max_mean, err.mean());
+    e.max = std::max(e.max, err.maxCoeff());
     const Eigen::VectorXd moved = (s.truth[f] - s.target.mesh.V).rowwise().norm();
     double sum = 0;
     int n = 0;
@@ -130,8 +138,20 @@ TEST(RetargetSynth, CorrespondencePlacesAlmostEveryFeature) {
 }
 
 struct AllErrors {
-  Errors neutral, oracle, direct, local, neighbours;
+  Errors neutral, oracle, direct, local, jacobian, neighbours;
 };
+
+Errors EvaluateTransfer(const SynthSetup& s, const TransferOptions& o) {
+  return Evaluate(
+      s, RetargetMotion(BuildFeatureTransfer(s.corr, s.actor.mesh, s.actor_features, s.target_rig, o),
+                        s.motion, s.actor_features)
+             .feature_displacements);
+}
+
+void PrintRow(const char* name, const Errors& e) {
+  std::printf("  %-44s %.3f / %.3f / %.3f / %.3f / %.2f\n", name, e.mean, e.moving_mean, e.p95,
+              e.max_mean, e.max);
+}
 
 AllErrors RunAll(const SynthSetup& s, const char* label) {
   // Oracle: the target's own feature displacements through its rig (the rig's limit).
@@ -143,42 +163,40 @@ AllErrors RunAll(const SynthSetup& s, const char* label) {
                  s.target.mesh.V.row(s.target_rig.feature_vertices[k]);
     oracle.push_back(d);
   }
-  const Errors eo = Evaluate(s, oracle);
-  TransferOptions direct;
+  AllErrors e;
+  e.oracle = Evaluate(s, oracle);
+  TransferOptions direct, jac, nb;
   direct.mode = TransferMode::kDirect;
-  const Errors ed = Evaluate(
-      s, RetargetMotion(
-             BuildFeatureTransfer(s.corr, s.actor.mesh, s.actor_features, s.target_rig, direct),
-             s.motion, s.actor_features)
-             .feature_displacements);
-  const Errors el = Evaluate(
-      s, RetargetMotion(BuildFeatureTransfer(s.corr, s.actor.mesh, s.actor_features, s.target_rig),
-                        s.motion, s.actor_features)
-             .feature_displacements);
-  TransferOptions nb;
+  jac.local_frame = LocalFrame::kWarpJacobian;
   nb.local_frame = LocalFrame::kNeighbourSimilarity;
-  const Errors en = Evaluate(
-      s,
-      RetargetMotion(BuildFeatureTransfer(s.corr, s.actor.mesh, s.actor_features, s.target_rig, nb),
-                     s.motion, s.actor_features)
-          .feature_displacements);
+  nb.neighbours = 12;
+  e.direct = EvaluateTransfer(s, direct);
+  e.local = EvaluateTransfer(s, TransferOptions{});
+  e.jacobian = EvaluateTransfer(s, jac);
+  e.neighbours = EvaluateTransfer(s, nb);
   // Doing nothing (the neutral target) for scale.
   std::vector<RowMatrixX3d> zero(s.truth.size(),
                                  RowMatrixX3d::Zero(s.target_rig.num_features(), 3));
-  const Errors ez = Evaluate(s, zero);
+  e.neutral = Evaluate(s, zero);
   std::printf(
-      "%s: identity 0 (%d v) -> identity 3 (%d v), %zu expressions; mean all vertices "
-      "/ mean moving vertices / p95 all / worst-expression mean (mm):\n",
-      label, s.actor.mesh.num_vertices(), s.target.mesh.num_vertices(), s.truth.size());
-  const std::pair<const char*, const Errors*> rows[] = {{"neutral (no motion)", &ez},
-                                                        {"oracle features", &eo},
-                                                        {"direct", &ed},
-                                                        {"local (jacobian)", &el},
-                                                        {"local (neighbours)", &en}};
-  for (const auto& [name, e] : rows)
-    std::printf("  %-20s %.3f / %.3f / %.3f / %.3f\n", name, e->mean, e->moving_mean, e->p95,
-                e->max_mean);
-  return {ez, eo, ed, el, en};
+      "%s: identity 0 (%d v) -> identity %s (%d v), %zu expressions; mean all vertices "
+      "/ mean moving vertices / p95 all / worst-expression mean / max (mm):\n",
+      label, s.actor.mesh.num_vertices(), s.target_identity.name.c_str(),
+      s.target.mesh.num_vertices(),
+      s.truth.size());
+  const std::pair<const char*, const Errors*> rows[] = {
+      {"neutral (no motion)", &e.neutral},
+      {"oracle features", &e.oracle},
+      {"direct", &e.direct},
+      {"local (default: smoothed similarity)", &e.local},
+      {"local (warp jacobian)", &e.jacobian},
+      {"local (least-squares neighbours)", &e.neighbours}};
+  for (const auto& [name, r] : rows) PrintRow(name, *r);
+  // FACERIG_LOCAL_GRID=1: the kSmoothSimilarity settings of ict_retarget_table --grid too.
+  if (const char* g = std::getenv("FACERIG_LOCAL_GRID"); g && *g == '1')
+    for (const auto& [name, o] : testing::LocalVariantGrid())
+      PrintRow(name.c_str(), EvaluateTransfer(s, o));
+  return e;
 }
 
 TEST(RetargetSynth, LocalTransferMeetsToleranceOnAnotherIdentity) {
@@ -186,6 +204,11 @@ TEST(RetargetSynth, LocalTransferMeetsToleranceOnAnotherIdentity) {
   EXPECT_LT(e.local.mean, 0.5);  // the target over the whole face
   EXPECT_LT(e.local.moving_mean, 0.25 * e.neutral.moving_mean);
   EXPECT_LE(e.local.moving_mean, 1.1 * e.direct.moving_mean);
+  // The default frame (smoothed similarity, measured 0.073) beats `direct` (0.083) and the
+  // former warp-Jacobian default (0.085) on a target of the actor's proportions.
+  EXPECT_LT(e.local.mean, 0.95 * e.direct.mean);
+  EXPECT_LT(e.local.mean, e.jacobian.mean);
+  EXPECT_LT(e.local.p95, e.direct.p95);
 }
 
 TEST(RetargetSynth, IcpRefinementPlacesFeaturesOnTheSurface) {
@@ -204,6 +227,38 @@ TEST(RetargetSynth, LocalTransferScalesMotionForASmallerCharacter) {
   // Direct keeps the actor's (larger) motion; local scales it down.
   EXPECT_LT(e.local.moving_mean, 0.7 * e.direct.moving_mean);
   EXPECT_LT(e.neighbours.moving_mean, 0.7 * e.direct.moving_mean);
+  // Measured 0.052 (oracle 0.034, former warp-Jacobian default 0.059, direct 0.205).
+  EXPECT_LT(e.local.mean, 1.7 * e.oracle.mean);
+  EXPECT_LT(e.local.mean, e.jacobian.mean);
+}
+
+// Other proportions: the synthetic expressions scale with the target's own mouth width, face
+// height and eye opening, so a target whose features are not a uniformly scaled actor tests
+// the local part of `local`.
+TEST(RetargetSynth, LocalTransferOnOtherProportions) {
+  std::vector<Identity> targets = {BuiltinIdentity(1), BuiltinIdentity(2), BuiltinIdentity(4)};
+  // The reference face with a small mouth (40 instead of 50 mm wide: its mouth motion is 0.8
+  // of the actor's, the rest unchanged).
+  Identity small_mouth;
+  small_mouth.name = "small_mouth";
+  small_mouth.mouth_width = 40;
+  targets.push_back(small_mouth);
+  Identity big_mouth;
+  big_mouth.name = "big_mouth";
+  big_mouth.mouth_width = 62;
+  targets.push_back(big_mouth);
+  for (const Identity& id : targets) {
+    const SynthSetup s = MakeSetup(1.0, {}, id);
+    const AllErrors e = RunAll(s, "other proportions");
+    EXPECT_LT(e.local.mean, 0.5) << id.name;
+    EXPECT_LT(e.local.moving_mean, 0.3 * e.neutral.moving_mean) << id.name;
+    // Never much worse than `direct` anywhere and no worse where it moves (measured: mean
+    // 0.96 / 1.00 / 0.82 / 1.06 / 1.03 of direct, moving mean 0.98 / 0.99 / 0.95 / 0.97 / 0.99,
+    // for narrow_long / broad_round / petite / small_mouth / big_mouth).
+    EXPECT_LT(e.local.mean, 1.1 * e.direct.mean) << id.name;
+    EXPECT_LT(e.local.moving_mean, 1.02 * e.direct.moving_mean) << id.name;
+    EXPECT_LT(e.local.max, 1.05 * e.direct.max + 0.05) << id.name;
+  }
 }
 
 }  // namespace
