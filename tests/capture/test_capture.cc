@@ -187,6 +187,24 @@ TEST(Capture, StereoOtherFacesAndPosesMeetAccuracyTargets) {
   }
 }
 
+// ximgproc's DisparityWLSFilter with left-right confidence (StereoCaptureOptions::wls_filter)
+// runs, but on this face it smooths the steep sides away: it is off by default (README).
+TEST(Capture, StereoWlsFilterIsMeasuredAndOffByDefault) {
+  EXPECT_FALSE(StereoCaptureOptions().wls_filter);
+  const std::string dir = TempDir("stereo_wls");
+  const StereoRig rig = WriteStereoCapture(Face(), dir);
+  StereoCaptureOptions o;
+  o.wls_filter = true;
+  const Mesh scan = CaptureStereo(dir, o);
+  ASSERT_GT(scan.num_faces(), 10000);
+  const auto region = FacesVisibleFrom(Face(), {rig.left, rig.right}, 2);
+  const SurfaceDistanceReport wls = MeasureSurfaceDistance(scan, Face(), region);
+  const SurfaceDistanceReport plain = MeasureSurfaceDistance(CaptureStereo(dir), Face(), region);
+  Print("stereo + WLS", wls);
+  EXPECT_LE(wls.median_mm, 0.4);
+  EXPECT_LT(wls.coverage, plain.coverage);
+}
+
 TEST(Capture, StructuredLightFaceMeetsAccuracyTargets) {
   const std::string dir = TempDir("structured_light");
   const StructuredLightRig rig = WriteStructuredLightCapture(Face(), dir);
