@@ -44,8 +44,10 @@ TransferMode ParseTransferMode(const std::string& name);
 std::string TransferModeName(TransferMode mode);
 enum class LocalFrame { kSmoothSimilarity, kNeighbourSimilarity, kWarpJacobian };
 /// kSmoothSimilarity's scale estimate: the symmetric RMS spread ratio sqrt(sum |y - mean y|^2 /
-/// sum |x - mean x|^2) (what the default uses), or the least-squares (Umeyama) scale, which
-/// shrinks with the residual of the fit (about 3% on ICT identity pairs: a 3.4 mm landmark RMS).
+/// sum |x - mean x|^2) (what the default uses; symmetric: the inverse map gets the inverse
+/// scale), or the least-squares (Umeyama) scale, which shrinks with the residual of the fit (on
+/// the ICT identity pair the landmark similarity's is 0.97 where the bounding boxes differ by
+/// 0.7%, with a 3.4 mm RMS).
 enum class SimilarityScale { kSpreadRatio, kLeastSquares };
 
 struct TransferOptions {
@@ -60,8 +62,8 @@ struct TransferOptions {
   double max_scale_ratio = 1.25;
   SimilarityScale scale = SimilarityScale::kSpreadRatio;
   /// kSmoothSimilarity: the rotation of each neighbourhood (true) or the actor->target
-  /// similarity's (false, default: neighbourhood rotations are noisy; on ICT they cost 0.025 mm
-  /// of the 0.15 mm mean).
+  /// similarity's (false, default: neighbourhood rotations are noisy; on ICT they raise the
+  /// pooled mean error from 0.126 to 0.151 mm).
   bool local_rotation = false;
   bool Check() const;
 };

@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 
+#include "core/errors.h"
 #include "retarget/correspond.h"
 #include "retarget/transfer_motion.h"
 #include "retarget_test_util.h"
@@ -259,6 +261,69 @@ TEST(RetargetSynth, LocalTransferOnOtherProportions) {
     EXPECT_LT(e.local.moving_mean, 1.02 * e.direct.moving_mean) << id.name;
     EXPECT_LT(e.local.max, 1.05 * e.direct.max + 0.05) << id.name;
   }
+}
+
+// The default frame is a similarity whose scale cannot run away: the upper half of the
+// placed target features is spread 3x about its centroid (a correspondence gone wrong there),
+// and every map stays s_k R with s_k within 1.25x of the global spread-ratio scale, while the
+// unsmoothed least-squares neighbourhood fit follows the stretch.
+TEST(RetargetSynth, LocalScaleIsClampedAboutTheGlobalScale) {
+  const SynthSetup& s = GetSetup();
+  Correspondence c = s.corr;
+  std::vector<int> upper;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < c.target_features.items.size(); ++i)
+    if (c.target_features.items[i].position.y() > 20.0) {
+      upper.push_back(static_cast<int>(i));
+      centroid += c.target_features.items[i].position;
+    }
+  ASSERT_GT(upper.size(), 40u);
+  centroid /= upper.size();
+  for (int i : upper) {
+    Eigen::Vector3d& p = c.target_features.items[i].position;
+    p = centroid + 3.0 * (p - centroid);
+  }
+  // The global spread ratio over all placed features (what the clamp is relative to).
+  Eigen::Vector3d ma = Eigen::Vector3d::Zero(), mt = Eigen::Vector3d::Zero();
+  const int n = static_cast<int>(c.actor_index.size());
+  for (int i = 0; i < n; ++i) {
+    ma += s.actor.mesh.V.row(s.actor_features.items[c.actor_index[i]].vertex).transpose();
+    mt += c.target_features.items[i].position;
+  }
+  ma /= n, mt /= n;
+  double va = 0, vt = 0;
+  for (int i = 0; i < n; ++i) {
+    va += (s.actor.mesh.V.row(s.actor_features.items[c.actor_index[i]].vertex).transpose() - ma)
+              .squaredNorm();
+    vt += (c.target_features.items[i].position - mt).squaredNorm();
+  }
+  const double sg = std::sqrt(vt / va);
+  const FeatureTransfer t =
+      BuildFeatureTransfer(c, s.actor.mesh, s.actor_features, s.target_rig);
+  TransferOptions nb;
+  nb.local_frame = LocalFrame::kNeighbourSimilarity;
+  const FeatureTransfer tn =
+      BuildFeatureTransfer(c, s.actor.mesh, s.actor_features, s.target_rig, nb);
+  double smin = 1e9, smax = 0, nb_max = 0;
+  for (int k = 0; k < t.num_target_features(); ++k) {
+    if (t.actor_index[k] < 0) continue;
+    const Eigen::Matrix3d& M = t.maps[k];
+    const double sk = std::cbrt(M.determinant());
+    // A similarity with the correspondence's rotation.
+    EXPECT_LT((M - sk * c.similarity.rotation).cwiseAbs().maxCoeff(), 1e-9 * sk) << k;
+    smin = std::min(smin, sk), smax = std::max(smax, sk);
+    nb_max = std::max(nb_max, std::cbrt(tn.maps[k].determinant()));
+  }
+  std::printf("clamp: global scale %.3f, default scales %.3f..%.3f, least-squares "
+              "neighbourhoods up to %.3f\n", sg, smin, smax, nb_max);
+  EXPECT_GE(smin, sg / 1.25 - 1e-9);
+  EXPECT_LE(smax, sg * 1.25 + 1e-9);
+  EXPECT_NEAR(smax, sg * 1.25, 1e-9);  // the stretched half hits the clamp
+  EXPECT_GT(nb_max, 1.5 * sg);         // ... which the unclamped fit follows
+  TransferOptions bad;
+  bad.max_scale_ratio = 0.9;
+  EXPECT_THROW(BuildFeatureTransfer(c, s.actor.mesh, s.actor_features, s.target_rig, bad),
+               InvalidInput);
 }
 
 }  // namespace
