@@ -1,6 +1,8 @@
 // Kernels of the stages before the rig (issue 8), on the built-in synthetic face:
 //   curvature  quadric fit over a 4 mm ball at every vertex (landmarks/curvature.h), 100k vertices
 //   sampling   geodesic FPS of 300 features seeded with the 15 fiducials (landmarks), 100k vertices
+//   landmarks  every fiducial plus dlib's 68 points on three rendered views (landmarks/
+//              detect_fiducials.h), 100k textured vertices, the dlib model loaded once before
 //   decode     structured light: Gray-code and phase-shift decoding of one 1280x960 camera
 //              (capture/structured_light_capture.h), frames already in memory
 #include <benchmark/benchmark.h>
@@ -11,6 +13,8 @@
 #include "fixtures/capture_rigs.h"
 #include "fixtures/synthface.h"
 #include "landmarks/curvature.h"
+#include "landmarks/detect_fiducials.h"
+#include "landmarks/dlib_landmarks.h"
 #include "landmarks/sample_features.h"
 
 namespace facerig {
@@ -52,6 +56,23 @@ void BM_SampleFeatures300(benchmark::State& state) {
   state.counters["features"] = o.count;
 }
 BENCHMARK(BM_SampleFeatures300)->Arg(300)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
+
+// Issue 4: landmarks on a 100k-vertex mesh <= 3 s including the image cue (model loaded once).
+void BM_DetectLandmarks(benchmark::State& state) {
+  static const SynthFace face = [] {
+    SynthFaceOptions o;
+    o.resolution = 100000;
+    o.texture_size = 1024;
+    return GenerateSynthFace(BuiltinIdentity(0), {}, o);
+  }();
+  DetectLandmarksOptions opt;
+  PreloadDlibModel(opt.dlib.model_path);
+  DetectLandmarksReport rep;
+  for (auto _ : state) benchmark::DoNotOptimize(DetectLandmarks(face.mesh, opt, &rep));
+  state.counters["vertices"] = face.mesh.num_vertices();
+  state.counters["dlib_views"] = rep.dlib.views;
+}
+BENCHMARK(BM_DetectLandmarks)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
 struct Frames {
   StructuredLightFrames cam0;

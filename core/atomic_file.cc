@@ -6,7 +6,9 @@
 
 #include <atomic>
 #include <chrono>
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -125,7 +127,31 @@ void WriteImageAtomically(const std::string& path, const cv::Mat& image) {
 
 namespace io_detail {
 
+namespace {
+
+// FACERIG_MAX_INPUT_MB=N raises every input size limit to N MiB (for scans that are really
+// that large); unset, empty or not a positive whole number: the readers' own limits.
+long long EffectiveLimit(long long max_bytes) {
+  static const long long env_bytes = [] {
+    const char* s = std::getenv("FACERIG_MAX_INPUT_MB");
+    if (!s || !*s) return 0LL;
+    char* end = nullptr;
+    const long long mb = std::strtoll(s, &end, 10);
+    if (*end != '\0' || mb <= 0 || mb > (1LL << 40)) return 0LL;
+    return mb << 20;
+  }();
+  return std::max(max_bytes, env_bytes);
+}
+
+std::string OverLimitHint() {
+  return "; if the file is really that large, set FACERIG_MAX_INPUT_MB to the size in MiB "
+         "allowed";
+}
+
+}  // namespace
+
 long long CheckReadableFile(const std::string& path, long long max_bytes) {
+  max_bytes = EffectiveLimit(max_bytes);
   std::error_code ec;
   const fs::file_status st = fs::status(path, ec);
   if (ec || !fs::exists(st)) {
@@ -139,8 +165,7 @@ long long CheckReadableFile(const std::string& path, long long max_bytes) {
   if (ec) throw IoError("cannot read the size of " + path + "; check the file");
   if (static_cast<long long>(size) > max_bytes) {
     throw InvalidInput("file is " + std::to_string(size) + " bytes, over the limit of " +
-                       std::to_string(max_bytes) + " bytes, " + path +
-                       "; raise the size limit if the file is really that large");
+                       std::to_string(max_bytes) + " bytes, " + path + OverLimitHint());
   }
   return static_cast<long long>(size);
 }
@@ -171,6 +196,7 @@ FileBytes::~FileBytes() {
 }  // namespace io_detail
 
 std::string ReadFileToString(const std::string& path, long long max_bytes) {
+  max_bytes = io_detail::EffectiveLimit(max_bytes);
   const long long size = io_detail::CheckReadableFile(path, max_bytes);
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) throw IoError("cannot open " + path + " for reading; check permissions");
@@ -188,7 +214,7 @@ std::string ReadFileToString(const std::string& path, long long max_bytes) {
     if (static_cast<long long>(data.size()) > max_bytes) {
       std::fclose(f);
       throw InvalidInput("file is over the limit of " + std::to_string(max_bytes) + " bytes, " +
-                         path + "; raise the size limit if the file is really that large");
+                         path + io_detail::OverLimitHint());
     }
   }
   const bool err = std::ferror(f) != 0;

@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -235,6 +236,33 @@ TEST(Cli, RetargetsOntoAnotherIdentity) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(Lines(r.err), 1) << r.err;
   EXPECT_FALSE(fs::exists(dir / "bad.glb"));
+}
+
+
+// Inputs over a reader's size limit are refused before they are read, and the message names
+// the way to raise the limit (FACERIG_MAX_INPUT_MB), which then works. The file is sparse:
+// 1.5 GiB of zeros that take no disk space.
+TEST(Cli, InputSizeLimitAndHowToRaiseIt) {
+  const fs::path dir = TempDir("size_limit");
+  const fs::path huge = dir / "huge.ply";
+  {
+    std::ofstream(huge).close();
+    fs::resize_file(huge, 3LL << 29);
+  }
+  Result r = RunFacerig("info " + huge.string());
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("over the limit of 1073741824 bytes"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("FACERIG_MAX_INPUT_MB"), std::string::npos) << r.err;
+  // Raised: the file is read, and refused for what it is (zeros, not a PLY header).
+  ::setenv("FACERIG_MAX_INPUT_MB", "2048", 1);
+  r = RunFacerig("info " + huge.string());
+  ::unsetenv("FACERIG_MAX_INPUT_MB");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_EQ(r.err.find("over the limit"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("huge.ply"), std::string::npos) << r.err;
+  fs::remove(huge);
 }
 
 }  // namespace

@@ -65,7 +65,9 @@ nlohmann::json ScriptJson(const fs::path& p, const std::string& name) {
 
 std::string DecodeBase64(const std::string& in) {
   std::string out;
-  int val = 0, bits = -8;
+  // Only the low bits still to be emitted are kept (the accumulator would overflow otherwise).
+  unsigned val = 0;
+  int bits = -8;
   for (char c : in) {
     int d;
     if (c >= 'A' && c <= 'Z') d = c - 'A';
@@ -74,7 +76,7 @@ std::string DecodeBase64(const std::string& in) {
     else if (c == '+') d = 62;
     else if (c == '/') d = 63;
     else break;
-    val = (val << 6) | d;
+    val = ((val << 6) | static_cast<unsigned>(d)) & 0xffffffu;
     bits += 6;
     if (bits >= 0) {
       out += static_cast<char>((val >> bits) & 0xff);
