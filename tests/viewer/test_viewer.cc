@@ -454,7 +454,11 @@ TEST(ViewerBrowser, DemoReportPlaysInHeadlessChromium) {
   // The report: a row per stage, accuracy rows, previews that load from disk.
   EXPECT_EQ(r["steps"]["tables"]["stages"].get<size_t>(), report["stages"].size());
   EXPECT_GE(r["steps"]["tables"]["accuracy"].get<int>(), 6);
-  ASSERT_EQ(r["steps"]["file_previews"].size(), 6u);
+  // Every preview the demo lists (both scan tracks, the stereo scan, the actor's stages, the
+  // retarget) is on the page and loads.
+  const nlohmann::json data = ScriptJson(out / "viewer/data.js", "FACERIG_VIEWER");
+  EXPECT_GE(data["previews"].size(), 7u);
+  ASSERT_EQ(r["steps"]["file_previews"].size(), data["previews"].size());
   for (const auto& p : r["steps"]["file_previews"]) {
     EXPECT_TRUE(p["complete"].get<bool>()) << p.dump();
     EXPECT_GT(p["width"].get<int>(), 100) << p.dump();
