@@ -264,6 +264,21 @@ Mesh ReadScaled(const std::string& path, const std::string& units) {
   return ReadMesh(path, ro);
 }
 
+// A frame mesh (motion or truth) whose vertices must match `reference` one to one.
+// `what` names the file ("motion frame"), `reference_name` the mesh ("the actor's input
+// mesh"), `rule` the fix ("motion meshes must have the actor mesh's topology").
+RowMatrixX3d ReadFrameVertices(const std::string& path, const std::string& units,
+                               const Mesh& reference, const std::string& what,
+                               const std::string& reference_name, const std::string& rule) {
+  const Mesh m = ReadScaled(path, units);
+  if (m.num_vertices() != reference.num_vertices()) {
+    throw InvalidInput(what + " has " + std::to_string(m.num_vertices()) + " vertices but " +
+                       reference_name + " has " + std::to_string(reference.num_vertices()) +
+                       ", " + path + "; " + rule);
+  }
+  return m.V;
+}
+
 // neutral + sum_s w_s (shape_s - neutral), shapes read once (input topology, mm).
 class Blender {
  public:
@@ -557,14 +572,9 @@ json RunPipeline(const PipelineConfig& config, const PipelineRunOptions& run) {
       for (size_t f = 0; f < frame_names.size(); ++f) {
         RowMatrixX3d frame;
         if (A.motion.kind == PipelineMotion::Kind::kMeshes) {
-          const Mesh m = ReadScaled(motion_files[f], A.units);
-          if (m.num_vertices() != actor.input.num_vertices()) {
-            throw InvalidInput("motion frame has " + std::to_string(m.num_vertices()) +
-                               " vertices but the actor's input mesh has " +
-                               std::to_string(actor.input.num_vertices()) + ", " + motion_files[f] +
-                               "; motion meshes must have the actor mesh's topology");
-          }
-          frame = m.V;
+          frame = ReadFrameVertices(motion_files[f], A.units, actor.input, "motion frame",
+                                    "the actor's input mesh",
+                                    "motion meshes must have the actor mesh's topology");
         } else {
           frame = blend.Frame(A.motion.frames[f].weights);
         }
@@ -691,14 +701,9 @@ json RunPipeline(const PipelineConfig& config, const PipelineRunOptions& run) {
         for (size_t f = 0; f < retargeted.feature_displacements.size(); ++f) {
           RowMatrixX3d truth;
           if (T.truth == PipelineTarget::Truth::kMeshes) {
-            const Mesh m = ReadScaled(truth_files[f], T.units);
-            if (m.num_vertices() != target.input.num_vertices()) {
-              throw InvalidInput("truth mesh has " + std::to_string(m.num_vertices()) +
-                                 " vertices but the target mesh has " +
-                                 std::to_string(target.input.num_vertices()) + ", " + truth_files[f] +
-                                 "; truth meshes must have the target mesh's topology");
-            }
-            truth = m.V;
+            truth = ReadFrameVertices(truth_files[f], T.units, target.input, "truth mesh",
+                                      "the target mesh",
+                                      "truth meshes must have the target mesh's topology");
           } else {
             truth = blend.Frame(A.motion.frames[f].weights);
           }

@@ -30,7 +30,7 @@ std::vector<Mesh> Reconstruct(const Rig& rig, const Motion& motion) {
   const RowMatrixX3d rest = rig.FeatureRestPositions();
   // Packed once, applied per frame: the same product as Rig::Apply in the faster layout
   // (bench/bench_rig.cc measures both).
-  const PackedWeights packed = PackWeights(rig.weights);
+  const RigEvaluator eval(rig);
   std::vector<Mesh> out;
   out.reserve(motion.frames.size());
   for (size_t i = 0; i < motion.frames.size(); ++i) {
@@ -44,7 +44,7 @@ std::vector<Mesh> Reconstruct(const Rig& rig, const Motion& motion) {
     }
     Mesh m = rig.rest;
     const RowMatrixX3d disp = p - rest;
-    ApplyPackedWeights(packed, rig.rest.V.data(), disp.data(), m.V.data());
+    eval.ApplyInto(disp.data(), m.V.data());
     m.N.resize(0, 3);
     out.push_back(std::move(m));
   }
