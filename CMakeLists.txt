@@ -11,6 +11,7 @@ endif()
 
 option(FACERIG_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(FACERIG_BUILD_BENCH "Build the Google Benchmark executables" ON)
+option(FACERIG_BUILD_TOOLS "Build the table and preview generators beside the tests (ict_table, ...)" ON)
 option(FACERIG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 add_compile_options(-Wall -Wextra)
