@@ -67,7 +67,11 @@ OtherRun RunAndCheck(const OtherTarget& t) {
   // Nothing degenerate, (almost) nothing flipped. The Lee Perry-Smith scan's target rig has
   // one segment of 401 whose corner normals disagree with its face (three features round the
   // rim of a nostril, normals 100+ degrees apart) since the landmark changes of session 4
-  // moved the correspondence's anchors (0 before); the MediaPipe mask has none.
+  // moved the correspondence's anchors (0 before); the MediaPipe mask has none. Measured
+  // against the area-weighted normal of the surface that segment covers (65 vertices) instead,
+  // it is not flipped (cosine +0.21); that measure flags two others instead (a lip segment at
+  // cosine -0.04, and one over the ear whose folds dominate its vector area), so the corner
+  // normals stay the measure.
   EXPECT_LE(r.segments.target_flipped, r.segments.target_segments / 200);
   EXPECT_EQ(r.segments.mapped_degenerate, 0);
   EXPECT_LE(r.segments.mapped_flipped, r.segments.actor_segments / 100);
