@@ -726,17 +726,24 @@ class FiducialFinder {
 
   void Alare() {
     if (!Has(kPronasale) || !Has(kSubnasale)) return;
-    // The alae lie in the lower part of the nose: from just under the subnasale level to half
-    // way up to the tip (higher, the nasal-cheek junction also looks like a groove and lies
-    // further out).
-    const double y0 = Get(kSubnasale).y(),
-                 y1 = y0 + 0.5 * (Get(kPronasale).y() - Get(kSubnasale).y()) - 2.0;
+    // Alare is the most lateral point of the ala (Farkas), where its lateral wall meets the
+    // cheek: the alar groove seen on horizontal sections. The groove runs around the ala from
+    // its base (below the subnasale level on some noses) up to the tip's level, and along it
+    // the lateral offset is flat near the extreme (within 0.5 mm over 7 mm of height), so the
+    // most lateral single point is no estimate of its height: the groove is traced as a chain
+    // over the sections and a parabola x(y) fitted to it; its vertex is alare's height.
+    const double y_sn = Get(kSubnasale).y(), y_prn = Get(kPronasale).y();
+    // The seed window: the lower part of the nose, from just under the subnasale level to
+    // half way up to the tip (higher, the nasal-cheek junction also looks like a groove and
+    // lies further out); the chain then follows the groove beyond it.
+    const double y0 = y_sn, y1 = y0 + 0.5 * (y_prn - y_sn) - 2.0;
+    const double ylo = y_sn - 6.0, yhi = y_prn + 2.0;
     // Only the triangles around the nose are cut (speed on dense scans).
     std::vector<int> tris;
     for (int f = 0; f < mesh_.num_faces(); ++f) {
       for (int k = 0; k < 3; ++k) {
         const int v = mesh_.F(f, k);
-        if (std::abs(H_(v, 0)) < 46 && H_(v, 1) > y0 - 4 && H_(v, 1) < y1 + 4 && H_(v, 2) > -80) {
+        if (std::abs(H_(v, 0)) < 46 && H_(v, 1) > ylo - 4 && H_(v, 1) < yhi + 4 && H_(v, 2) > -80) {
           tris.push_back(f);
           break;
         }
@@ -745,34 +752,116 @@ class FiducialFinder {
     RowMatrixX3i F(tris.size(), 3);
     for (size_t i = 0; i < tris.size(); ++i) F.row(i) = mesh_.F.row(tris[i]);
     std::vector<Envelope> slices;
-    for (double y = y0 - 2.0; y <= y1 + 2.0; y += 0.5) {
+    std::vector<double> ys;
+    for (double y = ylo; y <= yhi; y += 0.5) {
       const Eigen::Vector3d lo(-45, y - 3, -80), hi(45, y + 3, 40);
-      slices.push_back(MakeEnvelope(PlaneSection(H_, F, 1, y, 0.2, lo, hi), 0, 2, -45.0, 45.0, 0.4));
+      slices.push_back(
+          MakeEnvelope(PlaneSection(H_, F, 1, y, 0.2, lo, hi), 0, 2, -45.0, 45.0, 0.4));
+      ys.push_back(y);
     }
+    const int n = static_cast<int>(slices.size());
     for (int side : {1, -1}) {
-      Eigen::Vector3d best = Eigen::Vector3d::Constant(kNaN);
+      // Per section: the groove at the 3 mm scale (robust), then the foot of the ala's wall
+      // near it. At 3 mm the groove's minimum wanders over the whole crease, between the
+      // wall's foot (alare) and, about 2 mm further out and back, where the crease meets the
+      // cheek: two concave bends, either of them the sharper.
+      std::vector<double> conc(n, kNaN);
+      std::vector<Eigen::Vector3d> pt(n, Eigen::Vector3d::Constant(kNaN));
+      for (int k = 0; k < n; ++k) {
+        const Envelope& e = slices[k];
+        const double a = side > 0 ? 6.0 : -32.0, b = side > 0 ? 32.0 : -6.0;
+        auto g = ArgBest(e, a, b, false, [&](double t) { return Concavity(e, t, 3.0); });
+        if (!g) continue;
+        conc[k] = Concavity(e, *g, 3.0);
+        pt[k] = e.p[e.index(*g)];
+        // The section's bend (Menger curvature of three points +-1.2 mm apart, > 0 concave)
+        // at each bin from 3 mm medial to 2 mm lateral of the groove: the most medial local
+        // maximum of at least a quarter of the largest (and 0.08 / mm) is the wall's foot.
+        const int ig = e.index(*g), kb = 3;
+        std::vector<std::pair<int, double>> bend;
+        double bmax = 0.0;
+        for (int i = ig - 8; i <= ig + 8; ++i) {
+          if (i - kb < 0 || i + kb >= e.size()) continue;
+          if (side * (e.param(i) - *g) < -3.0 || side * (e.param(i) - *g) > 2.0) continue;
+          const Eigen::Vector3d &pa = e.p[i - kb], &pb = e.p[i], &pc = e.p[i + kb];
+          if (std::isnan(pa.x()) || std::isnan(pb.x()) || std::isnan(pc.x())) continue;
+          const Eigen::Vector2d ab(pb.x() - pa.x(), pb.z() - pa.z()),
+              bc(pc.x() - pb.x(), pc.z() - pb.z()), ac(pc.x() - pa.x(), pc.z() - pa.z());
+          const double b =
+              2 * (ab.x() * bc.y() - ab.y() * bc.x()) / (ab.norm() * bc.norm() * ac.norm());
+          bend.push_back({i, b});
+          bmax = std::max(bmax, b);
+        }
+        int foot = -1;
+        for (size_t j = 0; j < bend.size(); ++j) {
+          const double b = bend[j].second;
+          if (b < 0.25 * bmax || b < 0.08) continue;
+          if ((j > 0 && bend[j - 1].second > b) || (j + 1 < bend.size() && bend[j + 1].second > b))
+            continue;
+          if (foot < 0 || side * e.param(bend[j].first) < side * e.param(foot))
+            foot = bend[j].first;
+        }
+        if (foot >= 0) pt[k] = e.p[foot];
+      }
+      // The seed: as before, among the seed window's grooves at least half as deep as its
+      // deepest (a sneer's or smile's cheek crease beside the nose is shallower than the alar
+      // groove), the most lateral.
       double deepest = 0.0;
-      for (const Envelope& e : slices) {
-        const double a = side > 0 ? 6.0 : -32.0, b = side > 0 ? 32.0 : -6.0;
-        auto g = ArgBest(e, a, b, false, [&](double t) { return Concavity(e, t, 3.0); });
-        if (g) deepest = std::min(deepest, Concavity(e, *g, 3.0));
+      for (int k = 0; k < n; ++k)
+        if (ys[k] >= y0 - 2.0 && ys[k] <= y1 + 2.0 && !std::isnan(conc[k]))
+          deepest = std::min(deepest, conc[k]);
+      int seed = -1;
+      for (int k = 0; k < n; ++k) {
+        if (ys[k] < y0 - 2.0 || ys[k] > y1 + 2.0 || !(conc[k] <= -0.6) || conc[k] > 0.5 * deepest)
+          continue;
+        if (seed < 0 || side * pt[k].x() > side * pt[seed].x()) seed = k;
       }
-      for (const Envelope& e : slices) {
-        const double a = side > 0 ? 6.0 : -32.0, b = side > 0 ? 32.0 : -6.0;
-        auto g = ArgBest(e, a, b, false, [&](double t) { return Concavity(e, t, 3.0); });
-        if (!g || Concavity(e, *g, 3.0) > -0.6) continue;
-        const Eigen::Vector3d p = e.p[e.index(*g)];
-        // The most lateral groove point among grooves at least half as deep as the deepest
-        // (a sneer's or smile's cheek crease beside the nose is shallower than the alar groove).
-        if (Concavity(e, *g, 3.0) <= 0.5 * deepest &&
-            (std::isnan(best.x()) || std::abs(p.x()) > std::abs(best.x())))
-          best = p;
-      }
-      if (std::isnan(best.x())) {
+      if (seed < 0) {
         Note(std::string("alare: no alar groove on the ") + (side > 0 ? "left" : "right"));
         continue;
       }
-      Set(side > 0 ? kAlareL : kAlareR, best, 0.7, "curvature");
+      // The chain: from the seed up and down while the groove stays continuous (at most 1 mm
+      // sideways per 0.5 mm section, deep enough; up to two sections missing at a hole).
+      std::vector<int> chain = {seed};
+      for (int dir : {1, -1}) {
+        int last = seed, gap = 0;
+        for (int k = seed + dir; k >= 0 && k < n; k += dir) {
+          const bool ok =
+              conc[k] <= -0.5 && std::abs(pt[k].x() - pt[last].x()) <= 1.0 * std::abs(k - last);
+          if (ok) {
+            chain.push_back(k);
+            last = k;
+            gap = 0;
+          } else if (++gap > 2) {
+            break;
+          }
+        }
+      }
+      std::sort(chain.begin(), chain.end());
+      Eigen::Vector3d best = pt[seed];
+      double conf = 0.6;
+      if (chain.size() >= 7) {
+        // x = c0 + c1 u + c2 u^2, u = y - the seed's height (least squares).
+        Eigen::MatrixXd A(chain.size(), 3);
+        Eigen::VectorXd bx(chain.size());
+        for (size_t i = 0; i < chain.size(); ++i) {
+          const double u = pt[chain[i]].y() - pt[seed].y();
+          A.row(i) << 1.0, u, u * u;
+          bx(i) = side * pt[chain[i]].x();
+        }
+        const Eigen::Vector3d c = A.colPivHouseholderQr().solve(bx);
+        if (c(2) < 0) {
+          const double yv = pt[seed].y() - c(1) / (2 * c(2));
+          if (yv >= pt[chain.front()].y() && yv <= pt[chain.back()].y()) {
+            int kb = chain.front();
+            for (int k : chain)
+              if (std::abs(pt[k].y() - yv) < std::abs(pt[kb].y() - yv)) kb = k;
+            best = pt[kb];
+            conf = 0.7;
+          }
+        }
+      }
+      Set(side > 0 ? kAlareL : kAlareR, best, conf, "curvature");
     }
   }
 
