@@ -731,7 +731,8 @@ class FiducialFinder {
     // its base (below the subnasale level on some noses) up to the tip's level, and along it
     // the lateral offset is flat near the extreme (within 0.5 mm over 7 mm of height), so the
     // most lateral single point is no estimate of its height: the groove is traced as a chain
-    // over the sections and a parabola x(y) fitted to it; its vertex is alare's height.
+    // over the sections and a parabola x(y) fitted to it near the seed; its vertex is alare's
+    // height.
     const double y_sn = Get(kSubnasale).y(), y_prn = Get(kPronasale).y();
     // The seed window: the lower part of the nose, from just under the subnasale level to
     // half way up to the tip (higher, the nasal-cheek junction also looks like a groove and
@@ -840,26 +841,32 @@ class FiducialFinder {
       std::sort(chain.begin(), chain.end());
       Eigen::Vector3d best = pt[seed];
       double conf = 0.6;
-      if (chain.size() >= 7) {
-        // x = c0 + c1 u + c2 u^2, u = y - the seed's height (least squares).
-        Eigen::MatrixXd A(chain.size(), 3);
-        Eigen::VectorXd bx(chain.size());
-        for (size_t i = 0; i < chain.size(); ++i) {
-          const double u = pt[chain[i]].y() - pt[seed].y();
+      // The fit over the chain within kHalf mm of the seed's height, then again about the
+      // vertex found (the groove far from alare bends with the cheek or the nose's side).
+      const double kHalf = 5.0;
+      double yc = pt[seed].y();
+      for (int it = 0; it < 3; ++it) {
+        std::vector<int> win;
+        for (int k : chain)
+          if (std::abs(pt[k].y() - yc) <= kHalf) win.push_back(k);
+        if (win.size() < 7) break;
+        Eigen::MatrixXd A(win.size(), 3);
+        Eigen::VectorXd bx(win.size());
+        for (size_t i = 0; i < win.size(); ++i) {
+          const double u = pt[win[i]].y() - yc;
           A.row(i) << 1.0, u, u * u;
-          bx(i) = side * pt[chain[i]].x();
+          bx(i) = side * pt[win[i]].x();
         }
         const Eigen::Vector3d c = A.colPivHouseholderQr().solve(bx);
-        if (c(2) < 0) {
-          const double yv = pt[seed].y() - c(1) / (2 * c(2));
-          if (yv >= pt[chain.front()].y() && yv <= pt[chain.back()].y()) {
-            int kb = chain.front();
-            for (int k : chain)
-              if (std::abs(pt[k].y() - yv) < std::abs(pt[kb].y() - yv)) kb = k;
-            best = pt[kb];
-            conf = 0.7;
-          }
-        }
+        if (!(c(2) < 0)) break;
+        const double yv = yc - c(1) / (2 * c(2));
+        if (!(yv >= pt[win.front()].y() && yv <= pt[win.back()].y())) break;
+        int kb = win.front();
+        for (int k : win)
+          if (std::abs(pt[k].y() - yv) < std::abs(pt[kb].y() - yv)) kb = k;
+        best = pt[kb];
+        conf = 0.7;
+        yc = yv;
       }
       Set(side > 0 ? kAlareL : kAlareR, best, conf, "curvature");
     }

@@ -400,7 +400,7 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   EXPECT_LE(all / count, 0.85);
   const std::map<std::string, double> mean_bound = {
       {"pronasale", 0.3},        {"nasion", 0.6},          {"subnasale", 1.4},
-      {"alare_l", 1.3},          {"alare_r", 1.3},         {"endocanthion_l", 1.5},
+      {"alare_l", 1.15},         {"alare_r", 1.15},         {"endocanthion_l", 1.5},
       {"endocanthion_r", 1.2},   {"exocanthion_l", 1.0},   {"exocanthion_r", 1.0},
       {"cheilion_l", 0.3},       {"cheilion_r", 0.3},      {"labrale_superius", 1.0},
       {"labrale_inferius", 1.0}, {"stomion", 0.4},         {"pogonion", 0.6}};
@@ -408,10 +408,10 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   // alare: the sneer's cheek crease no longer wins (max was 10.4 mm); the groove traced over
   // the sections, its height from a parabola fit and the wall's foot, not the crease's outer
   // edge (p95 was 3.3, max 4.3 mm).
-  EXPECT_LE(t.Percentile("alare_l", 0.95), 3.1);
-  EXPECT_LE(t.Percentile("alare_r", 0.95), 3.1);
-  EXPECT_LE(t.Max("alare_l"), 4.5);
-  EXPECT_LE(t.Max("alare_r"), 4.5);
+  EXPECT_LE(t.Percentile("alare_l", 0.95), 2.9);
+  EXPECT_LE(t.Percentile("alare_r", 0.95), 2.9);
+  EXPECT_LE(t.Max("alare_l"), 4.0);
+  EXPECT_LE(t.Max("alare_r"), 4.0);
 }
 
 // ---------------------------------------------------------------------------------------------
