@@ -518,13 +518,15 @@ class FiducialFinder {
     // columella meets the lip (not the deepest point: a flat or receding upper lip has its
     // deepest point low on the lip; not the first valley: a philtrum bulge or the white roll
     // above the vermilion makes shallow valleys on the lip).
-    // The corner is looked for within 1 mm (depth) of the deepest point of that stretch: up on
-    // the columella a rounded nose has sharper bends than its corner.
+    // The corner is looked for within 0.1 mm (depth) of the deepest point of that stretch: up
+    // on the columella a rounded nose has sharper bends than its corner, and within 1 mm
+    // (before) the corner found sat 0.7 mm high and 0.5 mm forward on average on the synthetic
+    // faces (mean error 1.19 mm there, 0.71 at 0.1 mm; ICT-FaceKit 1.18 -> 1.06 mm).
     std::optional<double> sn;
     if (ls0) {
       const auto deep =
           ArgBest(prof_, *ls0 + 1.0, yp - 3.0, false, [&](double t) { return prof_.at(t); });
-      const double z_max = deep ? prof_.at(*deep) + 1.0 : kNaN;
+      const double z_max = deep ? prof_.at(*deep) + 0.1 : kNaN;
       sn = ArgBest(prof_, *ls0 + 2.0, yp - 3.0, false, [&](double t) {
         return prof_.at(t) <= z_max ? Concavity(prof_, t, 3.0) : kNaN;
       });
