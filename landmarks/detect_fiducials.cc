@@ -518,15 +518,16 @@ class FiducialFinder {
     // columella meets the lip (not the deepest point: a flat or receding upper lip has its
     // deepest point low on the lip; not the first valley: a philtrum bulge or the white roll
     // above the vermilion makes shallow valleys on the lip).
-    // The corner is looked for within 0.1 mm (depth) of the deepest point of that stretch: up
-    // on the columella a rounded nose has sharper bends than its corner, and within 1 mm
-    // (before) the corner found sat 0.7 mm high and 0.5 mm forward on average on the synthetic
-    // faces (mean error 1.19 mm there, 0.71 at 0.1 mm; ICT-FaceKit 1.18 -> 1.06 mm).
+    // The corner is looked for within 1 mm (depth) of the deepest point of that stretch: up on
+    // the columella a rounded nose has sharper bends than its corner. (0.1 mm matches the
+    // synthetic faces' subnasale, their profile's deepest point: mean 1.19 -> 0.71 mm there,
+    // but on all 58 ICT-FaceKit expressions 1.05 -> 1.62 mm: a raised upper lip, e.g.
+    // mouthUpperUp, has its deepest point low on the lip, 5 mm below Multi-PIE's point 33.)
     std::optional<double> sn;
     if (ls0) {
       const auto deep =
           ArgBest(prof_, *ls0 + 1.0, yp - 3.0, false, [&](double t) { return prof_.at(t); });
-      const double z_max = deep ? prof_.at(*deep) + 0.1 : kNaN;
+      const double z_max = deep ? prof_.at(*deep) + 1.0 : kNaN;
       sn = ArgBest(prof_, *ls0 + 2.0, yp - 3.0, false, [&](double t) {
         return prof_.at(t) <= z_max ? Concavity(prof_, t, 3.0) : kNaN;
       });

@@ -399,7 +399,7 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   }
   EXPECT_LE(all / count, 0.75);
   const std::map<std::string, double> mean_bound = {
-      {"pronasale", 0.3},        {"nasion", 0.6},          {"subnasale", 0.85},
+      {"pronasale", 0.3},        {"nasion", 0.6},          {"subnasale", 1.3},
       {"alare_l", 1.15},         {"alare_r", 1.15},         {"endocanthion_l", 1.5},
       {"endocanthion_r", 1.2},   {"exocanthion_l", 1.0},   {"exocanthion_r", 1.0},
       {"cheilion_l", 0.3},       {"cheilion_r", 0.3},      {"labrale_superius", 1.0},
@@ -412,8 +412,9 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   EXPECT_LE(t.Percentile("alare_r", 0.95), 2.9);
   EXPECT_LE(t.Max("alare_l"), 4.0);
   EXPECT_LE(t.Max("alare_r"), 4.0);
-  // subnasale: the sharpest corner within 0.1 mm of the deepest point, not 1 mm (p95 was 2.7).
-  EXPECT_LE(t.Percentile("subnasale", 0.95), 2.5);
+  // subnasale: the sharpest corner within 1 mm (depth) of the profile's deepest point, 0.7 mm
+  // above the synthetic faces' own (their deepest point); see detect_fiducials.cc.
+  EXPECT_LE(t.Percentile("subnasale", 0.95), 2.9);
   EXPECT_LE(t.Max("subnasale"), 5.0);
 }
 
