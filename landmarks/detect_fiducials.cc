@@ -454,6 +454,7 @@ class FiducialFinder {
     const double yp = Get(kPronasale).y();
     double y_st_up = kNaN, y_st_low = kNaN;
     double x_mid = 0.0;
+    bool shifted = false;
     if (mouth_loop_) {
       const auto& L = mouth_loop_->loop;
       int il = -1, ir = -1;
@@ -467,14 +468,15 @@ class FiducialFinder {
       // The lips' own midline: an expression can shift the mouth sideways, and the labrale
       // and stomion travel with it.
       // A recessed opening's corners lie behind the visible ones: the lip slit's ends then.
-      double xl = H_(il, 0), xr = H_(ir, 0);
-      if (std::max(RecessMm(H_.row(il).transpose()), RecessMm(H_.row(ir).transpose())) > kMouthRecessMm)
-        if (const auto& sc = MouthSlitCorners()) xl = sc->first.x(), xr = sc->second.x();
+      Eigen::Vector3d cl = H_.row(il).transpose(), cr = H_.row(ir).transpose();
+      if (std::max(RecessMm(cl), RecessMm(cr)) > kMouthRecessMm)
+        if (const auto& sc = MouthSlitCorners()) cl = sc->first, cr = sc->second;
+      const double xl = cl.x(), xr = cr.x();
       x_mid = 0.5 * (xl + xr);
       // One corner pulled in to under half the other's distance from the face's midline: the
       // whole mouth has moved sideways (not one corner out, as in a one-sided smile).
-      const bool shifted = std::min(std::abs(xl), std::abs(xr)) < 0.5 * std::max(std::abs(xl), std::abs(xr));
-      x_mid = LipCrest(L, x_mid, shifted);
+      shifted = std::min(std::abs(xl), std::abs(xr)) < 0.5 * std::max(std::abs(xl), std::abs(xr));
+      x_mid = LipCrest(L, x_mid, shifted ? (cl.z() - cr.z()) / (xl - xr) : 0.0, shifted);
       int up = -1, low = -1;
       for (int v : L) {
         if (std::abs(H_(v, 0) - x_mid) > 3.0) continue;
@@ -611,7 +613,13 @@ class FiducialFinder {
   // corners, so the corners' midpoint `x0` lags. The upper lip arcs forward around the teeth:
   // the crest of a parabola fitted to its front envelope (horizontal section 2.5 mm above the
   // opening, +-8 mm about x0) is its midline; x0 where the fit has no crest within 6 mm.
-  double LipCrest(const std::vector<int>& L, double x0, bool shifted) {
+  // A mouth moved sideways as a whole wraps around the face: its far corner lies well behind
+  // its near one, and the lip's middle is its apex in front of the line between the corners
+  // (`chord_slope`, dz/dx; the tangent there is parallel to that line), not the crest in
+  // depth, which the face's own curvature pulls toward the near corner (ICT mouthLeft: the
+  // corners' midpoint is 5.3 mm short of the lips' middle). On a parabolic arc the apex is
+  // the corners' midpoint.
+  double LipCrest(const std::vector<int>& L, double x0, double chord_slope, bool shifted) {
     double y_up = -std::numeric_limits<double>::infinity();
     for (int v : L)
       if (std::abs(H_(v, 0) - x0) < 3.0) y_up = std::max(y_up, H_(v, 1));
@@ -629,7 +637,7 @@ class FiducialFinder {
       const double t = e.param(i) - x0;
       const Eigen::Vector3d b(t * t, t, 1.0);
       A += b * b.transpose();
-      rhs += b * e.z[i];
+      rhs += b * (e.z[i] - chord_slope * t);
       ++n;
     }
     if (n < 12) return x0;
@@ -643,7 +651,7 @@ class FiducialFinder {
     // Inward: the arc's middle stayed nearer the face's midline than the corners' midpoint
     // (a one-sided smile); it is taken, but not past the midline. Not for a mouth that has
     // moved sideways as a whole: there the face's own curvature pulls the crest inward.
-    if (shifted) return x0;
+    if (shifted) return x0;  // an apex inward of the corners' midpoint: noise
     return x0 > 0.0 ? std::clamp(x0 + crest, 0.0, x0) : std::clamp(x0 + crest, x0, 0.0);
   }
 

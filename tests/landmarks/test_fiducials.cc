@@ -615,11 +615,14 @@ TEST(Fiducials, IctFaceKit) {
   EXPECT_LE(fid.Mean("pronasale"), 0.5);
   EXPECT_LE(fid.Mean("subnasale"), 1.5);
   EXPECT_LE(fid.Percentile("subnasale", 0.95), 6.0);  // was 18.4
-  // mouthLeft (the whole mouth moved 16 mm sideways) gives the p95s: was 9.7 / 9.4 mm.
-  EXPECT_LE(fid.Mean("labrale_superius"), 1.75);                // was 1.81
-  EXPECT_LE(fid.Percentile("labrale_superius", 0.95), 4.8);
-  EXPECT_LE(fid.Mean("labrale_inferius"), 1.1);  // was 2.06 (dlib's height on grey meshes)
-  EXPECT_LE(fid.Percentile("labrale_inferius", 0.95), 4.8);
+  // mouthLeft (the whole mouth moved 16 mm sideways) gave the p95s: was 9.7 / 9.4 mm, then
+  // 4.36 / 4.31 with the corners' midpoint as the lips' midline, now the lips' apex in front
+  // of the line between the corners (mouthLeft 4.36 / 4.31 -> under 2 / 2.60; the p95 is now
+  // identity2's upper-lip height).
+  EXPECT_LE(fid.Mean("labrale_superius"), 1.5);                 // was 1.81, then 1.57
+  EXPECT_LE(fid.Percentile("labrale_superius", 0.95), 3.0);     // was 4.36
+  EXPECT_LE(fid.Mean("labrale_inferius"), 0.9);  // was 2.06 (dlib's height on grey meshes), 0.91
+  EXPECT_LE(fid.Percentile("labrale_inferius", 0.95), 3.0);     // was 4.31
   // The lip slit's ends (was dlib's corners: 2.12 / 2.18 mean, 5.5 / 9.5 p95).
   EXPECT_LE(fid.Mean("cheilion_l"), 1.75);
   EXPECT_LE(fid.Mean("cheilion_r"), 1.75);
