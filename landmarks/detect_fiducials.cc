@@ -544,7 +544,19 @@ class FiducialFinder {
       }
     }
     if (sn) {
-      Set(kSubnasale, prof_.p[prof_.index(*sn)], sn_conf, "curvature");
+      // The subnasale lies at the columella's base, which a lip moved sideways as a whole
+      // drags with it (ICT mouthLeft: 7 mm, the lips' middle 16 mm): then on the columella's
+      // own crest, not the face's midline, toward the lips' middle and not past it. (Not for
+      // a centred mouth: on the synthetic faces' rounder noses the crest, the front-most
+      // point, slides 7 mm down the side of a nose tilted by the frame's small errors.)
+      Eigen::Vector3d p_sn = prof_.p[prof_.index(*sn)];
+      if (const auto xc = shifted ? ColumellaX(*sn, yp) : std::nullopt;
+          xc && std::abs(*xc) > 1.0 && *xc * x_mid > 0.0 && std::abs(*xc) <= std::abs(x_mid)) {
+        const Envelope pc = MidProfile(*xc);
+        const int i = pc.index(*sn);
+        if (i >= 0 && i < pc.size() && !std::isnan(pc.z[i])) p_sn = pc.p[i];
+      }
+      Set(kSubnasale, p_sn, sn_conf, "curvature");
       if (!ls || *ls > *sn - 3.0) {
         // No peak, or one up at the nose (a profile off the midline can pass the nostril): the
         // upper lip then is the most protruding point between the mouth and 3 mm under that
@@ -607,6 +619,30 @@ class FiducialFinder {
     } else {
       Note("pogonion: no chin protrusion below the lower lip");
     }
+  }
+
+  // The columella's lateral position just above the subnasale (height `y_sn`): its crest
+  // (the front of a horizontal section, between the nostrils) followed down from the nose
+  // tip (height `yp`) in 0.5 mm steps to 0.5 mm above `y_sn`, each section's front-most point
+  // within 4 mm of the one above; the crest is the middle of the front band within 0.3 mm of
+  // that point (a flat or double-domed columella has no single maximum: the argmax jumps
+  // 2.4 mm between sections on ICT). nullopt where a section shows no crest in its window.
+  std::optional<double> ColumellaX(double y_sn, double yp) {
+    double xc = 0.0;
+    for (double y = yp - 2.0; y >= y_sn + 0.5 - 1e-9; y -= 0.5) {
+      const Eigen::Vector3d lo(xc - 8, y - 2, -200), hi(xc + 8, y + 2, 200);
+      const Envelope e = MakeEnvelope(PlaneSection(H_, mesh_.F, 1, y, 0.2, lo, hi), 0, 2,
+                                      xc - 6.0, xc + 6.0, 0.25);
+      const auto t = ArgBest(e, xc - 4.0, xc + 4.0, true, [&](double u) { return e.at(u); });
+      if (!t || std::abs(*t - (xc - 4.0)) < 2 * e.bin || std::abs(*t - (xc + 4.0)) < 2 * e.bin)
+        return std::nullopt;
+      const double z_top = e.at(*t);
+      double a = *t, b = *t;
+      while (a - e.bin > xc - 6.0 && e.at(a - e.bin) > z_top - 0.3) a -= e.bin;
+      while (b + e.bin < xc + 6.0 && e.at(b + e.bin) > z_top - 0.3) b += e.bin;
+      xc = 0.5 * (a + b);
+    }
+    return xc;
   }
 
   // The lips' midline: a sideways expression moves the middle of the lips further than their

@@ -613,8 +613,10 @@ TEST(Fiducials, IctFaceKit) {
   // dlib; its lower lip has no colour: its height comes from dlib too.
   for (const auto& [name, k] : IctFiducials()) EXPECT_LE(fid.Mean(name), 3.0) << name;
   EXPECT_LE(fid.Mean("pronasale"), 0.5);
-  EXPECT_LE(fid.Mean("subnasale"), 1.5);
-  EXPECT_LE(fid.Percentile("subnasale", 0.95), 6.0);  // was 18.4
+  // mouthLeft's columella base moves 7 mm with the lips: on the columella's crest (4.97 ->
+  // 2.32 mm there).
+  EXPECT_LE(fid.Mean("subnasale"), 1.15);                // was 1.18
+  EXPECT_LE(fid.Percentile("subnasale", 0.95), 2.6);  // was 18.4, then 4.97
   // mouthLeft (the whole mouth moved 16 mm sideways) gave the p95s: was 9.7 / 9.4 mm, then
   // 4.36 / 4.31 with the corners' midpoint as the lips' midline, now the lips' apex in front
   // of the line between the corners (mouthLeft 4.36 / 4.31 -> under 2 / 2.60; the p95 is now
