@@ -453,7 +453,7 @@ class FiducialFinder {
     if (!Has(kPronasale)) return;
     const double yp = Get(kPronasale).y();
     double y_st_up = kNaN, y_st_low = kNaN;
-    double x_mid = 0.0;
+    double x_mid = 0.0, x_low = 0.0;
     bool shifted = false;
     if (mouth_loop_) {
       const auto& L = mouth_loop_->loop;
@@ -476,21 +476,41 @@ class FiducialFinder {
       // One corner pulled in to under half the other's distance from the face's midline: the
       // whole mouth has moved sideways (not one corner out, as in a one-sided smile).
       shifted = std::min(std::abs(xl), std::abs(xr)) < 0.5 * std::max(std::abs(xl), std::abs(xr));
-      x_mid = LipCrest(L, x_mid, shifted ? (cl.z() - cr.z()) / (xl - xr) : 0.0, shifted);
+      const double slope = shifted ? (cl.z() - cr.z()) / (xl - xr) : 0.0;
+      // The lower lip's own arc: the jaw carries it sideways without the upper lip (ICT
+      // jawLeft: lower lip 7.9 mm, upper 1.7, chin 8.6). A chin off the face's midline (the
+      // crest of its section 18 mm under the opening, 3+ mm toward the corners' midpoint)
+      // means the jaw moved: the lower lip's midline is then its own arc's crest, not pulled
+      // inward, as for a mouth moved sideways (the other ICT expressions' chins are within
+      // 2.1 mm). Otherwise the upper lip's midline (the lower lip's own crest everywhere made
+      // the synthetic labrale inferius worse: 0.77 / 1.53 -> 0.86 / 1.84 mm mean / p95).
+      double y_low_edge = std::numeric_limits<double>::infinity();
+      for (int v : L)
+        if (std::abs(H_(v, 0) - x_mid) < 3.0) y_low_edge = std::min(y_low_edge, H_(v, 1));
+      const double chin = std::isfinite(y_low_edge) ? ChinCrest(y_low_edge - 18.0) : kNaN;
+      const bool jaw_moved = std::abs(chin) > 5.0 && chin * x_mid > 0.0;
+      x_low = jaw_moved ? LipCrest(L, x_mid, slope, true, -1) : kNaN;
+      x_mid = LipCrest(L, x_mid, slope, shifted);
+      if (!jaw_moved) x_low = x_mid;
       int up = -1, low = -1;
       for (int v : L) {
-        if (std::abs(H_(v, 0) - x_mid) > 3.0) continue;
-        if (up < 0 || H_(v, 1) > H_(up, 1)) up = v;
-        if (low < 0 || H_(v, 1) < H_(low, 1)) low = v;
+        if (std::abs(H_(v, 0) - x_mid) <= 3.0 && (up < 0 || H_(v, 1) > H_(up, 1))) up = v;
+        if (std::abs(H_(v, 0) - x_low) <= 3.0 && (low < 0 || H_(v, 1) < H_(low, 1))) low = v;
       }
       if (up >= 0) {
         // The exact midline point on the upper side: interpolate along the loop.
         Set(kStomion, MidlineOnLoop(L, up, x_mid), 0.85, "boundary");
         y_st_up = Get(kStomion).y();
-        y_st_low = MidlineOnLoop(L, low, x_mid, false).y();
+        if (low < 0) {  // no opening under the lower lip's crest: the upper lip's midline
+          x_low = x_mid;
+          for (int v : L)
+            if (std::abs(H_(v, 0) - x_low) <= 3.0 && (low < 0 || H_(v, 1) < H_(low, 1))) low = v;
+        }
+        y_st_low = MidlineOnLoop(L, low, x_low, false).y();
       }
     }
     const Envelope prof = std::abs(x_mid) > 1.0 ? MidProfile(x_mid) : prof_;
+    const Envelope prof_low = x_low == x_mid ? prof : std::abs(x_low) > 1.0 ? MidProfile(x_low) : prof_;
     if (std::isnan(y_st_up)) {
       // Closed mouth without a slit: the lip contact is the deepest groove of the profile
       // between the nose and the chin; the image cue's stomion (dlib 62/66) narrows the
@@ -504,6 +524,7 @@ class FiducialFinder {
       if (st && Concavity(prof, *st, 2.5) < -0.4) {
         Set(kStomion, prof.p[prof.index(*st)], 0.6, "curvature");
         y_st_up = y_st_low = *st;
+        x_low = x_mid;
       } else {
         Note("stomion: no mouth slit or lip groove");
         return;
@@ -578,30 +599,30 @@ class FiducialFinder {
       Note("labrale superius: no upper-lip peak above the stomion");
     }
     // The lower lip, walking down from the lower side of the mouth opening.
-    const auto li = WalkExtreme(prof, y_st_low - 0.5, y_st_low - 25.0, true, 0.8);
+    const auto li = WalkExtreme(prof_low, y_st_low - 0.5, y_st_low - 25.0, true, 0.8);
     if (!li) {
       Note("labrale inferius: no lower-lip peak below the stomion");
       return;
     }
     const auto d57 = PriorMean({57});
     const bool grey = !mesh_.has_colors() && !mesh_.has_texture();
-    if (const auto b = VermilionBorder(prof, *li, -1)) {
-      Set(kLabraleInferius, prof.p[prof.index(*b)], 0.8, "colour");
-    } else if (const auto tu = grey ? TurnUnder(prof, *li, -1) : std::nullopt;
+    if (const auto b = VermilionBorder(prof_low, *li, -1)) {
+      Set(kLabraleInferius, prof_low.p[prof_low.index(*b)], 0.8, "colour");
+    } else if (const auto tu = grey ? TurnUnder(prof_low, *li, -1) : std::nullopt;
                tu && (!d57 || std::abs(d57->y() - *tu) < 6.0)) {
       // A mesh without colour does not show the vermilion line; the lower lip's edge is where
       // its front turns under toward the mentolabial sulcus: the sharpest convex bend of the
       // profile below the lip's peak.
-      Set(kLabraleInferius, prof.p[prof.index(*tu)], 0.6, "curvature");
+      Set(kLabraleInferius, prof_low.p[prof_low.index(*tu)], 0.6, "curvature");
     } else if (grey && d57 && d57->y() < *li && d57->y() > *li - 8.0 &&
-               !std::isnan(prof.at(d57->y()))) {
+               !std::isnan(prof_low.at(d57->y()))) {
       // No clear bend: dlib's lower-lip point (which sees the shading of the lip's underside)
       // gives its height on the profile, when it lies within 8 mm under the lip's peak. (With
       // colour but no contrast: the peak; dlib's lower lip is 3..6 mm off on the textured
       // synthetic faces.)
-      Set(kLabraleInferius, prof.p[prof.index(d57->y())], 0.6, "dlib");
+      Set(kLabraleInferius, prof_low.p[prof_low.index(d57->y())], 0.6, "dlib");
     } else {
-      Set(kLabraleInferius, prof.p[prof.index(*li)], 0.6, "curvature");
+      Set(kLabraleInferius, prof_low.p[prof_low.index(*li)], 0.6, "curvature");
     }
     // Pogonion: most protruding chin point below the mentolabial sulcus (the deepest point
     // below the lower lip), on the face's midline.
@@ -619,6 +640,30 @@ class FiducialFinder {
     } else {
       Note("pogonion: no chin protrusion below the lower lip");
     }
+  }
+
+  // The chin's lateral position: the crest of a parabola fitted to the front of the
+  // horizontal section at height `y` (+-12 mm about the face's midline); NaN without one.
+  double ChinCrest(double y) {
+    const Eigen::Vector3d lo(-20, y - 2, -200), hi(20, y + 2, 200);
+    const Envelope e =
+        MakeEnvelope(PlaneSection(H_, mesh_.F, 1, y, 0.2, lo, hi), 0, 2, -12.0, 12.0, 0.5);
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+    int n = 0;
+    for (int i = 0; i < e.size(); ++i) {
+      if (std::isnan(e.z[i])) continue;
+      const double t = e.param(i);
+      const Eigen::Vector3d b(t * t, t, 1.0);
+      A += b * b.transpose();
+      rhs += b * e.z[i];
+      ++n;
+    }
+    if (n < 24) return kNaN;
+    const Eigen::Vector3d c = A.ldlt().solve(rhs);
+    if (!(c[0] < -1e-3)) return kNaN;
+    const double crest = -c[1] / (2.0 * c[0]);
+    return std::abs(crest) < 12.0 ? crest : kNaN;
   }
 
   // The columella's lateral position just above the subnasale (height `y_sn`): its crest
@@ -654,13 +699,14 @@ class FiducialFinder {
   // (`chord_slope`, dz/dx; the tangent there is parallel to that line), not the crest in
   // depth, which the face's own curvature pulls toward the near corner (ICT mouthLeft: the
   // corners' midpoint is 5.3 mm short of the lips' middle). On a parabolic arc the apex is
-  // the corners' midpoint.
-  double LipCrest(const std::vector<int>& L, double x0, double chord_slope, bool shifted) {
+  // the corners' midpoint. `side` -1: the lower lip's arc (2.5 mm under the opening).
+  double LipCrest(const std::vector<int>& L, double x0, double chord_slope, bool shifted,
+                  int side = 1) {
     double y_up = -std::numeric_limits<double>::infinity();
     for (int v : L)
-      if (std::abs(H_(v, 0) - x0) < 3.0) y_up = std::max(y_up, H_(v, 1));
+      if (std::abs(H_(v, 0) - x0) < 3.0) y_up = std::max(y_up, side * H_(v, 1));
     if (!std::isfinite(y_up)) return x0;
-    const double y = y_up + 2.5;
+    const double y = side * (y_up + 2.5);
     constexpr double kHalf = 8.0;
     const Eigen::Vector3d lo(x0 - 14, y - 2, -200), hi(x0 + 14, y + 2, 200);
     const Envelope e = MakeEnvelope(PlaneSection(H_, mesh_.F, 1, y, 0.2, lo, hi), 0, 2,
