@@ -1321,8 +1321,19 @@ std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOpt
       // (On the coarse 468-vertex MediaPipe mask the profile's upper lip is 10 mm off.)
       constexpr double kMaxFuseMm = 8.0;
       const Eigen::Vector3d d = it->second.head - *priors[k];
-      if (d.norm() > kMaxFuseMm && k != 48 && k != 54) continue;
+      if (d.norm() > kMaxFuseMm && k != 48 && k != 54 && k != 51 && k != 57) continue;
       corr[k] = d;
+    }
+    // A lip midpoint further off than kMaxFuseMm (up to twice that) only where dlib's whole
+    // mouth lags the geometry's sideways (ICT mouthLeft: dlib's upper lip 12 mm short of the
+    // lips' middle): both corners corrected along x the same way as the midpoint, by 2+ mm.
+    for (int k : {51, 57}) {
+      if (!corr[k] || corr[k]->norm() <= 8.0) continue;
+      const double dx = corr[k]->x();
+      const bool lag = corr[48] && corr[54] && corr[48]->x() * dx > 0.0 &&
+                       corr[54]->x() * dx > 0.0 &&
+                       std::min(std::abs(corr[48]->x()), std::abs(corr[54]->x())) > 2.0;
+      if (!lag || corr[k]->norm() > 16.0) corr[k].reset();
     }
     corr[60] = corr[48];  // the inner lip corners move with the outer ones
     corr[64] = corr[54];

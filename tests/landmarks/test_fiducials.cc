@@ -644,13 +644,13 @@ TEST(Fiducials, IctFaceKit) {
   }
   ASSERT_GT(n, 0);
   std::printf("ICT dlib68 27..67 (brows excluded) mean %.2f mm over %d points\n", sum / n, n);
-  EXPECT_LE(sum / n, 2.55);  // was 3.03 before the fusion with the fiducials
+  EXPECT_LE(sum / n, 2.45);  // was 3.03 before the fusion with the fiducials, then 2.43
   double all = 0;
   int n_all = 0;
   for (const auto& [name, v] : d68.err)
     for (double e : v) all += e, ++n_all;
   std::printf("ICT dlib68 17..67 mean %.2f mm over %d points\n", all / n_all, n_all);
-  EXPECT_LE(all / n_all, 2.75);  // issue target 3; was 3.93 (brows 6.4..9.1 from dlib)
+  EXPECT_LE(all / n_all, 2.65);  // issue target 3; was 3.93 (brows 6.4..9.1 from dlib), 2.62
   // The brows from the ridge (the mesh has no colour): each brow point's mean.
   for (int k = 17; k <= 26; ++k) {
     char buf[16];
