@@ -397,17 +397,24 @@ TEST(Fiducials, SyntheticFacesGeometry) {
     EXPECT_LE(t.Percentile(n, 0.95), 3.6) << n;  // the outliers (p95 was up to 24 mm)
     for (double e : t.err.at(n)) all += e, ++count;
   }
-  EXPECT_LE(all / count, 0.85);
+  EXPECT_LE(all / count, 0.75);
   const std::map<std::string, double> mean_bound = {
-      {"pronasale", 0.3},        {"nasion", 0.6},          {"subnasale", 1.4},
-      {"alare_l", 1.7},          {"alare_r", 1.7},         {"endocanthion_l", 1.5},
+      {"pronasale", 0.3},        {"nasion", 0.6},          {"subnasale", 0.85},
+      {"alare_l", 1.15},         {"alare_r", 1.15},         {"endocanthion_l", 1.5},
       {"endocanthion_r", 1.2},   {"exocanthion_l", 1.0},   {"exocanthion_r", 1.0},
       {"cheilion_l", 0.3},       {"cheilion_r", 0.3},      {"labrale_superius", 1.0},
       {"labrale_inferius", 1.0}, {"stomion", 0.4},         {"pogonion", 0.6}};
   for (const auto& [n, b] : mean_bound) EXPECT_LE(t.Mean(n), b) << n;
-  // alare: the sneer's cheek crease no longer wins (max was 10.4 mm).
-  EXPECT_LE(t.Max("alare_l"), 5.0);
-  EXPECT_LE(t.Max("alare_r"), 5.0);
+  // alare: the sneer's cheek crease no longer wins (max was 10.4 mm); the groove traced over
+  // the sections, its height from a parabola fit and the wall's foot, not the crease's outer
+  // edge (p95 was 3.3, max 4.3 mm).
+  EXPECT_LE(t.Percentile("alare_l", 0.95), 2.9);
+  EXPECT_LE(t.Percentile("alare_r", 0.95), 2.9);
+  EXPECT_LE(t.Max("alare_l"), 4.0);
+  EXPECT_LE(t.Max("alare_r"), 4.0);
+  // subnasale: the sharpest corner within 0.1 mm of the deepest point, not 1 mm (p95 was 2.7).
+  EXPECT_LE(t.Percentile("subnasale", 0.95), 2.5);
+  EXPECT_LE(t.Max("subnasale"), 5.0);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -615,7 +622,7 @@ TEST(Fiducials, IctFaceKit) {
   EXPECT_LE(fid.Mean("pronasale"), 0.5);
   // mouthLeft's columella base moves 7 mm with the lips: on the columella's crest (4.97 ->
   // 2.32 mm there).
-  EXPECT_LE(fid.Mean("subnasale"), 1.15);                // was 1.18
+  EXPECT_LE(fid.Mean("subnasale"), 1.0);  // was 1.18; 1.04 with the crest, 0.92 with main's band
   EXPECT_LE(fid.Percentile("subnasale", 0.95), 2.6);  // was 18.4, then 4.97
   // mouthLeft (the whole mouth moved 16 mm sideways) gave the p95s: was 9.7 / 9.4 mm, then
   // 4.36 / 4.31 with the corners' midpoint as the lips' midline, now the lips' apex in front
