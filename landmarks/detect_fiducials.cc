@@ -453,7 +453,8 @@ class FiducialFinder {
     if (!Has(kPronasale)) return;
     const double yp = Get(kPronasale).y();
     double y_st_up = kNaN, y_st_low = kNaN;
-    double x_mid = 0.0;
+    double x_mid = 0.0, x_low = 0.0;
+    bool shifted = false;
     if (mouth_loop_) {
       const auto& L = mouth_loop_->loop;
       int il = -1, ir = -1;
@@ -467,28 +468,49 @@ class FiducialFinder {
       // The lips' own midline: an expression can shift the mouth sideways, and the labrale
       // and stomion travel with it.
       // A recessed opening's corners lie behind the visible ones: the lip slit's ends then.
-      double xl = H_(il, 0), xr = H_(ir, 0);
-      if (std::max(RecessMm(H_.row(il).transpose()), RecessMm(H_.row(ir).transpose())) > kMouthRecessMm)
-        if (const auto& sc = MouthSlitCorners()) xl = sc->first.x(), xr = sc->second.x();
+      Eigen::Vector3d cl = H_.row(il).transpose(), cr = H_.row(ir).transpose();
+      if (std::max(RecessMm(cl), RecessMm(cr)) > kMouthRecessMm)
+        if (const auto& sc = MouthSlitCorners()) cl = sc->first, cr = sc->second;
+      const double xl = cl.x(), xr = cr.x();
       x_mid = 0.5 * (xl + xr);
       // One corner pulled in to under half the other's distance from the face's midline: the
       // whole mouth has moved sideways (not one corner out, as in a one-sided smile).
-      const bool shifted = std::min(std::abs(xl), std::abs(xr)) < 0.5 * std::max(std::abs(xl), std::abs(xr));
-      x_mid = LipCrest(L, x_mid, shifted);
+      shifted = std::min(std::abs(xl), std::abs(xr)) < 0.5 * std::max(std::abs(xl), std::abs(xr));
+      const double slope = shifted ? (cl.z() - cr.z()) / (xl - xr) : 0.0;
+      // The lower lip's own arc: the jaw carries it sideways without the upper lip (ICT
+      // jawLeft: lower lip 7.9 mm, upper 1.7, chin 8.6). A chin off the face's midline (the
+      // crest of its section 18 mm under the opening, 3+ mm toward the corners' midpoint)
+      // means the jaw moved: the lower lip's midline is then its own arc's crest, not pulled
+      // inward, as for a mouth moved sideways (the other ICT expressions' chins are within
+      // 2.1 mm). Otherwise the upper lip's midline (the lower lip's own crest everywhere made
+      // the synthetic labrale inferius worse: 0.77 / 1.53 -> 0.86 / 1.84 mm mean / p95).
+      double y_low_edge = std::numeric_limits<double>::infinity();
+      for (int v : L)
+        if (std::abs(H_(v, 0) - x_mid) < 3.0) y_low_edge = std::min(y_low_edge, H_(v, 1));
+      const double chin = std::isfinite(y_low_edge) ? ChinCrest(y_low_edge - 18.0) : kNaN;
+      const bool jaw_moved = std::abs(chin) > 5.0 && chin * x_mid > 0.0;
+      x_low = jaw_moved ? LipCrest(L, x_mid, slope, true, -1) : kNaN;
+      x_mid = LipCrest(L, x_mid, slope, shifted);
+      if (!jaw_moved) x_low = x_mid;
       int up = -1, low = -1;
       for (int v : L) {
-        if (std::abs(H_(v, 0) - x_mid) > 3.0) continue;
-        if (up < 0 || H_(v, 1) > H_(up, 1)) up = v;
-        if (low < 0 || H_(v, 1) < H_(low, 1)) low = v;
+        if (std::abs(H_(v, 0) - x_mid) <= 3.0 && (up < 0 || H_(v, 1) > H_(up, 1))) up = v;
+        if (std::abs(H_(v, 0) - x_low) <= 3.0 && (low < 0 || H_(v, 1) < H_(low, 1))) low = v;
       }
       if (up >= 0) {
         // The exact midline point on the upper side: interpolate along the loop.
         Set(kStomion, MidlineOnLoop(L, up, x_mid), 0.85, "boundary");
         y_st_up = Get(kStomion).y();
-        y_st_low = MidlineOnLoop(L, low, x_mid, false).y();
+        if (low < 0) {  // no opening under the lower lip's crest: the upper lip's midline
+          x_low = x_mid;
+          for (int v : L)
+            if (std::abs(H_(v, 0) - x_low) <= 3.0 && (low < 0 || H_(v, 1) < H_(low, 1))) low = v;
+        }
+        y_st_low = MidlineOnLoop(L, low, x_low, false).y();
       }
     }
     const Envelope prof = std::abs(x_mid) > 1.0 ? MidProfile(x_mid) : prof_;
+    const Envelope prof_low = x_low == x_mid ? prof : std::abs(x_low) > 1.0 ? MidProfile(x_low) : prof_;
     if (std::isnan(y_st_up)) {
       // Closed mouth without a slit: the lip contact is the deepest groove of the profile
       // between the nose and the chin; the image cue's stomion (dlib 62/66) narrows the
@@ -502,6 +524,7 @@ class FiducialFinder {
       if (st && Concavity(prof, *st, 2.5) < -0.4) {
         Set(kStomion, prof.p[prof.index(*st)], 0.6, "curvature");
         y_st_up = y_st_low = *st;
+        x_low = x_mid;
       } else {
         Note("stomion: no mouth slit or lip groove");
         return;
@@ -545,7 +568,19 @@ class FiducialFinder {
       }
     }
     if (sn) {
-      Set(kSubnasale, prof_.p[prof_.index(*sn)], sn_conf, "curvature");
+      // The subnasale lies at the columella's base, which a lip moved sideways as a whole
+      // drags with it (ICT mouthLeft: 7 mm, the lips' middle 16 mm): then on the columella's
+      // own crest, not the face's midline, toward the lips' middle and not past it. (Not for
+      // a centred mouth: on the synthetic faces' rounder noses the crest, the front-most
+      // point, slides 7 mm down the side of a nose tilted by the frame's small errors.)
+      Eigen::Vector3d p_sn = prof_.p[prof_.index(*sn)];
+      if (const auto xc = shifted ? ColumellaX(*sn, yp) : std::nullopt;
+          xc && std::abs(*xc) > 1.0 && *xc * x_mid > 0.0 && std::abs(*xc) <= std::abs(x_mid)) {
+        const Envelope pc = MidProfile(*xc);
+        const int i = pc.index(*sn);
+        if (i >= 0 && i < pc.size() && !std::isnan(pc.z[i])) p_sn = pc.p[i];
+      }
+      Set(kSubnasale, p_sn, sn_conf, "curvature");
       if (!ls || *ls > *sn - 3.0) {
         // No peak, or one up at the nose (a profile off the midline can pass the nostril): the
         // upper lip then is the most protruding point between the mouth and 3 mm under that
@@ -567,30 +602,30 @@ class FiducialFinder {
       Note("labrale superius: no upper-lip peak above the stomion");
     }
     // The lower lip, walking down from the lower side of the mouth opening.
-    const auto li = WalkExtreme(prof, y_st_low - 0.5, y_st_low - 25.0, true, 0.8);
+    const auto li = WalkExtreme(prof_low, y_st_low - 0.5, y_st_low - 25.0, true, 0.8);
     if (!li) {
       Note("labrale inferius: no lower-lip peak below the stomion");
       return;
     }
     const auto d57 = PriorMean({57});
     const bool grey = !mesh_.has_colors() && !mesh_.has_texture();
-    if (const auto b = VermilionBorder(prof, *li, -1)) {
-      Set(kLabraleInferius, prof.p[prof.index(*b)], 0.8, "colour");
-    } else if (const auto tu = grey ? TurnUnder(prof, *li, -1) : std::nullopt;
+    if (const auto b = VermilionBorder(prof_low, *li, -1)) {
+      Set(kLabraleInferius, prof_low.p[prof_low.index(*b)], 0.8, "colour");
+    } else if (const auto tu = grey ? TurnUnder(prof_low, *li, -1) : std::nullopt;
                tu && (!d57 || std::abs(d57->y() - *tu) < 6.0)) {
       // A mesh without colour does not show the vermilion line; the lower lip's edge is where
       // its front turns under toward the mentolabial sulcus: the sharpest convex bend of the
       // profile below the lip's peak.
-      Set(kLabraleInferius, prof.p[prof.index(*tu)], 0.6, "curvature");
+      Set(kLabraleInferius, prof_low.p[prof_low.index(*tu)], 0.6, "curvature");
     } else if (grey && d57 && d57->y() < *li && d57->y() > *li - 8.0 &&
-               !std::isnan(prof.at(d57->y()))) {
+               !std::isnan(prof_low.at(d57->y()))) {
       // No clear bend: dlib's lower-lip point (which sees the shading of the lip's underside)
       // gives its height on the profile, when it lies within 8 mm under the lip's peak. (With
       // colour but no contrast: the peak; dlib's lower lip is 3..6 mm off on the textured
       // synthetic faces.)
-      Set(kLabraleInferius, prof.p[prof.index(d57->y())], 0.6, "dlib");
+      Set(kLabraleInferius, prof_low.p[prof_low.index(d57->y())], 0.6, "dlib");
     } else {
-      Set(kLabraleInferius, prof.p[prof.index(*li)], 0.6, "curvature");
+      Set(kLabraleInferius, prof_low.p[prof_low.index(*li)], 0.6, "curvature");
     }
     // Pogonion: most protruding chin point below the mentolabial sulcus (the deepest point
     // below the lower lip), on the face's midline.
@@ -610,16 +645,71 @@ class FiducialFinder {
     }
   }
 
+  // The chin's lateral position: the crest of a parabola fitted to the front of the
+  // horizontal section at height `y` (+-12 mm about the face's midline); NaN without one.
+  double ChinCrest(double y) {
+    const Eigen::Vector3d lo(-20, y - 2, -200), hi(20, y + 2, 200);
+    const Envelope e =
+        MakeEnvelope(PlaneSection(H_, mesh_.F, 1, y, 0.2, lo, hi), 0, 2, -12.0, 12.0, 0.5);
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+    int n = 0;
+    for (int i = 0; i < e.size(); ++i) {
+      if (std::isnan(e.z[i])) continue;
+      const double t = e.param(i);
+      const Eigen::Vector3d b(t * t, t, 1.0);
+      A += b * b.transpose();
+      rhs += b * e.z[i];
+      ++n;
+    }
+    if (n < 24) return kNaN;
+    const Eigen::Vector3d c = A.ldlt().solve(rhs);
+    if (!(c[0] < -1e-3)) return kNaN;
+    const double crest = -c[1] / (2.0 * c[0]);
+    return std::abs(crest) < 12.0 ? crest : kNaN;
+  }
+
+  // The columella's lateral position just above the subnasale (height `y_sn`): its crest
+  // (the front of a horizontal section, between the nostrils) followed down from the nose
+  // tip (height `yp`) in 0.5 mm steps to 0.5 mm above `y_sn`, each section's front-most point
+  // within 4 mm of the one above; the crest is the middle of the front band within 0.3 mm of
+  // that point (a flat or double-domed columella has no single maximum: the argmax jumps
+  // 2.4 mm between sections on ICT). nullopt where a section shows no crest in its window.
+  std::optional<double> ColumellaX(double y_sn, double yp) {
+    double xc = 0.0;
+    for (double y = yp - 2.0; y >= y_sn + 0.5 - 1e-9; y -= 0.5) {
+      const Eigen::Vector3d lo(xc - 8, y - 2, -200), hi(xc + 8, y + 2, 200);
+      const Envelope e = MakeEnvelope(PlaneSection(H_, mesh_.F, 1, y, 0.2, lo, hi), 0, 2,
+                                      xc - 6.0, xc + 6.0, 0.25);
+      const auto t = ArgBest(e, xc - 4.0, xc + 4.0, true, [&](double u) { return e.at(u); });
+      if (!t || std::abs(*t - (xc - 4.0)) < 2 * e.bin || std::abs(*t - (xc + 4.0)) < 2 * e.bin)
+        return std::nullopt;
+      const double z_top = e.at(*t);
+      double a = *t, b = *t;
+      while (a - e.bin > xc - 6.0 && e.at(a - e.bin) > z_top - 0.3) a -= e.bin;
+      while (b + e.bin < xc + 6.0 && e.at(b + e.bin) > z_top - 0.3) b += e.bin;
+      xc = 0.5 * (a + b);
+    }
+    return xc;
+  }
+
   // The lips' midline: a sideways expression moves the middle of the lips further than their
   // corners, so the corners' midpoint `x0` lags. The upper lip arcs forward around the teeth:
   // the crest of a parabola fitted to its front envelope (horizontal section 2.5 mm above the
   // opening, +-8 mm about x0) is its midline; x0 where the fit has no crest within 6 mm.
-  double LipCrest(const std::vector<int>& L, double x0, bool shifted) {
+  // A mouth moved sideways as a whole wraps around the face: its far corner lies well behind
+  // its near one, and the lip's middle is its apex in front of the line between the corners
+  // (`chord_slope`, dz/dx; the tangent there is parallel to that line), not the crest in
+  // depth, which the face's own curvature pulls toward the near corner (ICT mouthLeft: the
+  // corners' midpoint is 5.3 mm short of the lips' middle). On a parabolic arc the apex is
+  // the corners' midpoint. `side` -1: the lower lip's arc (2.5 mm under the opening).
+  double LipCrest(const std::vector<int>& L, double x0, double chord_slope, bool shifted,
+                  int side = 1) {
     double y_up = -std::numeric_limits<double>::infinity();
     for (int v : L)
-      if (std::abs(H_(v, 0) - x0) < 3.0) y_up = std::max(y_up, H_(v, 1));
+      if (std::abs(H_(v, 0) - x0) < 3.0) y_up = std::max(y_up, side * H_(v, 1));
     if (!std::isfinite(y_up)) return x0;
-    const double y = y_up + 2.5;
+    const double y = side * (y_up + 2.5);
     constexpr double kHalf = 8.0;
     const Eigen::Vector3d lo(x0 - 14, y - 2, -200), hi(x0 + 14, y + 2, 200);
     const Envelope e = MakeEnvelope(PlaneSection(H_, mesh_.F, 1, y, 0.2, lo, hi), 0, 2,
@@ -632,7 +722,7 @@ class FiducialFinder {
       const double t = e.param(i) - x0;
       const Eigen::Vector3d b(t * t, t, 1.0);
       A += b * b.transpose();
-      rhs += b * e.z[i];
+      rhs += b * (e.z[i] - chord_slope * t);
       ++n;
     }
     if (n < 12) return x0;
@@ -646,7 +736,7 @@ class FiducialFinder {
     // Inward: the arc's middle stayed nearer the face's midline than the corners' midpoint
     // (a one-sided smile); it is taken, but not past the midline. Not for a mouth that has
     // moved sideways as a whole: there the face's own curvature pulls the crest inward.
-    if (shifted) return x0;
+    if (shifted) return x0;  // an apex inward of the corners' midpoint: noise
     return x0 > 0.0 ? std::clamp(x0 + crest, 0.0, x0) : std::clamp(x0 + crest, x0, 0.0);
   }
 
@@ -1330,8 +1420,19 @@ std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOpt
       // (On the coarse 468-vertex MediaPipe mask the profile's upper lip is 10 mm off.)
       constexpr double kMaxFuseMm = 8.0;
       const Eigen::Vector3d d = it->second.head - *priors[k];
-      if (d.norm() > kMaxFuseMm && k != 48 && k != 54) continue;
+      if (d.norm() > kMaxFuseMm && k != 48 && k != 54 && k != 51 && k != 57) continue;
       corr[k] = d;
+    }
+    // A lip midpoint further off than kMaxFuseMm (up to twice that) only where dlib's whole
+    // mouth lags the geometry's sideways (ICT mouthLeft: dlib's upper lip 12 mm short of the
+    // lips' middle): both corners corrected along x the same way as the midpoint, by 2+ mm.
+    for (int k : {51, 57}) {
+      if (!corr[k] || corr[k]->norm() <= 8.0) continue;
+      const double dx = corr[k]->x();
+      const bool lag = corr[48] && corr[54] && corr[48]->x() * dx > 0.0 &&
+                       corr[54]->x() * dx > 0.0 &&
+                       std::min(std::abs(corr[48]->x()), std::abs(corr[54]->x())) > 2.0;
+      if (!lag || corr[k]->norm() > 16.0) corr[k].reset();
     }
     corr[60] = corr[48];  // the inner lip corners move with the outer ones
     corr[64] = corr[54];

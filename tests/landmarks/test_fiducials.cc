@@ -621,13 +621,18 @@ TEST(Fiducials, IctFaceKit) {
   // dlib; its lower lip has no colour: its height comes from dlib too.
   for (const auto& [name, k] : IctFiducials()) EXPECT_LE(fid.Mean(name), 3.0) << name;
   EXPECT_LE(fid.Mean("pronasale"), 0.5);
-  EXPECT_LE(fid.Mean("subnasale"), 1.5);
-  EXPECT_LE(fid.Percentile("subnasale", 0.95), 6.0);  // was 18.4
-  // mouthLeft (the whole mouth moved 16 mm sideways) gives the p95s: was 9.7 / 9.4 mm.
-  EXPECT_LE(fid.Mean("labrale_superius"), 1.75);                // was 1.81
-  EXPECT_LE(fid.Percentile("labrale_superius", 0.95), 4.8);
-  EXPECT_LE(fid.Mean("labrale_inferius"), 1.1);  // was 2.06 (dlib's height on grey meshes)
-  EXPECT_LE(fid.Percentile("labrale_inferius", 0.95), 4.8);
+  // mouthLeft's columella base moves 7 mm with the lips: on the columella's crest (4.97 ->
+  // 2.32 mm there).
+  EXPECT_LE(fid.Mean("subnasale"), 1.1);  // was 1.18; 1.04 with the crest
+  EXPECT_LE(fid.Percentile("subnasale", 0.95), 2.6);  // was 18.4, then 4.97
+  // mouthLeft (the whole mouth moved 16 mm sideways) gave the p95s: was 9.7 / 9.4 mm, then
+  // 4.36 / 4.31 with the corners' midpoint as the lips' midline, now the lips' apex in front
+  // of the line between the corners (mouthLeft 4.36 / 4.31 -> under 2 / 2.60; the p95 is now
+  // identity2's upper-lip height).
+  EXPECT_LE(fid.Mean("labrale_superius"), 1.5);                 // was 1.81, then 1.57
+  EXPECT_LE(fid.Percentile("labrale_superius", 0.95), 3.0);     // was 4.36
+  EXPECT_LE(fid.Mean("labrale_inferius"), 0.9);  // was 2.06 (dlib's height on grey meshes), 0.91
+  EXPECT_LE(fid.Percentile("labrale_inferius", 0.95), 3.0);     // was 4.31
   // The lip slit's ends (was dlib's corners: 2.12 / 2.18 mean, 5.5 / 9.5 p95).
   EXPECT_LE(fid.Mean("cheilion_l"), 1.75);
   EXPECT_LE(fid.Mean("cheilion_r"), 1.75);
@@ -647,13 +652,13 @@ TEST(Fiducials, IctFaceKit) {
   }
   ASSERT_GT(n, 0);
   std::printf("ICT dlib68 27..67 (brows excluded) mean %.2f mm over %d points\n", sum / n, n);
-  EXPECT_LE(sum / n, 2.55);  // was 3.03 before the fusion with the fiducials
+  EXPECT_LE(sum / n, 2.45);  // was 3.03 before the fusion with the fiducials, then 2.43
   double all = 0;
   int n_all = 0;
   for (const auto& [name, v] : d68.err)
     for (double e : v) all += e, ++n_all;
   std::printf("ICT dlib68 17..67 mean %.2f mm over %d points\n", all / n_all, n_all);
-  EXPECT_LE(all / n_all, 2.75);  // issue target 3; was 3.93 (brows 6.4..9.1 from dlib)
+  EXPECT_LE(all / n_all, 2.65);  // issue target 3; was 3.93 (brows 6.4..9.1 from dlib), 2.62
   // The brows from the ridge (the mesh has no colour): each brow point's mean.
   for (int k = 17; k <= 26; ++k) {
     char buf[16];
