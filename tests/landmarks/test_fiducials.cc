@@ -768,8 +768,9 @@ TEST(Fiducials, DlibOnTexturedSyntheticFaceAndPreview) {
     ++n68;
     // The face has colour: the brows are dlib's own (the ridge rule is for grey meshes).
     const int k = std::stoi(lm.name.substr(7));
-    if (k >= 17 && k <= 26)
+    if (k >= 17 && k <= 26) {
       EXPECT_LT((lm.position - rep.dlib.points[k] * rep.frame.mm_per_unit).norm(), 1e-9) << k;
+    }
   }
   EXPECT_GE(n68, 60);
   // The dlib points with a fiducial counterpart land near the ground truth.

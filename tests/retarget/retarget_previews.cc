@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
       (why == "distance" ? dist : why == "normal" ? normal : dup)++;
     char b[768];
     std::snprintf(b, sizeof b,
-                  "| %s | %d | %d, %s | %zu / %zu (distance %d, normal %d, duplicate %d) | "
+                  "| %s | %d | %d, %s | %d / %zu (distance %d, normal %d, duplicate %d) | "
                   "%d / %d | %.3f, %.1f mm | %d of %d / %d of %d | %d | %.2f, %.3f | %.1f / %.1f mm |\n",
                   t.name.c_str(), t.mesh.num_vertices(), t.landmarks_found,
                   t.landmark_source.c_str(), r.corr.target_features.size(),
