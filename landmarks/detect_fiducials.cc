@@ -546,23 +546,34 @@ class FiducialFinder {
     // synthetic faces' subnasale, their profile's deepest point: mean 1.19 -> 0.71 mm there,
     // but on all 58 ICT-FaceKit expressions 1.05 -> 1.62 mm: a raised upper lip, e.g.
     // mouthUpperUp, has its deepest point low on the lip, 5 mm below Multi-PIE's point 33.)
+    // A mouth whose lips' middle is off the face's midline (1+ mm) but not moved as a whole (see
+    // below) pulls the columella's base with it, about 0.3 of the way (the synthetic faces'
+    // mouth_left / right: lips' middle 4.7..7.8 mm, subnasale 1.2..2.3 mm): the corner is looked
+    // for on the profile that far toward the lips' middle (synthetic subnasale mean / p95 / max
+    // 1.19 / 2.68 / 4.63 -> 0.96 / 2.03 / 2.93 mm; full lips moved sideways, no valley on
+    // either profile, had the fallback's corner up on the columella at x = 0: 4.3, 4.6 -> 0.5,
+    // 1.7 mm).
     std::optional<double> sn;
+    constexpr double kSnLipShare = 0.3;
+    const bool sn_shift = !shifted && std::abs(x_mid) > 1.0;
+    const Envelope prof_sn_own = sn_shift ? MidProfile(kSnLipShare * x_mid) : Envelope{};
+    const Envelope& ps = sn_shift ? prof_sn_own : prof_;
     if (ls0) {
       const auto deep =
-          ArgBest(prof_, *ls0 + 1.0, yp - 3.0, false, [&](double t) { return prof_.at(t); });
-      const double z_max = deep ? prof_.at(*deep) + 1.0 : kNaN;
-      sn = ArgBest(prof_, *ls0 + 2.0, yp - 3.0, false, [&](double t) {
-        return prof_.at(t) <= z_max ? Concavity(prof_, t, 3.0) : kNaN;
+          ArgBest(ps, *ls0 + 1.0, yp - 3.0, false, [&](double t) { return ps.at(t); });
+      const double z_max = deep ? ps.at(*deep) + 1.0 : kNaN;
+      sn = ArgBest(ps, *ls0 + 2.0, yp - 3.0, false, [&](double t) {
+        return ps.at(t) <= z_max ? Concavity(ps, t, 3.0) : kNaN;
       });
-      if (sn && !(Concavity(prof_, *sn, 3.0) < -0.8)) sn.reset();
+      if (sn && !(Concavity(ps, *sn, 3.0) < -0.8)) sn.reset();
     }
     double sn_conf = 0.8, ls_conf = 0.75;
     if (!sn) {
       // No valley (a smile can flatten the upper lip into a slope up to the nose): the
       // sharpest concave corner between the lip and the nose tip.
       const double lo = (ls0 ? *ls0 : y_st_up) + 4.0;
-      auto c = ArgBest(prof_, lo, yp - 3.0, false, [&](double t) { return Concavity(prof_, t, 4.0); });
-      if (c && Concavity(prof_, *c, 4.0) < -0.8) {
+      auto c = ArgBest(ps, lo, yp - 3.0, false, [&](double t) { return Concavity(ps, t, 4.0); });
+      if (c && Concavity(ps, *c, 4.0) < -0.8) {
         sn = c;
         sn_conf = 0.6;
       }
@@ -573,7 +584,7 @@ class FiducialFinder {
       // own crest, not the face's midline, toward the lips' middle and not past it. (Not for
       // a centred mouth: on the synthetic faces' rounder noses the crest, the front-most
       // point, slides 7 mm down the side of a nose tilted by the frame's small errors.)
-      Eigen::Vector3d p_sn = prof_.p[prof_.index(*sn)];
+      Eigen::Vector3d p_sn = ps.p[ps.index(*sn)];
       if (const auto xc = shifted ? ColumellaX(*sn, yp) : std::nullopt;
           xc && std::abs(*xc) > 1.0 && *xc * x_mid > 0.0 && std::abs(*xc) <= std::abs(x_mid)) {
         const Envelope pc = MidProfile(*xc);

@@ -399,7 +399,7 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   }
   EXPECT_LE(all / count, 0.75);
   const std::map<std::string, double> mean_bound = {
-      {"pronasale", 0.3},        {"nasion", 0.6},          {"subnasale", 1.3},
+      {"pronasale", 0.3},        {"nasion", 0.6},          {"subnasale", 1.05},
       {"alare_l", 1.15},         {"alare_r", 1.15},         {"endocanthion_l", 1.5},
       {"endocanthion_r", 1.2},   {"exocanthion_l", 1.0},   {"exocanthion_r", 1.0},
       {"cheilion_l", 0.3},       {"cheilion_r", 0.3},      {"labrale_superius", 1.0},
@@ -413,9 +413,11 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   EXPECT_LE(t.Max("alare_l"), 4.0);
   EXPECT_LE(t.Max("alare_r"), 4.0);
   // subnasale: the sharpest corner within 1 mm (depth) of the profile's deepest point, 0.7 mm
-  // above the synthetic faces' own (their deepest point); see detect_fiducials.cc.
-  EXPECT_LE(t.Percentile("subnasale", 0.95), 2.9);
-  EXPECT_LE(t.Max("subnasale"), 5.0);
+  // above the synthetic faces' own (their deepest point); see detect_fiducials.cc. A mouth off
+  // the midline (lips' middle 1+ mm) takes it on a profile 0.3 of the way toward the lips'
+  // middle (mean / p95 / max were 1.19 / 2.68 / 4.63, now 0.96 / 2.03 / 2.93 mm).
+  EXPECT_LE(t.Percentile("subnasale", 0.95), 2.2);
+  EXPECT_LE(t.Max("subnasale"), 3.2);
 }
 
 // ---------------------------------------------------------------------------------------------
