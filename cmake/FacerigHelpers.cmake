@@ -20,3 +20,19 @@ function(facerig_add_test)
   include(GoogleTest)
   gtest_discover_tests(test_${ARG_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endfunction()
+
+# facerig_add_tool(NAME <name> SOURCES <files...> DEPS <targets...>)
+# A table or preview generator beside the tests (scripts/ict-table, ...): not a ctest test,
+# sees the shared data like one, and is built only with FACERIG_BUILD_TOOLS (the sanitizer
+# build of scripts/test leaves the tools out).
+function(facerig_add_tool)
+  cmake_parse_arguments(ARG "" "NAME" "SOURCES;DEPS" ${ARGN})
+  if(NOT FACERIG_BUILD_TOOLS)
+    return()
+  endif()
+  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  target_link_libraries(${ARG_NAME} PRIVATE ${ARG_DEPS})
+  target_compile_definitions(${ARG_NAME} PRIVATE
+    FACERIG_SHARED_DATA="${FACERIG_SHARED_DATA}"
+    FACERIG_TEST_TMP="${CMAKE_BINARY_DIR}/test_tmp")
+endfunction()
