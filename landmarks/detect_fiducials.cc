@@ -67,6 +67,27 @@ std::optional<double> WalkExtreme(const Envelope& e, double t0, double t_end, bo
   return std::nullopt;
 }
 
+// The crest of a horizontal section's front: the vertex of z = a t^2 + b t + c (+ slope t)
+// least-squares fitted to the envelope's defined bins, t = param - x0, as an offset from x0.
+// nullopt with fewer than `min_bins` bins or an arc that does not bow forward (a > -1e-3).
+std::optional<double> EnvelopeCrest(const Envelope& e, double x0, double slope, int min_bins) {
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (int i = 0; i < e.size(); ++i) {
+    if (std::isnan(e.z[i])) continue;
+    const double t = e.param(i) - x0;
+    const Eigen::Vector3d b(t * t, t, 1.0);
+    A += b * b.transpose();
+    rhs += b * (e.z[i] - slope * t);
+    ++n;
+  }
+  if (n < min_bins) return std::nullopt;
+  const Eigen::Vector3d c = A.ldlt().solve(rhs);
+  if (!(c[0] < -1e-3)) return std::nullopt;
+  return -c[1] / (2.0 * c[0]);
+}
+
 struct Candidate {
   Eigen::Vector3d head = Eigen::Vector3d::Zero();  // head frame, mm
   double confidence = 0.0;
@@ -479,7 +500,7 @@ class FiducialFinder {
       const double slope = shifted ? (cl.z() - cr.z()) / (xl - xr) : 0.0;
       // The lower lip's own arc: the jaw carries it sideways without the upper lip (ICT
       // jawLeft: lower lip 7.9 mm, upper 1.7, chin 8.6). A chin off the face's midline (the
-      // crest of its section 18 mm under the opening, 3+ mm toward the corners' midpoint)
+      // crest of its section 18 mm under the opening, 5+ mm toward the corners' midpoint)
       // means the jaw moved: the lower lip's midline is then its own arc's crest, not pulled
       // inward, as for a mouth moved sideways (the other ICT expressions' chins are within
       // 2.1 mm). Otherwise the upper lip's midline (the lower lip's own crest everywhere made
@@ -662,22 +683,8 @@ class FiducialFinder {
     const Eigen::Vector3d lo(-20, y - 2, -200), hi(20, y + 2, 200);
     const Envelope e =
         MakeEnvelope(PlaneSection(H_, mesh_.F, 1, y, 0.2, lo, hi), 0, 2, -12.0, 12.0, 0.5);
-    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
-    int n = 0;
-    for (int i = 0; i < e.size(); ++i) {
-      if (std::isnan(e.z[i])) continue;
-      const double t = e.param(i);
-      const Eigen::Vector3d b(t * t, t, 1.0);
-      A += b * b.transpose();
-      rhs += b * e.z[i];
-      ++n;
-    }
-    if (n < 24) return kNaN;
-    const Eigen::Vector3d c = A.ldlt().solve(rhs);
-    if (!(c[0] < -1e-3)) return kNaN;
-    const double crest = -c[1] / (2.0 * c[0]);
-    return std::abs(crest) < 12.0 ? crest : kNaN;
+    const auto crest = EnvelopeCrest(e, 0.0, 0.0, 24);
+    return crest && std::abs(*crest) < 12.0 ? *crest : kNaN;
   }
 
   // The columella's lateral position just above the subnasale (height `y_sn`): its crest
@@ -725,23 +732,11 @@ class FiducialFinder {
     const Eigen::Vector3d lo(x0 - 14, y - 2, -200), hi(x0 + 14, y + 2, 200);
     const Envelope e = MakeEnvelope(PlaneSection(H_, mesh_.F, 1, y, 0.2, lo, hi), 0, 2,
                                     x0 - kHalf, x0 + kHalf, 0.5);
-    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
-    int n = 0;
-    for (int i = 0; i < e.size(); ++i) {
-      if (std::isnan(e.z[i])) continue;
-      const double t = e.param(i) - x0;
-      const Eigen::Vector3d b(t * t, t, 1.0);
-      A += b * b.transpose();
-      rhs += b * (e.z[i] - chord_slope * t);
-      ++n;
-    }
-    if (n < 12) return x0;
-    const Eigen::Vector3d c = A.ldlt().solve(rhs);
-    if (!(c[0] < -1e-3)) return x0;
+    const auto fit = EnvelopeCrest(e, x0, chord_slope, 12);
+    if (!fit) return x0;
     // Outward (the lips slid further than their corners) only for a mouth that has moved: on
     // a centred mouth the crest is the noise of a flat arc.
-    const double crest = -c[1] / (2.0 * c[0]);
+    const double crest = *fit;
     if (std::abs(crest) >= 6.0) return x0;
     if (std::abs(x0) > 1.5 && crest * x0 > 0.0) return x0 + crest;
     // Inward: the arc's middle stayed nearer the face's midline than the corners' midpoint
@@ -1422,14 +1417,14 @@ std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOpt
   std::array<std::optional<Eigen::Vector3d>, 68> d68;
   if (have_priors) {
     std::array<std::optional<Eigen::Vector3d>, 68> corr;
+    // Where a fiducial and dlib's point disagree by more than kMaxFuseMm, which is right is
+    // not known (the lip slit's corners were already checked against dlib's): no correction.
+    // (On the coarse 468-vertex MediaPipe mask the profile's upper lip is 10 mm off.)
+    constexpr double kMaxFuseMm = 8.0;
     for (std::string_view name : kLandmarkNames) {
       const int k = DlibIndexOf(name);
       const auto it = cands.find(std::string(name));
       if (k < 0 || k == 62 || !priors[k] || it == cands.end() || it->second.cue == "dlib") continue;
-      // Where a fiducial and dlib's point disagree by more than kMaxFuseMm, which is right is
-      // not known (the lip slit's corners were already checked against dlib's): no correction.
-      // (On the coarse 468-vertex MediaPipe mask the profile's upper lip is 10 mm off.)
-      constexpr double kMaxFuseMm = 8.0;
       const Eigen::Vector3d d = it->second.head - *priors[k];
       if (d.norm() > kMaxFuseMm && k != 48 && k != 54 && k != 51 && k != 57) continue;
       corr[k] = d;
@@ -1438,12 +1433,12 @@ std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOpt
     // mouth lags the geometry's sideways (ICT mouthLeft: dlib's upper lip 12 mm short of the
     // lips' middle): both corners corrected along x the same way as the midpoint, by 2+ mm.
     for (int k : {51, 57}) {
-      if (!corr[k] || corr[k]->norm() <= 8.0) continue;
+      if (!corr[k] || corr[k]->norm() <= kMaxFuseMm) continue;
       const double dx = corr[k]->x();
       const bool lag = corr[48] && corr[54] && corr[48]->x() * dx > 0.0 &&
                        corr[54]->x() * dx > 0.0 &&
                        std::min(std::abs(corr[48]->x()), std::abs(corr[54]->x())) > 2.0;
-      if (!lag || corr[k]->norm() > 16.0) corr[k].reset();
+      if (!lag || corr[k]->norm() > 2.0 * kMaxFuseMm) corr[k].reset();
     }
     corr[60] = corr[48];  // the inner lip corners move with the outer ones
     corr[64] = corr[54];
