@@ -405,10 +405,13 @@ class FiducialFinder {
       Note("subnasale: no concave corner under the nose");
     }
     // Nasion: the deepest point of the profile between the nose and the brow: walking up
-    // from the nose, the running minimum once the profile has risen 1 mm above it again
-    // (a receding forehead never rises: then the deepest point below the brow range).
+    // from the nose, the running minimum once the profile has risen 1 mm above it again.
+    // A receding forehead (or a face pitched back a little) never rises that far: there the
+    // nasion is the profile's sharpest concave bend 15..60 mm above the tip (identity 4
+    // puckered rises 0.8 mm; the running minimum went on to the hairline, 95 mm).
     std::optional<double> na;
     double run = std::numeric_limits<double>::infinity();
+    bool rose = false;
     for (double t = yp + 8.0; t <= yp + 85.0; t += prof_.bin) {
       const double z = prof_.at(t);
       if (std::isnan(z)) continue;
@@ -416,8 +419,14 @@ class FiducialFinder {
         run = z;
         na = t;
       } else if (z > run + 1.0) {
+        rose = true;
         break;
       }
+    }
+    if (!rose) {
+      na = ArgBest(prof_, yp + 15.0, yp + 60.0, false,
+                   [&](double t) { return Concavity(prof_, t, 6.0); });
+      if (na && !(Concavity(prof_, *na, 6.0) < -0.5)) na.reset();
     }
     if (na && prof_.at(*na) < prn.z() - 8.0) {
       Set(kNasion, prof_.p[prof_.index(*na)], 0.8, "curvature");
@@ -1212,8 +1221,9 @@ class FiducialFinder {
     if (Has(kNasion) && Has(kSubnasale)) {
       const double len = Get(kNasion).y() - Get(kSubnasale).y();
       if (len < 30.0 || len > 75.0) {
-        drop(kNasion, "nose length");
-        drop(kSubnasale, "nose length");
+        const std::string why = "nose length " + std::to_string(len) + " mm";
+        drop(kNasion, why);
+        drop(kSubnasale, why);
       }
     }
   }
@@ -1285,7 +1295,7 @@ std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOpt
       };
       // The frame's nose tip is the most protruding cap; puckered lips or a chin can beat
       // the nose. Where dlib's nose (bridge 27..29 above its tip 30, both eyes above) puts
-      // the tip 12+ mm away, the frame is re-centred on the most protruding vertex there.
+      // the tip 12+ mm away, the frame is re-estimated about the most protruding vertex there.
       const auto tip = prior(30), top = prior(27), el = prior(45), er = prior(36);
       if (tip && top && el && er && tip->norm() > 12.0 && top->y() > tip->y() + 15.0 &&
           el->y() > tip->y() + 15.0 && er->y() > tip->y() + 15.0) {
@@ -1300,7 +1310,9 @@ std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOpt
           rep.notes.push_back("face frame: nose tip moved " +
                               std::to_string(H.row(best).norm()) +
                               " mm to the image cue's nose (the frame had found another cap)");
-          frame.origin = mesh.V.row(best).transpose();
+          // The axes too: the symmetry plane and the pitch were fitted about the other cap
+          // (identity 4 puckered: 10.7 degrees off forward, 7.3 up; 0.6 / 0.4 after).
+          frame = RefineFaceFrameAt(mesh, frame, mesh.V.row(best).transpose(), fo);
         }
       }
       for (int k = 0; k < 68; ++k) priors[k] = prior(k);

@@ -197,6 +197,12 @@ double EstimateMmPerUnit(const Mesh& mesh) {
   return std::pow(10.0, std::round(std::log10(250.0 / diag)));
 }
 
+namespace {
+void FinishFrame(const Mesh& mesh, const RowMatrixX3d& P, const RowMatrixX3d& S,
+                 Eigen::Vector3d f, Eigen::Vector3d tip, double snap_radius_mm, int pitch_rounds,
+                 FaceFrame* out);
+}  // namespace
+
 FaceFrame EstimateFaceFrame(const Mesh& mesh, const FaceFrameOptions& options) {
   if (!options.Check()) {
     throw InvalidInput(
@@ -257,8 +263,39 @@ FaceFrame EstimateFaceFrame(const Mesh& mesh, const FaceFrameOptions& options) {
   frame.protrusion_mm = best_score;
   int tip_sample;
   RingProtrusion(S, f, &tip_sample);
-  Eigen::Vector3d tip = S.row(tip_sample).transpose();
+  FinishFrame(mesh, P, S, f, S.row(tip_sample).transpose(), 30.0, 2, &frame);
+  return frame;
+}
 
+FaceFrame RefineFaceFrameAt(const Mesh& mesh, const FaceFrame& rough,
+                            const Eigen::Vector3d& tip_mesh, const FaceFrameOptions& options) {
+  if (!options.Check() || !(rough.mm_per_unit > 0.0) || !tip_mesh.allFinite() ||
+      mesh.num_faces() == 0) {
+    throw InvalidInput(
+        "invalid face frame or tip, RefineFaceFrameAt; pass a frame from EstimateFaceFrame "
+        "and a finite tip in mesh units, on a mesh with faces");
+  }
+  FaceFrame frame = rough;
+  const double s = frame.mm_per_unit;
+  const RowMatrixX3d P = mesh.V * s;
+  const std::vector<int> sample_ids = SampleVertices(mesh, options.num_samples);
+  RowMatrixX3d S(sample_ids.size(), 3);
+  for (size_t i = 0; i < sample_ids.size(); ++i) S.row(i) = P.row(sample_ids[i]);
+  // The tip is known: it snaps within 8 mm only (a cap that beat the nose may stand further
+  // forward within the usual 30 mm).
+  FinishFrame(mesh, P, S, rough.forward, tip_mesh * s, 8.0, 5, &frame);
+  return frame;
+}
+
+namespace {
+
+// Steps (3)-(5) from a forward direction `f` and a tip (mm, mesh axes): the symmetry plane,
+// the up sign and the pitch; writes the axes, the origin and symmetry_rms_mm.
+void FinishFrame(const Mesh& mesh, const RowMatrixX3d& P, const RowMatrixX3d& S,
+                 Eigen::Vector3d f, Eigen::Vector3d tip, double snap_radius_mm,
+                 int pitch_rounds, FaceFrame* out) {
+  FaceFrame& frame = *out;
+  const double s = frame.mm_per_unit;
   // (3) symmetry plane: region = front of the face around the tip.
   PointGrid grid(P, 2.0);
   // The coarse searches score mirror distances against the samples only (fast; their ~2 mm
@@ -392,7 +429,7 @@ FaceFrame EstimateFaceFrame(const Mesh& mesh, const FaceFrameOptions& options) {
   f = (f - f.dot(n) * n).normalized();
   auto snap_tip = [&](const Eigen::Vector3d& fw) {
     std::vector<int> nb;
-    grid.Radius(tip, 30.0, &nb);
+    grid.Radius(tip, snap_radius_mm, &nb);
     double best = -std::numeric_limits<double>::infinity();
     Eigen::Vector3d t = tip;
     for (int i : nb) {
@@ -431,7 +468,7 @@ FaceFrame EstimateFaceFrame(const Mesh& mesh, const FaceFrameOptions& options) {
   Eigen::Vector3d up = c_plus < c_minus ? Eigen::Vector3d(-u0) : u0;
 
   // (5) pitch: least-squares plane of the face around (not on) the nose, for two rounds.
-  for (int it = 0; it < 2; ++it) {
+  for (int it = 0; it < pitch_rounds; ++it) {
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
     std::vector<Eigen::Vector3d> pts;
     for (int i = 0; i < S.rows(); ++i) {
@@ -463,7 +500,7 @@ FaceFrame EstimateFaceFrame(const Mesh& mesh, const FaceFrameOptions& options) {
   frame.up = up;
   frame.left = up.cross(f).normalized();
   frame.origin = tip / s;
-  return frame;
 }
 
+}  // namespace
 }  // namespace facerig

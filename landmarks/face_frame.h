@@ -63,6 +63,14 @@ double EstimateMmPerUnit(const Mesh& mesh);
 /// with no face-like protrusion (e.g. a plane).
 FaceFrame EstimateFaceFrame(const Mesh& mesh, const FaceFrameOptions& options = {});
 
+/// The frame re-estimated about a known nose tip `tip_mesh` (mesh units), e.g. where another
+/// cue shows that `rough`'s tip is another cap (puckered lips, a chin): steps (3)-(5) again
+/// from `rough`'s forward axis and units, the tip snapped within 8 mm. Keeps
+/// `rough.protrusion_mm`. Throws InvalidInput on bad options or a non-finite tip.
+FaceFrame RefineFaceFrameAt(const Mesh& mesh, const FaceFrame& rough,
+                            const Eigen::Vector3d& tip_mesh,
+                            const FaceFrameOptions& options = {});
+
 /// Mesh vertices in the head frame (#V by 3, mm).
 RowMatrixX3d ToHeadFrame(const Mesh& mesh, const FaceFrame& frame);
 

@@ -287,6 +287,49 @@ TEST(FaceFrame, RecoversPoseAndUnitsOfSyntheticFaces) {
   }
 }
 
+// A rough frame about another cap (pitched 12 degrees, centred on the chin: what puckered
+// lips or a chin give EstimateFaceFrame) re-estimated about the true nose tip.
+TEST(FaceFrame, RefitAboutAKnownNoseTip) {
+  std::mt19937 rng(5);
+  SynthFaceOptions so;
+  so.resolution = 20000;
+  so.texture_size = 0;
+  const auto deg = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return std::acos(std::clamp(a.dot(b), -1.0, 1.0)) * 180 / M_PI;
+  };
+  double worst_fwd = 0, worst_up = 0, worst_tip = 0, worst_direct = 0;
+  for (int id = 0; id < NumBuiltinIdentities(); ++id) {
+    const SynthFace face = GenerateSynthFace(BuiltinIdentity(id), {}, so);
+    const Pose p = RandomPose(rng);
+    const Mesh m = ApplyPose(face.mesh, p, 0.1, rng);
+    Eigen::Vector3d tip = Eigen::Vector3d::Zero(), chin = tip;
+    for (const auto& g : face.landmarks) {
+      if (g.name == "pronasale") tip = g.position;
+      if (g.name == "pogonion") chin = g.position;
+    }
+    FaceFrame rough = EstimateFaceFrame(m);
+    worst_direct = std::max({worst_direct, deg(rough.forward, p.R.col(2)), deg(rough.up, p.R.col(1))});
+    const Eigen::AngleAxisd pitch(12.0 * M_PI / 180.0, rough.left);
+    rough.forward = pitch * rough.forward;
+    rough.up = pitch * rough.up;
+    rough.origin = (p.R * chin + p.t) / p.mm_per_unit;
+    const Eigen::Vector3d tip_mesh = (p.R * tip + p.t) / p.mm_per_unit;
+    const FaceFrame fr = RefineFaceFrameAt(m, rough, tip_mesh);
+    EXPECT_DOUBLE_EQ(fr.mm_per_unit, p.mm_per_unit);
+    worst_fwd = std::max(worst_fwd, deg(fr.forward, p.R.col(2)));
+    worst_up = std::max(worst_up, deg(fr.up, p.R.col(1)));
+    worst_tip = std::max(worst_tip, (fr.origin - tip_mesh).norm() * p.mm_per_unit);
+    EXPECT_NEAR(fr.left.dot(fr.up.cross(fr.forward)), 1.0, 1e-9);
+  }
+  std::printf("refit about the nose tip: worst forward %.2f deg, up %.2f deg, tip %.2f mm "
+              "(EstimateFaceFrame itself: %.2f deg)\n", worst_fwd, worst_up, worst_tip, worst_direct);
+  EXPECT_LT(worst_fwd, 2.6);  // 2.19 (EstimateFaceFrame on the same meshes: 2.33)
+  EXPECT_LT(worst_up, 2.6);
+  EXPECT_LT(worst_tip, 8.0);  // the snap radius
+  FaceFrame any;
+  EXPECT_THROW(RefineFaceFrameAt(Mesh{}, any, Eigen::Vector3d(NAN, 0, 0)), InvalidInput);
+}
+
 ErrorTable RunSynth(bool use_dlib, int resolution, const std::vector<int>& identities,
                     bool all_expressions, int seed) {
   std::mt19937 rng(seed);
@@ -322,9 +365,16 @@ ErrorTable RunSynth(bool use_dlib, int resolution, const std::vector<int>& ident
       }
       DetectLandmarksReport rep;
       const auto lms = DetectLandmarks(m, opt, &rep);
-      if (std::getenv("FACERIG_LM_VERBOSE"))
+      if (std::getenv("FACERIG_LM_VERBOSE")) {
         for (const auto& note : rep.notes)
           std::printf("  id %d expr %s note: %s\n", id, expr.c_str(), note.c_str());
+        const auto deg = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+          return std::acos(std::clamp(a.dot(b), -1.0, 1.0)) * 180 / M_PI;
+        };
+        std::printf("  id %d expr %s frame: forward error %.2f deg, up error %.2f deg\n", id,
+                    expr.c_str(), deg(rep.frame.forward, p.R.col(2)),
+                    deg(rep.frame.up, p.R.col(1)));
+      }
       if (const char* dir = std::getenv("FACERIG_LM_PREVIEW_DIR")) {
         // Development: the preview with the detections and the ground truth ("gt_" labels).
         std::vector<Landmark> all = lms;
@@ -387,7 +437,9 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   // small margin, so a regression fails the test.
   int missing = 0;
   for (const auto& [n, c] : t.missing) missing += c;
-  EXPECT_LE(missing, 3);
+  // The last miss (identity 4 puckered: the nasion past a profile that rises 0.8 mm) went with
+  // the frame re-estimated about dlib's nose and the nasion's concave-bend fallback.
+  EXPECT_EQ(missing, 0);
   double all = 0;
   int count = 0;
   for (std::string_view name : kLandmarkNames) {
@@ -417,7 +469,10 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   // the midline (lips' middle 1+ mm) takes it on a profile 0.3 of the way toward the lips'
   // middle (mean / p95 / max were 1.19 / 2.68 / 4.63, now 0.96 / 2.03 / 2.93 mm).
   EXPECT_LE(t.Percentile("subnasale", 0.95), 2.2);
-  EXPECT_LE(t.Max("subnasale"), 3.2);
+  EXPECT_LE(t.Max("subnasale"), 2.4);
+  // eye corners: identity 4 puckered took dlib's corners (8.7 mm) in a frame 10.7 degrees off.
+  for (const char* n : {"exocanthion_l", "exocanthion_r", "endocanthion_l", "endocanthion_r"})
+    EXPECT_LE(t.Max(n), 2.5) << n;
 }
 
 // ---------------------------------------------------------------------------------------------
