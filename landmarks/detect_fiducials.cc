@@ -1052,10 +1052,11 @@ class FiducialFinder {
   }
 
   // The open eye (sclera and iris) differs from the skin around it in colour: the connected
-  // set of orbit vertices far from the median skin colour (CIELAB distance > 22) nearest the
+  // set of orbit vertices far from the median skin colour (CIELAB distance > 15) nearest the
   // canthal level; its medial / lateral ends are the eye corners. Brows (also far from skin)
   // lie higher and are skipped.
   bool EyeFromColour(int side, double y_ref, std::string_view en, std::string_view ex) {
+    constexpr double kEyeColourMin = 15.0;  // CIELAB distance from the skin's median
     if (!mesh_.has_colors() && !mesh_.has_texture()) return false;
     if (lab_.rows() == 0) lab_ = VertexLab(mesh_);
     if (lab_.rows() == 0) return false;
@@ -1077,7 +1078,7 @@ class FiducialFinder {
     if (nb_.empty()) nb_ = VertexNeighbors(mesh_);
     std::vector<char> mark(mesh_.num_vertices(), 0);
     for (int i : region)
-      if ((lab_.row(i).transpose() - skin).norm() > 15.0) mark[i] = 1;
+      if ((lab_.row(i).transpose() - skin).norm() > kEyeColourMin) mark[i] = 1;
     std::vector<char> seen(mesh_.num_vertices(), 0);
     std::vector<int> best;
     double best_y = std::numeric_limits<double>::infinity();
@@ -1113,13 +1114,33 @@ class FiducialFinder {
       }
     }
     if (best.empty()) return false;
-    int in = -1, out = -1;
+    // The corners: the component's ends to within a fraction of an edge. Its extreme vertices
+    // lie up to an edge short of where the colour crosses the threshold (on 20k-vertex
+    // synthetic faces 1.0 mm lateral of the medial corner on average, 0.5 mm medial of the
+    // lateral one); the crossings on the edges leaving the component are interpolated
+    // linearly in the colour distance.
+    auto dist = [&](int v) { return (lab_.row(v).transpose() - skin).norm(); };
+    Eigen::Vector3d in_p, out_p;
+    double in_x = std::numeric_limits<double>::infinity(), out_x = -in_x;
+    auto consider = [&](const Eigen::Vector3d& q) {
+      const double ax = side * q.x();
+      if (ax < in_x) in_x = ax, in_p = q;
+      if (ax > out_x) out_x = ax, out_p = q;
+    };
     for (int v : best) {
-      if (in < 0 || side * H_(v, 0) < side * H_(in, 0)) in = v;
-      if (out < 0 || side * H_(v, 0) > side * H_(out, 0)) out = v;
+      const Eigen::Vector3d hv = H_.row(v).transpose();
+      consider(hv);
+      const double dv = dist(v);
+      for (int w : nb_[v]) {
+        if (mark[w]) continue;
+        const double dw = dist(w);
+        if (!(dv > dw)) continue;
+        const double t = std::clamp((dv - kEyeColourMin) / (dv - dw), 0.0, 1.0);
+        consider(hv + t * (H_.row(w).transpose() - hv));
+      }
     }
-    Set(en, H_.row(in).transpose(), 0.75, "colour");
-    Set(ex, H_.row(out).transpose(), 0.75, "colour");
+    Set(en, in_p, 0.75, "colour");
+    Set(ex, out_p, 0.75, "colour");
     return true;
   }
 

@@ -449,11 +449,11 @@ TEST(Fiducials, SyntheticFacesGeometry) {
     EXPECT_LE(t.Percentile(n, 0.95), 3.6) << n;  // the outliers (p95 was up to 24 mm)
     for (double e : t.err.at(n)) all += e, ++count;
   }
-  EXPECT_LE(all / count, 0.75);
+  EXPECT_LE(all / count, 0.6);
   const std::map<std::string, double> mean_bound = {
       {"pronasale", 0.3},        {"nasion", 0.6},          {"subnasale", 1.05},
-      {"alare_l", 1.15},         {"alare_r", 1.15},         {"endocanthion_l", 1.5},
-      {"endocanthion_r", 1.2},   {"exocanthion_l", 1.0},   {"exocanthion_r", 1.0},
+      {"alare_l", 1.15},         {"alare_r", 1.15},         {"endocanthion_l", 0.5},
+      {"endocanthion_r", 0.45},   {"exocanthion_l", 0.8},   {"exocanthion_r", 0.85},
       {"cheilion_l", 0.3},       {"cheilion_r", 0.3},      {"labrale_superius", 1.0},
       {"labrale_inferius", 1.0}, {"stomion", 0.4},         {"pogonion", 0.6}};
   for (const auto& [n, b] : mean_bound) EXPECT_LE(t.Mean(n), b) << n;
@@ -470,9 +470,11 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   // middle (mean / p95 / max were 1.19 / 2.68 / 4.63, now 0.96 / 2.03 / 2.93 mm).
   EXPECT_LE(t.Percentile("subnasale", 0.95), 2.2);
   EXPECT_LE(t.Max("subnasale"), 2.4);
-  // eye corners: identity 4 puckered took dlib's corners (8.7 mm) in a frame 10.7 degrees off.
+  // eye corners: identity 4 puckered took dlib's corners (8.7 mm) in a frame 10.7 degrees off;
+  // the colour cue's ends interpolated on the edges (endocanthion mean 1.29 -> 0.43 mm, max
+  // 3.08 -> 1.17; exocanthion max 2.91 -> 1.38).
   for (const char* n : {"exocanthion_l", "exocanthion_r", "endocanthion_l", "endocanthion_r"})
-    EXPECT_LE(t.Max(n), 2.5) << n;
+    EXPECT_LE(t.Max(n), 1.6) << n;
 }
 
 // ---------------------------------------------------------------------------------------------
