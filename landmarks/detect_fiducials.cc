@@ -1204,6 +1204,11 @@ class FiducialFinder {
            (side > 0 ? "left" : "right"));
       return false;
     }
+    if (const auto corners = FissureCorners(side, region, crease, cv, comps[best_comp])) {
+      Set(en, corners->first, 0.7, "curvature");
+      Set(ex, corners->second, 0.7, "curvature");
+      return true;
+    }
     int in = -1, out = -1;
     for (int v : comps[best_comp]) {
       if (in < 0 || side * H_(v, 0) < side * H_(in, 0)) in = v;
@@ -1212,6 +1217,100 @@ class FiducialFinder {
     Set(en, H_.row(in).transpose(), 0.7, "curvature");
     Set(ex, H_.row(out).transpose(), 0.7, "curvature");
     return true;
+  }
+
+  // An eye whose surface is closed over the fissure (the eyeball under the lids, no hole):
+  // the crease set is two rings, the foot of the lid margins around the visible eyeball and
+  // the orbit's fold around the lids, which touch and join into one component, so its ends
+  // are the fold's (10+ mm off). Seen from the rings' centre, the nearest crease in each
+  // direction (3-degree sectors) is the margins' foot, and the nearest convex ridge beyond it
+  // the margin's edge. Parabolas y(x) fitted to the edge's upper and lower halves are the lid
+  // margins, and the canthi are where they meet. Empty where the fit does not make an eye.
+  std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> FissureCorners(
+      int side, const std::vector<int>& region, const std::vector<char>& crease,
+      const Curvature& curv, const std::vector<int>& rings) {
+    double cx = 0, cy = 0;
+    for (int v : rings) cx += side * H_(v, 0), cy += H_(v, 1);
+    cx /= rings.size();
+    cy /= rings.size();
+    constexpr int kBins = 120;  // 3 degrees
+    const double inf = std::numeric_limits<double>::infinity();
+    std::vector<double> foot(kBins, inf), top(kBins, inf);
+    auto bin_of = [&](double dx, double dy) {
+      return std::min(kBins - 1,
+                      static_cast<int>((std::atan2(dy, dx) + M_PI) / (2.0 * M_PI) * kBins));
+    };
+    for (int i : region) {
+      if (!crease[i]) continue;
+      const double dx = side * H_(i, 0) - cx, dy = H_(i, 1) - cy, r = std::hypot(dx, dy);
+      if (r < 1.5) continue;
+      const int bin = bin_of(dx, dy);
+      foot[bin] = std::min(foot[bin], r);
+    }
+    // The margin itself: the lid's convex edge, the nearest ridge beyond the foot (within
+    // 4 mm). The foot lies on the eyeball's side; its ring is narrower, and where the step
+    // fades toward the canthi it closes early (parabolas fitted to it met 3-4 mm short of
+    // the canthi on 100k-vertex grey synthetic faces, to the ridge 0.5-1.6 mm).
+    for (int i : region) {
+      if (std::isnan(curv.k1[i]) || !(curv.k1[i] > 0.12 && curv.shape_index[i] > 0.25)) continue;
+      const double dx = side * H_(i, 0) - cx, dy = H_(i, 1) - cy, r = std::hypot(dx, dy);
+      const int bin = bin_of(dx, dy);
+      if (r > foot[bin] && r < foot[bin] + 4.0) top[bin] = std::min(top[bin], r);
+    }
+    std::vector<Eigen::Vector2d> upper, lower;
+    for (int k = 0; k < kBins; ++k) {
+      if (!std::isfinite(foot[k]) || !std::isfinite(top[k])) continue;
+      const double a = -M_PI + (k + 0.5) * 2.0 * M_PI / kBins;
+      const Eigen::Vector2d p(cx + top[k] * std::cos(a), cy + top[k] * std::sin(a));
+      (p.y() > cy ? upper : lower).push_back(p);
+    }
+    // Least squares, then once more without the points 1.5+ mm off (a sector where the foot
+    // faded and the ray passed on to the fold).
+    auto fit = [](std::vector<Eigen::Vector2d> pts) -> std::optional<Eigen::Vector3d> {
+      Eigen::Vector3d c;
+      for (int round = 0; round < 2; ++round) {
+        if (pts.size() < 6) return std::nullopt;
+        Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+        Eigen::Vector3d r = Eigen::Vector3d::Zero();
+        for (const auto& p : pts) {
+          const Eigen::Vector3d f(1.0, p.x(), p.x() * p.x());
+          M += f * f.transpose();
+          r += f * p.y();
+        }
+        c = M.ldlt().solve(r);
+        std::vector<Eigen::Vector2d> kept;
+        for (const auto& p : pts)
+          if (std::abs(c[0] + c[1] * p.x() + c[2] * p.x() * p.x() - p.y()) < 1.5) kept.push_back(p);
+        pts = std::move(kept);
+      }
+      return c;
+    };
+    const auto pu = fit(upper), pl = fit(lower);
+    if (!pu || !pl) return std::nullopt;
+    // (pu - pl)(x) = 0: the upper margin arches over the lower, so the difference opens
+    // downward and its two roots are the canthi.
+    const Eigen::Vector3d d = *pu - *pl;
+    const double disc = d[1] * d[1] - 4.0 * d[2] * d[0];
+    if (!(d[2] < 0.0) || !(disc > 0.0)) return std::nullopt;
+    const double ra = (-d[1] + std::sqrt(disc)) / (2.0 * d[2]),
+                 rb = (-d[1] - std::sqrt(disc)) / (2.0 * d[2]);
+    const double xin = std::min(ra, rb), xout = std::max(ra, rb);
+    // An eye's width (Farkas' ex-en 26..36 mm, with a margin) about the rings' centre.
+    if (!(xin < cx && cx < xout) || xout - xin < 18.0 || xout - xin > 40.0) return std::nullopt;
+    auto surface_at = [&](double x) {
+      const double y = (*pu)[0] + (*pu)[1] * x + (*pu)[2] * x * x;
+      int best = -1;
+      double bd = std::numeric_limits<double>::infinity();
+      for (int i : region) {
+        const double dd = std::hypot(side * H_(i, 0) - x, H_(i, 1) - y);
+        if (dd < bd) bd = dd, best = i;
+      }
+      return Eigen::Vector3d(side * x, y, H_(best, 2));
+    };
+    Note(std::string("eye corners: the ") + (side > 0 ? "left" : "right") +
+         " lid margins' ring around a closed eye (" + std::to_string(upper.size()) + " / " +
+         std::to_string(lower.size()) + " upper / lower points)");
+    return std::make_pair(surface_at(xin), surface_at(xout));
   }
 
   // Anthropometric plausibility (Farkas-range-based, with generous margins); a failing

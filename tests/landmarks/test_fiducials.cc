@@ -331,14 +331,14 @@ TEST(FaceFrame, RefitAboutAKnownNoseTip) {
 }
 
 ErrorTable RunSynth(bool use_dlib, int resolution, const std::vector<int>& identities,
-                    bool all_expressions, int seed) {
+                    bool all_expressions, int seed, bool textured = true) {
   std::mt19937 rng(seed);
   ErrorTable table;
   SynthFaceOptions so;
   so.resolution = resolution;
   // FACERIG_LM_GREY: faces without texture (development: the grey-mesh rules on synthetic
-  // faces; the bounds below are for textured faces).
-  so.texture_size = std::getenv("FACERIG_LM_GREY") ? 0 : 512;
+  // faces; the sweep's bounds below are for textured faces).
+  so.texture_size = textured && !std::getenv("FACERIG_LM_GREY") ? 512 : 0;
   std::vector<ExpressionWeights> exprs = {{}};
   if (all_expressions)
     for (const auto& e : ExpressionNames()) exprs.push_back({{e, 1.0}});
@@ -429,7 +429,9 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   for (int i = 0; i < std::min(n_ids, NumBuiltinIdentities()); ++i) ids.push_back(i);
   // FACERIG_LM_NO_DLIB: the geometric and colour cues alone (development; the bounds below
   // are for all cues).
-  const ErrorTable t = RunSynth(!std::getenv("FACERIG_LM_NO_DLIB"), 20000, ids, true, 11);
+  // FACERIG_LM_RES: another mesh resolution (development; the bounds are for 20000).
+  const int res = std::getenv("FACERIG_LM_RES") ? std::atoi(std::getenv("FACERIG_LM_RES")) : 20000;
+  const ErrorTable t = RunSynth(!std::getenv("FACERIG_LM_NO_DLIB"), res, ids, true, 11);
   t.Print("Synthetic faces (every identity x neutral + every expression, random pose/units, "
           "0.1 mm noise, holes), all cues (dlib: one frontal view)");
   // Issue 4 asks for every fiducial within 2 mm, mean <= 1 mm. The overall mean is reached;
@@ -475,6 +477,27 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   // 3.08 -> 1.17; exocanthion max 2.91 -> 1.38).
   for (const char* n : {"exocanthion_l", "exocanthion_r", "endocanthion_l", "endocanthion_r"})
     EXPECT_LE(t.Max(n), 1.6) << n;
+}
+
+// Grey (untextured) dense faces: the eye corners from the lid margins' ridge around a closed
+// eye surface (FissureCorners). On 100k-vertex grey faces, identities 0..2 x every
+// expression, endocanthion went 2.87 / 2.76 -> 0.65 / 0.63 mm mean and exocanthion 9.05 /
+// 9.68 -> 3.55 / 3.65 (dlib's grey-render eye, 8-12 mm off, still wins on closed eyes and
+// where the pair is not found). The 20k-vertex sweep's mesh (1.5 mm spacing) is too coarse
+// for the ridge: there the colour cue does the work.
+TEST(Fiducials, DenseGreyFacesEyeCorners) {
+  const ErrorTable t = RunSynth(true, 100000, {0, 1, 2, 3, 4}, false, 17, false);
+  t.Print("Grey synthetic faces, 100k vertices (neutral, identities 0..4), all cues");
+  // Reached: endocanthion 0.35 / 0.38 mean, 0.55 / 0.67 max; exocanthion 1.69 / 1.58, 2.28 /
+  // 1.92 (before: dlib's, 3-9 mm).
+  for (const char* n : {"endocanthion_l", "endocanthion_r"}) {
+    EXPECT_LE(t.Mean(n), 0.5) << n;
+    EXPECT_LE(t.Max(n), 0.9) << n;
+  }
+  for (const char* n : {"exocanthion_l", "exocanthion_r"}) {
+    EXPECT_LE(t.Mean(n), 2.0) << n;
+    EXPECT_LE(t.Max(n), 2.6) << n;
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
