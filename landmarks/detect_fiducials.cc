@@ -876,6 +876,8 @@ class FiducialFinder {
       // cheek: two concave bends, either of them the sharper.
       std::vector<double> conc(n, kNaN);
       std::vector<Eigen::Vector3d> pt(n, Eigen::Vector3d::Constant(kNaN));
+      // Per section, the bins of the bend window (first, last; -1 where none).
+      std::vector<std::pair<int, int>> win_bins(n, {-1, -1});
       for (int k = 0; k < n; ++k) {
         const Envelope& e = slices[k];
         const double a = side > 0 ? 6.0 : -32.0, b = side > 0 ? 32.0 : -6.0;
@@ -911,6 +913,7 @@ class FiducialFinder {
             foot = bend[j].first;
         }
         if (foot >= 0) pt[k] = e.p[foot];
+        if (!bend.empty()) win_bins[k] = {bend.front().first, bend.back().first};
       }
       // The seed: as before, among the seed window's grooves at least half as deep as its
       // deepest (a sneer's or smile's cheek crease beside the nose is shallower than the alar
@@ -947,6 +950,49 @@ class FiducialFinder {
         }
       }
       std::sort(chain.begin(), chain.end());
+      // The wall's foot again, on the bend averaged over the chain's sections within kAvg mm of
+      // a section's height (bin by bin, the same 1.2 mm stencil): on a coarse mesh a single
+      // section's bend depends on where the plane cuts the triangles, and the foot's bend (a
+      // vertex on the wall above the crease's flat lateral part) comes and goes between
+      // sections while the crease's outer edge stays; the average keeps both.
+      const double kAvg = 3.5;
+      auto avg_foot = [&](int kc) -> int {
+        const auto [i0, i1] = win_bins[kc];
+        if (i0 < 0) return -1;
+        std::vector<double> sum(i1 - i0 + 1, 0.0);
+        std::vector<int> cnt(i1 - i0 + 1, 0);
+        for (int k : chain) {
+          if (std::abs(ys[k] - ys[kc]) > kAvg + 1e-9) continue;
+          const Envelope& e = slices[k];
+          for (int i = i0; i <= i1; ++i) {
+            if (i - 3 < 0 || i + 3 >= e.size()) continue;
+            const Eigen::Vector3d &pa = e.p[i - 3], &pb = e.p[i], &pc = e.p[i + 3];
+            if (std::isnan(pa.x()) || std::isnan(pb.x()) || std::isnan(pc.x())) continue;
+            const Eigen::Vector2d ab(pb.x() - pa.x(), pb.z() - pa.z()),
+                bc(pc.x() - pb.x(), pc.z() - pb.z()), ac(pc.x() - pa.x(), pc.z() - pa.z());
+            sum[i - i0] +=
+                2 * (ab.x() * bc.y() - ab.y() * bc.x()) / (ab.norm() * bc.norm() * ac.norm());
+            cnt[i - i0] += 1;
+          }
+        }
+        std::vector<std::pair<int, double>> avg;
+        double amax = 0.0;
+        for (int i = i0; i <= i1; ++i) {
+          if (cnt[i - i0] < 2) continue;
+          avg.push_back({i, sum[i - i0] / cnt[i - i0]});
+          amax = std::max(amax, avg.back().second);
+        }
+        int foot = -1;
+        for (size_t j = 0; j < avg.size(); ++j) {
+          const double b = avg[j].second;
+          if (b < 0.25 * amax || b < 0.08) continue;
+          if ((j > 0 && avg[j - 1].second > b) || (j + 1 < avg.size() && avg[j + 1].second > b))
+            continue;
+          if (foot < 0 || side * avg[j].first < side * foot) foot = avg[j].first;
+        }
+        if (foot >= 0 && std::isnan(slices[kc].p[foot].x())) foot = -1;
+        return foot;
+      };
       Eigen::Vector3d best = pt[seed];
       double conf = 0.6;
       // The fit over the chain within kHalf mm of the seed's height, then again about the
@@ -975,6 +1021,14 @@ class FiducialFinder {
         best = pt[kb];
         conf = 0.7;
         yc = yv;
+      }
+      {
+        // The averaged foot in the chain's section nearest the height found.
+        int kc = -1;
+        for (int k : chain)
+          if (kc < 0 || std::abs(ys[k] - best.y()) < std::abs(ys[kc] - best.y())) kc = k;
+        const int f = kc >= 0 ? avg_foot(kc) : -1;
+        if (f >= 0) best = slices[kc].p[f];
       }
       Set(side > 0 ? kAlareL : kAlareR, best, conf, "curvature");
     }

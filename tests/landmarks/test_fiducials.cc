@@ -452,18 +452,20 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   EXPECT_LE(all / count, 0.75);
   const std::map<std::string, double> mean_bound = {
       {"pronasale", 0.3},        {"nasion", 0.6},          {"subnasale", 1.05},
-      {"alare_l", 1.15},         {"alare_r", 1.15},         {"endocanthion_l", 1.5},
+      {"alare_l", 0.75},         {"alare_r", 0.75},         {"endocanthion_l", 1.5},
       {"endocanthion_r", 1.2},   {"exocanthion_l", 1.0},   {"exocanthion_r", 1.0},
       {"cheilion_l", 0.3},       {"cheilion_r", 0.3},      {"labrale_superius", 1.0},
       {"labrale_inferius", 1.0}, {"stomion", 0.4},         {"pogonion", 0.6}};
   for (const auto& [n, b] : mean_bound) EXPECT_LE(t.Mean(n), b) << n;
   // alare: the sneer's cheek crease no longer wins (max was 10.4 mm); the groove traced over
   // the sections, its height from a parabola fit and the wall's foot, not the crease's outer
-  // edge (p95 was 3.3, max 4.3 mm).
-  EXPECT_LE(t.Percentile("alare_l", 0.95), 2.9);
-  EXPECT_LE(t.Percentile("alare_r", 0.95), 2.9);
-  EXPECT_LE(t.Max("alare_l"), 4.0);
-  EXPECT_LE(t.Max("alare_r"), 4.0);
+  // edge (p95 was 3.3, max 4.3 mm); the foot on the bend averaged over the sections within
+  // 3.5 mm (mean / p95 1.05 / 2.64 and 0.98 / 2.80 mm were, now 0.68 / 1.92 and 0.66 / 1.82;
+  // the max, 3.60 mm, is a height miss).
+  EXPECT_LE(t.Percentile("alare_l", 0.95), 2.1);
+  EXPECT_LE(t.Percentile("alare_r", 0.95), 2.1);
+  EXPECT_LE(t.Max("alare_l"), 3.0);
+  EXPECT_LE(t.Max("alare_r"), 3.8);
   // subnasale: the sharpest corner within 1 mm (depth) of the profile's deepest point, 0.7 mm
   // above the synthetic faces' own (their deepest point); see detect_fiducials.cc. A mouth off
   // the midline (lips' middle 1+ mm) takes it on a profile 0.3 of the way toward the lips'
