@@ -634,8 +634,8 @@ class FiducialFinder {
       Note("subnasale: no valley or corner between the upper lip and the nose tip");
     }
     if (ls) {
-      if (const auto b = VermilionBorder(prof, *ls, +1)) {
-        Set(kLabraleSuperius, prof.p[prof.index(*b)], 0.8, "colour");
+      if (const auto b = VermilionBorder(prof, y_st_up, *ls, +1)) {
+        Set(kLabraleSuperius, ProfilePoint(prof, *b), 0.8, "colour");
       } else {
         Set(kLabraleSuperius, prof.p[prof.index(*ls)], ls_conf, "curvature");
       }
@@ -650,8 +650,8 @@ class FiducialFinder {
     }
     const auto d57 = PriorMean({57});
     const bool grey = !mesh_.has_colors() && !mesh_.has_texture();
-    if (const auto b = VermilionBorder(prof_low, *li, -1)) {
-      Set(kLabraleInferius, prof_low.p[prof_low.index(*b)], 0.8, "colour");
+    if (const auto b = VermilionBorder(prof_low, y_st_low, *li, -1)) {
+      Set(kLabraleInferius, ProfilePoint(prof_low, *b), 0.8, "colour");
     } else if (const auto tu = grey ? TurnUnder(prof_low, *li, -1) : std::nullopt;
                tu && (!d57 || std::abs(d57->y() - *tu) < 6.0)) {
       // A mesh without colour does not show the vermilion line; the lower lip's edge is where
@@ -770,21 +770,42 @@ class FiducialFinder {
   }
 
   // Labrale superius / inferius are the midpoints of the vermilion lines (Farkas): the lip's
-  // red ends there. Walking the profile from the lip's peak `t_peak` away from the mouth
-  // (dir +1 up, -1 down), the last point whose CIELAB a* is above the midpoint between the
-  // peak's and the skin's (the least red point 6..14 mm further on); nullopt without colour or
-  // contrast (< 6 a*).
-  std::optional<double> VermilionBorder(const Envelope& prof, double t_peak, int dir) {
+  // red ends there. The red lies between the opening `t_open` and the border, so the lip's
+  // colour is its reddest point (CIELAB a*) from the opening to the lip's peak `t_peak`, not
+  // the peak's own: a peak on the border, or past it on the skin (a frame tilted a few
+  // degrees turns a flat lip's front; a shallow valley above the lip lets the walk to the
+  // peak run on toward the nose), is only half red or not red at all. Walking the profile
+  // from that point away from the mouth (dir +1 up, -1 down), where a* first falls below the
+  // midpoint between the lip's and the skin's (the least red point 6..14 mm beyond the peak);
+  // nullopt without colour or contrast (< 6 a*). (The peak's own a* and the last bin above the
+  // threshold, by the nearest vertex: synthetic labrale superius / inferius 0.77 / 0.77 mm
+  // mean, 0.58 / 0.49 now.)
+  std::optional<double> VermilionBorder(const Envelope& prof, double t_open, double t_peak,
+                                        int dir) {
     if (!opt_.use_colour || (!mesh_.has_colors() && !mesh_.has_texture())) return std::nullopt;
     if (lab_.rows() == 0) lab_ = VertexLab(mesh_);
     if (lab_.rows() == 0) return std::nullopt;
-    auto redness = [&](double t) {
-      const int i = prof.index(t);
+    // a* at the profile's bin i: a Gaussian-weighted mean of the vertices' (sigma 0.7 mm,
+    // within 2 mm), not the nearest vertex's, so the border falls between vertices.
+    std::vector<int> near;
+    auto redness_at = [&](int i) {
       if (i < 0 || i >= prof.size() || std::isnan(prof.z[i])) return kNaN;
-      const int v = grid_->Nearest(prof.p[i], 2.0);
-      return v < 0 ? kNaN : lab_(v, 1);
+      grid_->Radius(prof.p[i], 2.0, &near);
+      double sw = 0.0, sa = 0.0;
+      for (int v : near) {
+        const double w = std::exp(-(H_.row(v).transpose() - prof.p[i]).squaredNorm() / (2 * 0.49));
+        sw += w;
+        sa += w * lab_(v, 1);
+      }
+      return sw > 0.0 ? sa / sw : kNaN;
     };
-    const double a_lip = redness(t_peak);
+    auto redness = [&](double t) { return redness_at(prof.index(t)); };
+    double a_lip = kNaN;
+    int i_red = prof.index(t_peak);
+    for (int i = prof.index(t_open); dir * (i - prof.index(t_peak)) <= 0; i += dir) {
+      const double a = redness_at(i);
+      if (!std::isnan(a) && !(a <= a_lip)) a_lip = a, i_red = i;
+    }
     double a_skin = kNaN;
     for (double d = 6.0; d <= 14.0; d += prof.bin) {
       const double a = redness(t_peak + dir * d);
@@ -792,14 +813,34 @@ class FiducialFinder {
     }
     if (std::isnan(a_lip) || std::isnan(a_skin) || a_lip - a_skin < 6.0) return std::nullopt;
     const double thr = 0.5 * (a_lip + a_skin);
+    // The crossing of the threshold, linearly interpolated between the last bin above it and
+    // the first below.
     std::optional<double> last;
-    for (double t = t_peak; dir * (t - t_peak) <= 14.0; t += dir * prof.bin) {
-      const double a = redness(t);
+    double a_last = kNaN;
+    const int n_max = static_cast<int>(14.0 / prof.bin);
+    for (int k = 0, i = i_red; k <= n_max; ++k, i += dir) {
+      const double a = redness_at(i);
       if (std::isnan(a)) continue;
-      if (a < thr) return last;
-      last = t;
+      if (a < thr)
+        return last ? *last + (prof.param(i) - *last) * (a_last - thr) / (a_last - a) : last;
+      last = prof.param(i);
+      a_last = a;
     }
     return std::nullopt;
+  }
+
+  // The profile's point at parameter t, linearly interpolated between the two nearest bins'
+  // points (the one defined bin's where the other is empty).
+  static Eigen::Vector3d ProfilePoint(const Envelope& e, double t) {
+    const double u = (t - e.start) / e.bin - 0.5;
+    const int i0 = static_cast<int>(std::floor(u));
+    const double f = u - i0;
+    const bool ok0 = i0 >= 0 && i0 < e.size() && !std::isnan(e.z[i0]);
+    const bool ok1 = i0 + 1 >= 0 && i0 + 1 < e.size() && !std::isnan(e.z[i0 + 1]);
+    if (ok0 && ok1) return (1 - f) * e.p[i0] + f * e.p[i0 + 1];
+    if (ok0) return e.p[i0];
+    if (ok1) return e.p[i0 + 1];
+    return e.p[std::clamp(e.index(t), 0, e.size() - 1)];
   }
 
   // Mean of the image cue's points (head frame) with these dlib indices; nullopt unless all
