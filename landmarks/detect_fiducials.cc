@@ -485,6 +485,9 @@ class FiducialFinder {
     double y_st_up = kNaN, y_st_low = kNaN;
     double x_mid = 0.0, x_low = 0.0;
     bool shifted = false;
+    // Lips whose middle slid further sideways than their corners' midpoint (`x_corners`).
+    bool outward = false;
+    double x_corners = 0.0;
     if (mouth_loop_) {
       const auto& L = mouth_loop_->loop;
       int il = -1, ir = -1;
@@ -507,6 +510,7 @@ class FiducialFinder {
       // whole mouth has moved sideways (not one corner out, as in a one-sided smile).
       shifted = std::min(std::abs(xl), std::abs(xr)) < 0.5 * std::max(std::abs(xl), std::abs(xr));
       const double slope = shifted ? (cl.z() - cr.z()) / (xl - xr) : 0.0;
+      x_corners = x_mid;
       // The lower lip's own arc: the jaw carries it sideways without the upper lip (ICT
       // jawLeft: lower lip 7.9 mm, upper 1.7, chin 8.6). A chin off the face's midline (the
       // crest of its section 18 mm under the opening, 5+ mm toward the corners' midpoint)
@@ -522,6 +526,7 @@ class FiducialFinder {
       x_low = jaw_moved ? LipCrest(L, x_mid, slope, true, -1) : kNaN;
       x_mid = LipCrest(L, x_mid, slope, shifted);
       if (!jaw_moved) x_low = x_mid;
+      outward = x_mid != x_corners && (x_mid - x_corners) * x_corners > 0.0;
       int up = -1, low = -1;
       for (int v : L) {
         if (std::abs(H_(v, 0) - x_mid) <= 3.0 && (up < 0 || H_(v, 1) > H_(up, 1))) up = v;
@@ -634,11 +639,29 @@ class FiducialFinder {
       Note("subnasale: no valley or corner between the upper lip and the nose tip");
     }
     if (ls) {
-      if (const auto b = VermilionBorder(prof, y_st_up, *ls, +1)) {
-        Set(kLabraleSuperius, ProfilePoint(prof, *b), 0.8, "colour");
-      } else {
-        Set(kLabraleSuperius, prof.p[prof.index(*ls)], ls_conf, "curvature");
-      }
+      const auto b = VermilionBorder(prof, y_st_up, *ls, +1);
+      const double y_ls = b ? *b : prof.param(prof.index(*ls));
+      const double conf = b ? 0.8 : ls_conf;
+      const char* cue = b ? "colour" : "curvature";
+      Eigen::Vector3d p_ls = b ? ProfilePoint(prof, *b) : prof.p[prof.index(*ls)];
+      // Lips slid further sideways than their corners (not a mouth moved as a whole): labrale
+      // superius is the middle of the upper lip's arc at its own height, the crest of that
+      // section refitted about its vertex, not the lips' middle from the section 2.5 mm above
+      // the opening: the skin above the lip holds its border back (synthetic mouth_left /
+      // right: the lip moves about 1 mm further near the opening than at the border), and the
+      // window about the corners' midpoint pulls the first vertex outward (it reaches further
+      // past the crest on the inner side; the arc falls off faster than a parabola toward the
+      // corners). Synthetic labrale superius 0.58 / 1.16 / 3.22 -> 0.47 / 0.77 / 0.94 mm mean /
+      // p95 / max. Not for a mouth moved as a whole: on ICT mouthLeft / mouthRight the refit
+      // goes inward of the lips' middle, 1.21 / 1.18 -> 1.81 / 1.84 mm.
+      if (outward && !shifted)
+        if (const auto xs = ArcCrest(y_ls, x_mid, 0.0, 3);
+            xs && (*xs - x_corners) * x_corners > 0.0) {
+          const Envelope pl = MidProfile(*xs);
+          const int i = pl.index(y_ls);
+          if (i >= 0 && i < pl.size() && !std::isnan(pl.z[i])) p_ls = ProfilePoint(pl, y_ls);
+        }
+      Set(kLabraleSuperius, p_ls, conf, cue);
     } else {
       Note("labrale superius: no upper-lip peak above the stomion");
     }
@@ -720,6 +743,25 @@ class FiducialFinder {
     return xc;
   }
 
+  // The crest (x) of the front of the horizontal section at height y: the vertex of a parabola
+  // fitted to its envelope within 8 mm of `x_from` (the dz/dx `chord_slope` taken off), then
+  // `refits` times about the last vertex while it stays within 6 mm of `x_from`; nullopt
+  // without a crest.
+  std::optional<double> ArcCrest(double y, double x_from, double chord_slope, int refits) {
+    constexpr double kHalf = 8.0;
+    const Eigen::Vector3d lo(x_from - 16, y - 2, -200), hi(x_from + 16, y + 2, 200);
+    const auto sec = PlaneSection(H_, mesh_.F, 1, y, 0.2, lo, hi);
+    std::optional<double> x;
+    double xc = x_from;
+    for (int it = 0; it <= refits; ++it) {
+      const Envelope e = MakeEnvelope(sec, 0, 2, xc - kHalf, xc + kHalf, 0.5);
+      const auto f = EnvelopeCrest(e, xc, chord_slope, 12);
+      if (!f || std::abs(xc + *f - x_from) >= 6.0) break;
+      x = xc = xc + *f;
+    }
+    return x;
+  }
+
   // The lips' midline: a sideways expression moves the middle of the lips further than their
   // corners, so the corners' midpoint `x0` lags. The upper lip arcs forward around the teeth:
   // the crest of a parabola fitted to its front envelope (horizontal section 2.5 mm above the
@@ -737,15 +779,11 @@ class FiducialFinder {
       if (std::abs(H_(v, 0) - x0) < 3.0) y_up = std::max(y_up, side * H_(v, 1));
     if (!std::isfinite(y_up)) return x0;
     const double y = side * (y_up + 2.5);
-    constexpr double kHalf = 8.0;
-    const Eigen::Vector3d lo(x0 - 14, y - 2, -200), hi(x0 + 14, y + 2, 200);
-    const Envelope e = MakeEnvelope(PlaneSection(H_, mesh_.F, 1, y, 0.2, lo, hi), 0, 2,
-                                    x0 - kHalf, x0 + kHalf, 0.5);
-    const auto fit = EnvelopeCrest(e, x0, chord_slope, 12);
+    const auto fit = ArcCrest(y, x0, chord_slope, 0);
     if (!fit) return x0;
     // Outward (the lips slid further than their corners) only for a mouth that has moved: on
     // a centred mouth the crest is the noise of a flat arc.
-    const double crest = *fit;
+    const double crest = *fit - x0;
     if (std::abs(crest) >= 6.0) return x0;
     if (std::abs(x0) > 1.5 && crest * x0 > 0.0) return x0 + crest;
     // Inward: the arc's middle stayed nearer the face's midline than the corners' midpoint
