@@ -640,7 +640,6 @@ class FiducialFinder {
     }
     if (ls) {
       const auto b = VermilionBorder(prof, y_st_up, *ls, +1);
-      const double y_ls = b ? *b : prof.param(prof.index(*ls));
       const double conf = b ? 0.8 : ls_conf;
       const char* cue = b ? "colour" : "curvature";
       Eigen::Vector3d p_ls = b ? ProfilePoint(prof, *b) : prof.p[prof.index(*ls)];
@@ -654,13 +653,7 @@ class FiducialFinder {
       // corners). Synthetic labrale superius 0.58 / 1.16 / 3.22 -> 0.47 / 0.77 / 0.94 mm mean /
       // p95 / max. Not for a mouth moved as a whole: on ICT mouthLeft / mouthRight the refit
       // goes inward of the lips' middle, 1.21 / 1.18 -> 1.81 / 1.84 mm.
-      if (outward && !shifted)
-        if (const auto xs = ArcCrest(y_ls, x_mid, 0.0, 3);
-            xs && (*xs - x_corners) * x_corners > 0.0) {
-          const Envelope pl = MidProfile(*xs);
-          const int i = pl.index(y_ls);
-          if (i >= 0 && i < pl.size() && !std::isnan(pl.z[i])) p_ls = ProfilePoint(pl, y_ls);
-        }
+      if (outward && !shifted) p_ls = OwnHeightCrest(p_ls, x_mid, x_corners);
       Set(kLabraleSuperius, p_ls, conf, cue);
     } else {
       Note("labrale superius: no upper-lip peak above the stomion");
@@ -690,6 +683,13 @@ class FiducialFinder {
       Set(kLabraleInferius, prof_low.p[prof_low.index(d57->y())], 0.6, "dlib");
     } else {
       Set(kLabraleInferius, prof_low.p[prof_low.index(*li)], 0.6, "curvature");
+    }
+    // The lower lip's midpoint likewise at its own height (not where the jaw moved it: then
+    // x_low is the lower lip's own crest already). Synthetic labrale inferius 0.49 / 0.81 /
+    // 1.71 -> 0.45 / 0.72 / 0.85 mm (mean / p95 / max), ICT unchanged.
+    if (outward && !shifted && x_low == x_mid) {
+      auto& c = found_.at(std::string(kLabraleInferius));
+      c.head = OwnHeightCrest(c.head, x_low, x_corners);
     }
     // Pogonion: most protruding chin point below the mentolabial sulcus (the deepest point
     // below the lower lip), on the face's midline.
@@ -741,6 +741,18 @@ class FiducialFinder {
       xc = 0.5 * (a + b);
     }
     return xc;
+  }
+
+  // A lip midpoint `p` on the profile x = `x_from` moved to the crest of its own height's
+  // section (refitted three times about the vertex), when that crest still lies outward of
+  // the corners' midpoint `x_corners`; else `p`.
+  Eigen::Vector3d OwnHeightCrest(const Eigen::Vector3d& p, double x_from, double x_corners) {
+    const auto xs = ArcCrest(p.y(), x_from, 0.0, 3);
+    if (!xs || !((*xs - x_corners) * x_corners > 0.0)) return p;
+    const Envelope pl = MidProfile(*xs);
+    const int i = pl.index(p.y());
+    if (i < 0 || i >= pl.size() || std::isnan(pl.z[i])) return p;
+    return ProfilePoint(pl, p.y());
   }
 
   // The crest (x) of the front of the horizontal section at height y: the vertex of a parabola

@@ -455,17 +455,17 @@ TEST(Fiducials, SyntheticFacesGeometry) {
       {"alare_l", 1.15},         {"alare_r", 1.15},         {"endocanthion_l", 1.5},
       {"endocanthion_r", 1.2},   {"exocanthion_l", 1.0},   {"exocanthion_r", 1.0},
       {"cheilion_l", 0.3},       {"cheilion_r", 0.3},      {"labrale_superius", 0.52},
-      {"labrale_inferius", 0.55}, {"stomion", 0.4},        {"pogonion", 0.6}};
+      {"labrale_inferius", 0.5}, {"stomion", 0.4},        {"pogonion", 0.6}};
   for (const auto& [n, b] : mean_bound) EXPECT_LE(t.Mean(n), b) << n;
   // labrale superius / inferius: the vermilion border walked from the lip's reddest point (not
   // its peak, which can sit on the border or past it), its a* smoothed over the vertices and
   // the crossing interpolated (mean / p95 / max were 0.77 / 1.48 / 5.66 and 0.77 / 1.53 / 2.85);
-  // lips slid sideways take labrale superius's x from the upper lip's arc at its own height
-  // (the mouth_left / right faces' last misses, 2.3..3.2 mm sideways).
+  // lips slid sideways take each labrale's x from its lip's arc at its own height (the
+  // mouth_left / right faces' last misses, 2.3..3.2 mm sideways; inferius max 1.71).
   EXPECT_LE(t.Percentile("labrale_superius", 0.95), 0.9);
-  EXPECT_LE(t.Percentile("labrale_inferius", 0.95), 0.95);
+  EXPECT_LE(t.Percentile("labrale_inferius", 0.95), 0.85);
   EXPECT_LE(t.Max("labrale_superius"), 1.1);
-  EXPECT_LE(t.Max("labrale_inferius"), 1.9);
+  EXPECT_LE(t.Max("labrale_inferius"), 1.0);
   // alare: the sneer's cheek crease no longer wins (max was 10.4 mm); the groove traced over
   // the sections, its height from a parabola fit and the wall's foot, not the crease's outer
   // edge (p95 was 3.3, max 4.3 mm).
