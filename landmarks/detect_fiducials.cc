@@ -485,6 +485,9 @@ class FiducialFinder {
     double y_st_up = kNaN, y_st_low = kNaN;
     double x_mid = 0.0, x_low = 0.0;
     bool shifted = false;
+    // Lips whose middle slid further sideways than their corners' midpoint (`x_corners`).
+    bool outward = false;
+    double x_corners = 0.0;
     if (mouth_loop_) {
       const auto& L = mouth_loop_->loop;
       int il = -1, ir = -1;
@@ -507,6 +510,7 @@ class FiducialFinder {
       // whole mouth has moved sideways (not one corner out, as in a one-sided smile).
       shifted = std::min(std::abs(xl), std::abs(xr)) < 0.5 * std::max(std::abs(xl), std::abs(xr));
       const double slope = shifted ? (cl.z() - cr.z()) / (xl - xr) : 0.0;
+      x_corners = x_mid;
       // The lower lip's own arc: the jaw carries it sideways without the upper lip (ICT
       // jawLeft: lower lip 7.9 mm, upper 1.7, chin 8.6). A chin off the face's midline (the
       // crest of its section 18 mm under the opening, 5+ mm toward the corners' midpoint)
@@ -522,6 +526,7 @@ class FiducialFinder {
       x_low = jaw_moved ? LipCrest(L, x_mid, slope, true, -1) : kNaN;
       x_mid = LipCrest(L, x_mid, slope, shifted);
       if (!jaw_moved) x_low = x_mid;
+      outward = x_mid != x_corners && (x_mid - x_corners) * x_corners > 0.0;
       int up = -1, low = -1;
       for (int v : L) {
         if (std::abs(H_(v, 0) - x_mid) <= 3.0 && (up < 0 || H_(v, 1) > H_(up, 1))) up = v;
@@ -634,11 +639,22 @@ class FiducialFinder {
       Note("subnasale: no valley or corner between the upper lip and the nose tip");
     }
     if (ls) {
-      if (const auto b = VermilionBorder(prof, *ls, +1)) {
-        Set(kLabraleSuperius, prof.p[prof.index(*b)], 0.8, "colour");
-      } else {
-        Set(kLabraleSuperius, prof.p[prof.index(*ls)], ls_conf, "curvature");
-      }
+      const auto b = VermilionBorder(prof, y_st_up, *ls, +1);
+      const double conf = b ? 0.8 : ls_conf;
+      const char* cue = b ? "colour" : "curvature";
+      Eigen::Vector3d p_ls = b ? ProfilePoint(prof, *b) : prof.p[prof.index(*ls)];
+      // Lips slid further sideways than their corners (not a mouth moved as a whole): labrale
+      // superius is the middle of the upper lip's arc at its own height, the crest of that
+      // section refitted about its vertex, not the lips' middle from the section 2.5 mm above
+      // the opening: the skin above the lip holds its border back (synthetic mouth_left /
+      // right: the lip moves about 1 mm further near the opening than at the border), and the
+      // window about the corners' midpoint pulls the first vertex outward (it reaches further
+      // past the crest on the inner side; the arc falls off faster than a parabola toward the
+      // corners). Synthetic labrale superius 0.58 / 1.16 / 3.22 -> 0.47 / 0.77 / 0.94 mm mean /
+      // p95 / max. Not for a mouth moved as a whole: on ICT mouthLeft / mouthRight the refit
+      // goes inward of the lips' middle, 1.21 / 1.18 -> 1.81 / 1.84 mm.
+      if (outward && !shifted) p_ls = OwnHeightCrest(p_ls, x_mid, x_corners);
+      Set(kLabraleSuperius, p_ls, conf, cue);
     } else {
       Note("labrale superius: no upper-lip peak above the stomion");
     }
@@ -650,8 +666,8 @@ class FiducialFinder {
     }
     const auto d57 = PriorMean({57});
     const bool grey = !mesh_.has_colors() && !mesh_.has_texture();
-    if (const auto b = VermilionBorder(prof_low, *li, -1)) {
-      Set(kLabraleInferius, prof_low.p[prof_low.index(*b)], 0.8, "colour");
+    if (const auto b = VermilionBorder(prof_low, y_st_low, *li, -1)) {
+      Set(kLabraleInferius, ProfilePoint(prof_low, *b), 0.8, "colour");
     } else if (const auto tu = grey ? TurnUnder(prof_low, *li, -1) : std::nullopt;
                tu && (!d57 || std::abs(d57->y() - *tu) < 6.0)) {
       // A mesh without colour does not show the vermilion line; the lower lip's edge is where
@@ -667,6 +683,13 @@ class FiducialFinder {
       Set(kLabraleInferius, prof_low.p[prof_low.index(d57->y())], 0.6, "dlib");
     } else {
       Set(kLabraleInferius, prof_low.p[prof_low.index(*li)], 0.6, "curvature");
+    }
+    // The lower lip's midpoint likewise at its own height (not where the jaw moved it: then
+    // x_low is the lower lip's own crest already). Synthetic labrale inferius 0.49 / 0.81 /
+    // 1.71 -> 0.45 / 0.72 / 0.85 mm (mean / p95 / max), ICT unchanged.
+    if (outward && !shifted && x_low == x_mid) {
+      auto& c = found_.at(std::string(kLabraleInferius));
+      c.head = OwnHeightCrest(c.head, x_low, x_corners);
     }
     // Pogonion: most protruding chin point below the mentolabial sulcus (the deepest point
     // below the lower lip), on the face's midline.
@@ -720,6 +743,37 @@ class FiducialFinder {
     return xc;
   }
 
+  // A lip midpoint `p` on the profile x = `x_from` moved to the crest of its own height's
+  // section (refitted three times about the vertex), when that crest still lies outward of
+  // the corners' midpoint `x_corners`; else `p`.
+  Eigen::Vector3d OwnHeightCrest(const Eigen::Vector3d& p, double x_from, double x_corners) {
+    const auto xs = ArcCrest(p.y(), x_from, 0.0, 3);
+    if (!xs || !((*xs - x_corners) * x_corners > 0.0)) return p;
+    const Envelope pl = MidProfile(*xs);
+    const int i = pl.index(p.y());
+    if (i < 0 || i >= pl.size() || std::isnan(pl.z[i])) return p;
+    return ProfilePoint(pl, p.y());
+  }
+
+  // The crest (x) of the front of the horizontal section at height y: the vertex of a parabola
+  // fitted to its envelope within 8 mm of `x_from` (the dz/dx `chord_slope` taken off), then
+  // `refits` times about the last vertex while it stays within 6 mm of `x_from`; nullopt
+  // without a crest.
+  std::optional<double> ArcCrest(double y, double x_from, double chord_slope, int refits) {
+    constexpr double kHalf = 8.0;
+    const Eigen::Vector3d lo(x_from - 16, y - 2, -200), hi(x_from + 16, y + 2, 200);
+    const auto sec = PlaneSection(H_, mesh_.F, 1, y, 0.2, lo, hi);
+    std::optional<double> x;
+    double xc = x_from;
+    for (int it = 0; it <= refits; ++it) {
+      const Envelope e = MakeEnvelope(sec, 0, 2, xc - kHalf, xc + kHalf, 0.5);
+      const auto f = EnvelopeCrest(e, xc, chord_slope, 12);
+      if (!f || std::abs(xc + *f - x_from) >= 6.0) break;
+      x = xc = xc + *f;
+    }
+    return x;
+  }
+
   // The lips' midline: a sideways expression moves the middle of the lips further than their
   // corners, so the corners' midpoint `x0` lags. The upper lip arcs forward around the teeth:
   // the crest of a parabola fitted to its front envelope (horizontal section 2.5 mm above the
@@ -737,15 +791,11 @@ class FiducialFinder {
       if (std::abs(H_(v, 0) - x0) < 3.0) y_up = std::max(y_up, side * H_(v, 1));
     if (!std::isfinite(y_up)) return x0;
     const double y = side * (y_up + 2.5);
-    constexpr double kHalf = 8.0;
-    const Eigen::Vector3d lo(x0 - 14, y - 2, -200), hi(x0 + 14, y + 2, 200);
-    const Envelope e = MakeEnvelope(PlaneSection(H_, mesh_.F, 1, y, 0.2, lo, hi), 0, 2,
-                                    x0 - kHalf, x0 + kHalf, 0.5);
-    const auto fit = EnvelopeCrest(e, x0, chord_slope, 12);
+    const auto fit = ArcCrest(y, x0, chord_slope, 0);
     if (!fit) return x0;
     // Outward (the lips slid further than their corners) only for a mouth that has moved: on
     // a centred mouth the crest is the noise of a flat arc.
-    const double crest = *fit;
+    const double crest = *fit - x0;
     if (std::abs(crest) >= 6.0) return x0;
     if (std::abs(x0) > 1.5 && crest * x0 > 0.0) return x0 + crest;
     // Inward: the arc's middle stayed nearer the face's midline than the corners' midpoint
@@ -770,21 +820,42 @@ class FiducialFinder {
   }
 
   // Labrale superius / inferius are the midpoints of the vermilion lines (Farkas): the lip's
-  // red ends there. Walking the profile from the lip's peak `t_peak` away from the mouth
-  // (dir +1 up, -1 down), the last point whose CIELAB a* is above the midpoint between the
-  // peak's and the skin's (the least red point 6..14 mm further on); nullopt without colour or
-  // contrast (< 6 a*).
-  std::optional<double> VermilionBorder(const Envelope& prof, double t_peak, int dir) {
+  // red ends there. The red lies between the opening `t_open` and the border, so the lip's
+  // colour is its reddest point (CIELAB a*) from the opening to the lip's peak `t_peak`, not
+  // the peak's own: a peak on the border, or past it on the skin (a frame tilted a few
+  // degrees turns a flat lip's front; a shallow valley above the lip lets the walk to the
+  // peak run on toward the nose), is only half red or not red at all. Walking the profile
+  // from that point away from the mouth (dir +1 up, -1 down), where a* first falls below the
+  // midpoint between the lip's and the skin's (the least red point 6..14 mm beyond the peak);
+  // nullopt without colour or contrast (< 6 a*). (The peak's own a* and the last bin above the
+  // threshold, by the nearest vertex: synthetic labrale superius / inferius 0.77 / 0.77 mm
+  // mean, 0.58 / 0.49 now.)
+  std::optional<double> VermilionBorder(const Envelope& prof, double t_open, double t_peak,
+                                        int dir) {
     if (!opt_.use_colour || (!mesh_.has_colors() && !mesh_.has_texture())) return std::nullopt;
     if (lab_.rows() == 0) lab_ = VertexLab(mesh_);
     if (lab_.rows() == 0) return std::nullopt;
-    auto redness = [&](double t) {
-      const int i = prof.index(t);
+    // a* at the profile's bin i: a Gaussian-weighted mean of the vertices' (sigma 0.7 mm,
+    // within 2 mm), not the nearest vertex's, so the border falls between vertices.
+    std::vector<int> near;
+    auto redness_at = [&](int i) {
       if (i < 0 || i >= prof.size() || std::isnan(prof.z[i])) return kNaN;
-      const int v = grid_->Nearest(prof.p[i], 2.0);
-      return v < 0 ? kNaN : lab_(v, 1);
+      grid_->Radius(prof.p[i], 2.0, &near);
+      double sw = 0.0, sa = 0.0;
+      for (int v : near) {
+        const double w = std::exp(-(H_.row(v).transpose() - prof.p[i]).squaredNorm() / (2 * 0.49));
+        sw += w;
+        sa += w * lab_(v, 1);
+      }
+      return sw > 0.0 ? sa / sw : kNaN;
     };
-    const double a_lip = redness(t_peak);
+    auto redness = [&](double t) { return redness_at(prof.index(t)); };
+    double a_lip = kNaN;
+    int i_red = prof.index(t_peak);
+    for (int i = prof.index(t_open); dir * (i - prof.index(t_peak)) <= 0; i += dir) {
+      const double a = redness_at(i);
+      if (!std::isnan(a) && !(a <= a_lip)) a_lip = a, i_red = i;
+    }
     double a_skin = kNaN;
     for (double d = 6.0; d <= 14.0; d += prof.bin) {
       const double a = redness(t_peak + dir * d);
@@ -792,14 +863,34 @@ class FiducialFinder {
     }
     if (std::isnan(a_lip) || std::isnan(a_skin) || a_lip - a_skin < 6.0) return std::nullopt;
     const double thr = 0.5 * (a_lip + a_skin);
+    // The crossing of the threshold, linearly interpolated between the last bin above it and
+    // the first below.
     std::optional<double> last;
-    for (double t = t_peak; dir * (t - t_peak) <= 14.0; t += dir * prof.bin) {
-      const double a = redness(t);
+    double a_last = kNaN;
+    const int n_max = static_cast<int>(14.0 / prof.bin);
+    for (int k = 0, i = i_red; k <= n_max; ++k, i += dir) {
+      const double a = redness_at(i);
       if (std::isnan(a)) continue;
-      if (a < thr) return last;
-      last = t;
+      if (a < thr)
+        return last ? *last + (prof.param(i) - *last) * (a_last - thr) / (a_last - a) : last;
+      last = prof.param(i);
+      a_last = a;
     }
     return std::nullopt;
+  }
+
+  // The profile's point at parameter t, linearly interpolated between the two nearest bins'
+  // points (the one defined bin's where the other is empty).
+  static Eigen::Vector3d ProfilePoint(const Envelope& e, double t) {
+    const double u = (t - e.start) / e.bin - 0.5;
+    const int i0 = static_cast<int>(std::floor(u));
+    const double f = u - i0;
+    const bool ok0 = i0 >= 0 && i0 < e.size() && !std::isnan(e.z[i0]);
+    const bool ok1 = i0 + 1 >= 0 && i0 + 1 < e.size() && !std::isnan(e.z[i0 + 1]);
+    if (ok0 && ok1) return (1 - f) * e.p[i0] + f * e.p[i0 + 1];
+    if (ok0) return e.p[i0];
+    if (ok1) return e.p[i0 + 1];
+    return e.p[std::clamp(e.index(t), 0, e.size() - 1)];
   }
 
   // Mean of the image cue's points (head frame) with these dlib indices; nullopt unless all
