@@ -1576,7 +1576,7 @@ std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOpt
                               std::to_string(H.row(best).norm()) +
                               " mm to the image cue's nose (the frame had found another cap)");
           // The axes too: the symmetry plane and the pitch were fitted about the other cap
-          // (identity 4 puckered: 10.7 degrees off forward, 7.3 up; 0.6 / 0.4 after).
+          // (identity 4 puckered: 10.7 degrees off forward, 7.3 up; 2.1 / 1.6 after).
           frame = RefineFaceFrameAt(mesh, frame, mesh.V.row(best).transpose(), fo);
         }
       }

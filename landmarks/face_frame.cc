@@ -467,7 +467,8 @@ void FinishFrame(const Mesh& mesh, const RowMatrixX3d& P, const RowMatrixX3d& S,
   corner_sides(tip, &c_plus, &c_minus);
   Eigen::Vector3d up = c_plus < c_minus ? Eigen::Vector3d(-u0) : u0;
 
-  // (5) pitch: least-squares plane of the face around (not on) the nose, for two rounds.
+  // (5) pitch: least-squares plane of the face around (not on) the nose, for `pitch_rounds`
+  // rounds (2 from the frame's own tip, 5 about a given one).
   for (int it = 0; it < pitch_rounds; ++it) {
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
     std::vector<Eigen::Vector3d> pts;
