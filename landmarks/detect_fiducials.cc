@@ -88,6 +88,34 @@ std::optional<double> EnvelopeCrest(const Envelope& e, double x0, double slope, 
   return -c[1] / (2.0 * c[0]);
 }
 
+// A section's bend at envelope bin i: the Menger curvature (1/mm, > 0 concave) in the (x, z)
+// plane of the points k bins either side and i; nullopt where one is out of range or empty.
+std::optional<double> SectionBend(const Envelope& e, int i, int k) {
+  if (i - k < 0 || i + k >= e.size()) return std::nullopt;
+  const Eigen::Vector3d &pa = e.p[i - k], &pb = e.p[i], &pc = e.p[i + k];
+  if (std::isnan(pa.x()) || std::isnan(pb.x()) || std::isnan(pc.x())) return std::nullopt;
+  const Eigen::Vector2d ab(pb.x() - pa.x(), pb.z() - pa.z()),
+      bc(pc.x() - pb.x(), pc.z() - pb.z()), ac(pc.x() - pa.x(), pc.z() - pa.z());
+  return 2 * (ab.x() * bc.y() - ab.y() * bc.x()) / (ab.norm() * bc.norm() * ac.norm());
+}
+
+// Of (bin, bend) pairs in bin order, the bin of the most medial (side * bin smallest) local
+// maximum of at least a quarter of the largest bend and 0.08 / mm: an alar section's wall foot
+// (a bend nearer the midline than the crease's outer edge); -1 where none.
+int MostMedialBend(const std::vector<std::pair<int, double>>& bend, int side) {
+  double bmax = 0.0;
+  for (const auto& [i, b] : bend) bmax = std::max(bmax, b);
+  int foot = -1;
+  for (size_t j = 0; j < bend.size(); ++j) {
+    const double b = bend[j].second;
+    if (b < 0.25 * bmax || b < 0.08) continue;
+    if ((j > 0 && bend[j - 1].second > b) || (j + 1 < bend.size() && bend[j + 1].second > b))
+      continue;
+    if (foot < 0 || side * bend[j].first < side * foot) foot = bend[j].first;
+  }
+  return foot;
+}
+
 struct Candidate {
   Eigen::Vector3d head = Eigen::Vector3d::Zero();  // head frame, mm
   double confidence = 0.0;
@@ -960,6 +988,7 @@ class FiducialFinder {
       ys.push_back(y);
     }
     const int n = static_cast<int>(slices.size());
+    constexpr int kb = 3;  // the bend's stencil: points 3 bins (1.2 mm) either side
     for (int side : {1, -1}) {
       // Per section: the groove at the 3 mm scale (robust), then the foot of the ala's wall
       // near it. At 3 mm the groove's minimum wanders over the whole crease, between the
@@ -979,30 +1008,13 @@ class FiducialFinder {
         // The section's bend (Menger curvature of three points +-1.2 mm apart, > 0 concave)
         // at each bin from 3 mm medial to 2 mm lateral of the groove: the most medial local
         // maximum of at least a quarter of the largest (and 0.08 / mm) is the wall's foot.
-        const int ig = e.index(*g), kb = 3;
+        const int ig = e.index(*g);
         std::vector<std::pair<int, double>> bend;
-        double bmax = 0.0;
         for (int i = ig - 8; i <= ig + 8; ++i) {
-          if (i - kb < 0 || i + kb >= e.size()) continue;
           if (side * (e.param(i) - *g) < -3.0 || side * (e.param(i) - *g) > 2.0) continue;
-          const Eigen::Vector3d &pa = e.p[i - kb], &pb = e.p[i], &pc = e.p[i + kb];
-          if (std::isnan(pa.x()) || std::isnan(pb.x()) || std::isnan(pc.x())) continue;
-          const Eigen::Vector2d ab(pb.x() - pa.x(), pb.z() - pa.z()),
-              bc(pc.x() - pb.x(), pc.z() - pb.z()), ac(pc.x() - pa.x(), pc.z() - pa.z());
-          const double b =
-              2 * (ab.x() * bc.y() - ab.y() * bc.x()) / (ab.norm() * bc.norm() * ac.norm());
-          bend.push_back({i, b});
-          bmax = std::max(bmax, b);
+          if (const auto b = SectionBend(e, i, kb)) bend.push_back({i, *b});
         }
-        int foot = -1;
-        for (size_t j = 0; j < bend.size(); ++j) {
-          const double b = bend[j].second;
-          if (b < 0.25 * bmax || b < 0.08) continue;
-          if ((j > 0 && bend[j - 1].second > b) || (j + 1 < bend.size() && bend[j + 1].second > b))
-            continue;
-          if (foot < 0 || side * e.param(bend[j].first) < side * e.param(foot))
-            foot = bend[j].first;
-        }
+        const int foot = MostMedialBend(bend, side);
         if (foot >= 0) pt[k] = e.p[foot];
         if (!bend.empty()) win_bins[k] = {bend.front().first, bend.back().first};
       }
@@ -1056,31 +1068,16 @@ class FiducialFinder {
           if (std::abs(ys[k] - ys[kc]) > kAvg + 1e-9) continue;
           const Envelope& e = slices[k];
           for (int i = i0; i <= i1; ++i) {
-            if (i - 3 < 0 || i + 3 >= e.size()) continue;
-            const Eigen::Vector3d &pa = e.p[i - 3], &pb = e.p[i], &pc = e.p[i + 3];
-            if (std::isnan(pa.x()) || std::isnan(pb.x()) || std::isnan(pc.x())) continue;
-            const Eigen::Vector2d ab(pb.x() - pa.x(), pb.z() - pa.z()),
-                bc(pc.x() - pb.x(), pc.z() - pb.z()), ac(pc.x() - pa.x(), pc.z() - pa.z());
-            sum[i - i0] +=
-                2 * (ab.x() * bc.y() - ab.y() * bc.x()) / (ab.norm() * bc.norm() * ac.norm());
-            cnt[i - i0] += 1;
+            if (const auto b = SectionBend(e, i, kb)) {
+              sum[i - i0] += *b;
+              cnt[i - i0] += 1;
+            }
           }
         }
         std::vector<std::pair<int, double>> avg;
-        double amax = 0.0;
-        for (int i = i0; i <= i1; ++i) {
-          if (cnt[i - i0] < 2) continue;
-          avg.push_back({i, sum[i - i0] / cnt[i - i0]});
-          amax = std::max(amax, avg.back().second);
-        }
-        int foot = -1;
-        for (size_t j = 0; j < avg.size(); ++j) {
-          const double b = avg[j].second;
-          if (b < 0.25 * amax || b < 0.08) continue;
-          if ((j > 0 && avg[j - 1].second > b) || (j + 1 < avg.size() && avg[j + 1].second > b))
-            continue;
-          if (foot < 0 || side * avg[j].first < side * foot) foot = avg[j].first;
-        }
+        for (int i = i0; i <= i1; ++i)
+          if (cnt[i - i0] >= 2) avg.push_back({i, sum[i - i0] / cnt[i - i0]});
+        int foot = MostMedialBend(avg, side);
         if (foot >= 0 && std::isnan(slices[kc].p[foot].x())) foot = -1;
         return foot;
       };
