@@ -629,6 +629,20 @@ class FiducialFinder {
         return ps.at(t) <= z_max ? Concavity(ps, t, 3.0) : kNaN;
       });
       if (sn && !(Concavity(ps, *sn, 3.0) < -0.8)) sn.reset();
+      if (sn) {
+        // The 3 mm stencil's bend sits up on a rounded columella, above the corner: on
+        // identity 8's smooth synthetic profile 1.0 mm above the deepest point and 0.5 mm above
+        // the sharpest bend; on the 20k-vertex synthetic meshes (rows 1.4 mm apart) often one
+        // row up (1.4-1.9 mm above the truth). A 1.5 mm stencil, searched from there down to
+        // 2 mm lower, takes the corner's own bend (synthetic mean / p95 0.94 / 2.01 -> 0.67 /
+        // 1.61 mm; ICT-FaceKit's Multi-PIE point 33 lies above the 3 mm bend, 0.5 mm on the
+        // neutral, and no sharper bend lies below it there: its 19 and 58 faces are unchanged).
+        const double s0 = *sn;
+        const auto r = ArgBest(ps, s0 - 2.0, s0, false, [&](double t) {
+          return ps.at(t) <= z_max ? Concavity(ps, t, 1.5) : kNaN;
+        });
+        if (r) sn = r;
+      }
     }
     double sn_conf = 0.8, ls_conf = 0.75;
     if (!sn) {

@@ -452,9 +452,12 @@ TEST(Fiducials, SyntheticFacesGeometry) {
     for (double e : t.err.at(n)) all += e, ++count;
   }
   EXPECT_LE(all / count, 0.5);  // 0.47 (was 0.67 at the start of session 6)
+  // Since session 7 alare's truth is the exact surface point, not the grid vertex nearest it
+  // (up to half a cell away at 20k vertices; fixtures/synthface.h): alare's mean rose from
+  // 0.68 / 0.66 to 0.80 / 0.80 mm against it, and its entries over 2 mm fell from 8 to 5.
   const std::map<std::string, double> mean_bound = {
-      {"pronasale", 0.3},        {"nasion", 0.6},          {"subnasale", 1.05},
-      {"alare_l", 0.75},         {"alare_r", 0.75},         {"endocanthion_l", 0.5},
+      {"pronasale", 0.3},        {"nasion", 0.6},          {"subnasale", 0.75},
+      {"alare_l", 0.9},          {"alare_r", 0.85},         {"endocanthion_l", 0.5},
       {"endocanthion_r", 0.45},  {"exocanthion_l", 0.8},    {"exocanthion_r", 0.85},
       {"cheilion_l", 0.3},       {"cheilion_r", 0.3},       {"labrale_superius", 0.52},
       {"labrale_inferius", 0.5}, {"stomion", 0.4},          {"pogonion", 0.6}};
@@ -471,17 +474,20 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   // alare: the sneer's cheek crease no longer wins (max was 10.4 mm); the groove traced over
   // the sections, its height from a parabola fit and the wall's foot, not the crease's outer
   // edge (p95 was 3.3, max 4.3 mm); the foot on the bend averaged over the sections within
-  // 3.5 mm (mean / p95 1.05 / 2.64 and 0.98 / 2.80 mm were, now 0.68 / 1.92 and 0.66 / 1.82;
-  // the max, 3.60 mm, is a height miss).
-  EXPECT_LE(t.Percentile("alare_l", 0.95), 2.1);
-  EXPECT_LE(t.Percentile("alare_r", 0.95), 2.1);
-  EXPECT_LE(t.Max("alare_l"), 3.0);
-  EXPECT_LE(t.Max("alare_r"), 3.8);
-  // subnasale: the sharpest corner within 1 mm (depth) of the profile's deepest point, 0.7 mm
-  // above the synthetic faces' own (their deepest point); see detect_fiducials.cc. A mouth off
-  // the midline (lips' middle 1+ mm) takes it on a profile 0.3 of the way toward the lips'
-  // middle (mean / p95 / max were 1.19 / 2.68 / 4.63, now 0.96 / 2.03 / 2.93 mm).
-  EXPECT_LE(t.Percentile("subnasale", 0.95), 2.2);
+  // 3.5 mm (mean / p95 1.05 / 2.64 and 0.98 / 2.80 mm were, then 0.68 / 1.92 and 0.66 / 1.82
+  // against the grid-vertex truth; against the exact one 0.84 / 1.86 and 0.79 / 1.66). The
+  // maxima, 3.61 and 3.95 mm, are height misses: the groove's foot is flat in x over 5+ mm
+  // of height and the parabola's vertex moves with the seed window (the subnasale height).
+  EXPECT_LE(t.Percentile("alare_l", 0.95), 2.0);
+  EXPECT_LE(t.Percentile("alare_r", 0.95), 1.9);
+  EXPECT_LE(t.Max("alare_l"), 3.9);
+  EXPECT_LE(t.Max("alare_r"), 4.2);
+  // subnasale: the sharpest corner within 1 mm (depth) of the profile's deepest point, at the
+  // 3 mm scale and then at 1.5 mm downward from it; see detect_fiducials.cc. A mouth off the
+  // midline (lips' middle 1+ mm) takes it on a profile 0.3 of the way toward the lips' middle
+  // (mean / p95 / max were 1.19 / 2.68 / 4.63, then 0.94 / 2.01 / 2.16, now 0.67 / 1.61 /
+  // 2.16 mm; three are over 2 mm, 2.01-2.16).
+  EXPECT_LE(t.Percentile("subnasale", 0.95), 1.8);
   EXPECT_LE(t.Max("subnasale"), 2.4);
   // eye corners: identity 4 puckered took dlib's corners (8.7 mm) in a frame 10.7 degrees off;
   // the colour cue's ends interpolated on the edges (endocanthion mean 1.29 -> 0.43 mm, max
