@@ -100,15 +100,19 @@ std::optional<double> SectionBend(const Envelope& e, int i, int k) {
 }
 
 // Of (bin, bend) pairs in bin order, the bin of the most medial (side * bin smallest) local
-// maximum of at least a quarter of the largest bend and 0.08 / mm: an alar section's wall foot
-// (a bend nearer the midline than the crease's outer edge); -1 where none.
+// maximum of at least half the largest bend and 0.08 / mm: an alar section's wall foot (a bend
+// nearer the midline than the crease's outer edge); -1 where none. (A quarter let smaller bends
+// up the ala's wall win: against the exact synthetic alare, alare_l / _r mean / max 0.84 / 3.61
+// and 0.79 / 3.95 -> 0.76 / 1.97 and 0.77 / 2.77 mm, entries over 2 mm 5 -> 2; 0.6 to 0.75 did
+// as well on the synthetic faces, but took the Lee Perry-Smith scan's right alare 2.5 mm out
+// and 3.8 mm back, onto the crease's outer edge.)
 int MostMedialBend(const std::vector<std::pair<int, double>>& bend, int side) {
   double bmax = 0.0;
   for (const auto& [i, b] : bend) bmax = std::max(bmax, b);
   int foot = -1;
   for (size_t j = 0; j < bend.size(); ++j) {
     const double b = bend[j].second;
-    if (b < 0.25 * bmax || b < 0.08) continue;
+    if (b < 0.5 * bmax || b < 0.08) continue;
     if ((j > 0 && bend[j - 1].second > b) || (j + 1 < bend.size() && bend[j + 1].second > b))
       continue;
     if (foot < 0 || side * bend[j].first < side * foot) foot = bend[j].first;

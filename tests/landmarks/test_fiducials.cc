@@ -451,13 +451,14 @@ TEST(Fiducials, SyntheticFacesGeometry) {
     EXPECT_LE(t.Percentile(n, 0.95), 3.6) << n;  // the outliers (p95 was up to 24 mm)
     for (double e : t.err.at(n)) all += e, ++count;
   }
-  EXPECT_LE(all / count, 0.5);  // 0.47 (was 0.67 at the start of session 6)
+  EXPECT_LE(all / count, 0.5);  // 0.46 (was 0.67 at the start of session 6)
   // Since session 7 alare's truth is the exact surface point, not the grid vertex nearest it
   // (up to half a cell away at 20k vertices; fixtures/synthface.h): alare's mean rose from
-  // 0.68 / 0.66 to 0.80 / 0.80 mm against it, and its entries over 2 mm fell from 8 to 5.
+  // 0.68 / 0.66 to 0.80 / 0.80 mm against it, and its entries over 2 mm fell from 8 to 5; the
+  // wall's foot at half the largest bend (was a quarter) then gave 0.76 / 0.77 and 2.
   const std::map<std::string, double> mean_bound = {
       {"pronasale", 0.3},        {"nasion", 0.6},          {"subnasale", 0.75},
-      {"alare_l", 0.9},          {"alare_r", 0.85},         {"endocanthion_l", 0.5},
+      {"alare_l", 0.82},         {"alare_r", 0.82},         {"endocanthion_l", 0.5},
       {"endocanthion_r", 0.45},  {"exocanthion_l", 0.8},    {"exocanthion_r", 0.85},
       {"cheilion_l", 0.3},       {"cheilion_r", 0.3},       {"labrale_superius", 0.52},
       {"labrale_inferius", 0.5}, {"stomion", 0.4},          {"pogonion", 0.6}};
@@ -475,13 +476,13 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   // the sections, its height from a parabola fit and the wall's foot, not the crease's outer
   // edge (p95 was 3.3, max 4.3 mm); the foot on the bend averaged over the sections within
   // 3.5 mm (mean / p95 1.05 / 2.64 and 0.98 / 2.80 mm were, then 0.68 / 1.92 and 0.66 / 1.82
-  // against the grid-vertex truth; against the exact one 0.84 / 1.86 and 0.79 / 1.66). The
-  // maxima, 3.61 and 3.95 mm, are height misses: the groove's foot is flat in x over 5+ mm
-  // of height and the parabola's vertex moves with the seed window (the subnasale height).
-  EXPECT_LE(t.Percentile("alare_l", 0.95), 2.0);
-  EXPECT_LE(t.Percentile("alare_r", 0.95), 1.9);
-  EXPECT_LE(t.Max("alare_l"), 3.9);
-  EXPECT_LE(t.Max("alare_r"), 4.2);
+  // against the grid-vertex truth; against the exact one 0.84 / 1.86 / 3.61 and 0.79 / 1.66 /
+  // 3.95 max, height misses); the foot at half the largest bend, not a quarter (0.76 / 1.77 /
+  // 1.97 and 0.77 / 1.57 / 2.77).
+  EXPECT_LE(t.Percentile("alare_l", 0.95), 1.9);
+  EXPECT_LE(t.Percentile("alare_r", 0.95), 1.75);
+  EXPECT_LE(t.Max("alare_l"), 2.3);
+  EXPECT_LE(t.Max("alare_r"), 3.0);
   // subnasale: the sharpest corner within 1 mm (depth) of the profile's deepest point, at the
   // 3 mm scale and then at 1.5 mm downward from it; see detect_fiducials.cc. A mouth off the
   // midline (lips' middle 1+ mm) takes it on a profile 0.3 of the way toward the lips' middle
