@@ -326,9 +326,13 @@ class FiducialFinder {
     if (ne < 4) return std::nullopt;
     ey /= ne;
     const double x = p.x(), lo = ey + 3.0, hi = ey + 40.0;
+    // PlaneSection cuts only triangles with a vertex in the box: the box reaches a few mm past
+    // the plane (a box 1 mm either side skipped ICT-FaceKit's 2-4 mm brow triangles that no
+    // vertex of held within it, left gaps, and a third of its inner-brow sections found no
+    // bend: dlib's point 21 stayed 9 mm low there).
     const Envelope env =
-        MakeEnvelope(PlaneSection(H_, mesh_.F, 0, x, 0.25, Eigen::Vector3d(x - 1, lo - 2, -100),
-                                  Eigen::Vector3d(x + 1, hi + 2, 100)),
+        MakeEnvelope(PlaneSection(H_, mesh_.F, 0, x, 0.25, Eigen::Vector3d(x - 6, lo - 8, -100),
+                                  Eigen::Vector3d(x + 6, hi + 8, 100)),
                      1, 2, lo, hi, 0.5);
     int ia = 0, ib = env.size() - 1;
     while (ia < env.size() && std::isnan(env.z[ia])) ++ia;
@@ -1014,6 +1018,7 @@ class FiducialFinder {
       // cheek: two concave bends, either of them the sharper.
       std::vector<double> conc(n, kNaN);
       std::vector<Eigen::Vector3d> pt(n, Eigen::Vector3d::Constant(kNaN));
+      std::vector<double> fx(n, kNaN);
       // Per section, the bins of the bend window (first, last; -1 where none).
       std::vector<std::pair<int, int>> win_bins(n, {-1, -1});
       for (int k = 0; k < n; ++k) {
@@ -1033,7 +1038,23 @@ class FiducialFinder {
           if (const auto b = SectionBend(e, i, kb)) bend.push_back({i, *b});
         }
         const int foot = MostMedialBend(bend, side);
-        if (foot >= 0) pt[k] = e.p[foot];
+        if (foot >= 0) {
+          pt[k] = e.p[foot];
+          // The foot's lateral offset for the height fit below, between bins: the vertex of
+          // the parabola through the bend at the foot's bin and its two neighbours. Near alare
+          // the offset varies by only 0.3 mm over 4 mm of height, so the 0.4 mm bins alone
+          // moved the fitted height by 1-2 mm (synthetic alare p95 1.77 / 1.57 -> 1.52 / 1.49).
+          fx[k] = pt[k].x();
+          for (size_t j = 1; j + 1 < bend.size(); ++j) {
+            if (bend[j].first != foot || bend[j - 1].first != foot - 1 ||
+                bend[j + 1].first != foot + 1)
+              continue;
+            const double bm = bend[j - 1].second, b0 = bend[j].second, bp = bend[j + 1].second;
+            const double den = bm - 2 * b0 + bp;
+            if (den < 0)
+              fx[k] = e.param(foot) + std::clamp(0.5 * (bm - bp) / den, -0.5, 0.5) * e.bin;
+          }
+        }
         if (!bend.empty()) win_bins[k] = {bend.front().first, bend.back().first};
       }
       // The seed: as before, among the seed window's grooves at least half as deep as its
@@ -1115,7 +1136,7 @@ class FiducialFinder {
         for (size_t i = 0; i < win.size(); ++i) {
           const double u = pt[win[i]].y() - yc;
           A.row(i) << 1.0, u, u * u;
-          bx(i) = side * pt[win[i]].x();
+          bx(i) = side * (std::isnan(fx[win[i]]) ? pt[win[i]].x() : fx[win[i]]);
         }
         const Eigen::Vector3d c = A.colPivHouseholderQr().solve(bx);
         if (!(c(2) < 0)) break;
@@ -1483,13 +1504,13 @@ class FiducialFinder {
       }
     };
     auto pair_check = [&](std::string_view l, std::string_view r, double min_w, double max_w,
-                          const char* what) {
+                          const char* what, double asym_share = 0.25) {
       if (!Has(l) || !Has(r)) return;
       const Eigen::Vector3d a = Get(l), b = Get(r);
       const double w = a.x() - b.x();
       const double asym = std::abs(a.x() + b.x());
       const double dy = std::abs(a.y() - b.y());
-      if (w < min_w || w > max_w || asym > 0.25 * w + 2.0 || dy > 0.2 * w + 3.0) {
+      if (w < min_w || w > max_w || asym > asym_share * w + 2.0 || dy > 0.2 * w + 3.0) {
         drop(l, what);
         drop(r, what);
       }
@@ -1497,7 +1518,11 @@ class FiducialFinder {
     pair_check(kAlareL, kAlareR, 20.0, 52.0, "alar width or symmetry");
     pair_check(kEndocanthionL, kEndocanthionR, 18.0, 48.0, "intercanthal width or symmetry");
     pair_check(kExocanthionL, kExocanthionR, 65.0, 125.0, "biocular width or symmetry");
-    pair_check(kCheilionL, kCheilionR, 30.0, 75.0, "mouth width or symmetry");
+    // A mouth moved sideways as a whole is an expression, not a detection error: its corners'
+    // midpoint may be further off the midline (ICT mouthLeft: 6 mm, |x_l + x_r| 12-13 mm at
+    // 40 mm width, which a quarter of the width + 2 mm passed or failed by 0.3 mm depending
+    // on where the frame's origin sat within a mesh edge).
+    pair_check(kCheilionL, kCheilionR, 30.0, 75.0, "mouth width or symmetry", 0.4);
     if (Has(kNasion) && Has(kSubnasale)) {
       const double len = Get(kNasion).y() - Get(kSubnasale).y();
       if (len < 30.0 || len > 75.0) {

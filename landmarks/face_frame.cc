@@ -500,6 +500,35 @@ void FinishFrame(const Mesh& mesh, const RowMatrixX3d& P, const RowMatrixX3d& S,
   frame.forward = f;
   frame.up = up;
   frame.left = up.cross(f).normalized();
+  // The tip is a vertex, up to a mesh edge off the nose's crest (1.9 mm on a 20k-vertex
+  // synthetic face), and the head frame's x = 0 passes through the origin (the profiles of
+  // nasion, subnasale, the lips and the chin are cut there): the origin moves sideways, along
+  // n only, to the apex of the quadric z(x, y) fitted to the surface within 9 mm of the tip.
+  // Not onto the symmetry plane: its offset is a mirror-score optimum, 2-4 mm off on some
+  // synthetic faces where the tip vertex is within 2. Radius 4 / 6 / 9 / 12 mm: synthetic
+  // fiducials over 2 mm 6 / 4 / 5 / 3 (6 with the vertex), but at 6 one lip arc's crest moved
+  // 1.3 mm (a 1.3 mm apex error on identity 9 brow_down) and at 12 ICT-FaceKit's subnasale
+  // went 1.04 -> 1.15 mm mean (one face 4.4 mm).
+  const Eigen::Vector3d u = f.cross(n);
+  std::vector<int> near;
+  grid.Radius(tip, 9.0, &near);
+  if (near.size() >= 12) {
+    Eigen::MatrixXd A(near.size(), 6);
+    Eigen::VectorXd z(near.size());
+    for (size_t k = 0; k < near.size(); ++k) {
+      const Eigen::Vector3d d = P.row(near[k]).transpose() - tip;
+      const double x = d.dot(n), y = d.dot(u);
+      A.row(k) << 1.0, x, y, x * x, x * y, y * y;
+      z(k) = d.dot(f);
+    }
+    const Eigen::VectorXd c = A.colPivHouseholderQr().solve(z);
+    Eigen::Matrix2d hess;
+    hess << 2 * c(3), c(4), c(4), 2 * c(5);
+    if (c.allFinite() && hess(0, 0) < 0 && hess.determinant() > 0) {
+      const Eigen::Vector2d apex = hess.inverse() * Eigen::Vector2d(-c(1), -c(2));
+      if (apex.norm() <= 3.0) tip += apex.x() * n;
+    }
+  }
   frame.origin = tip / s;
 }
 

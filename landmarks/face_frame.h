@@ -9,7 +9,8 @@
 // mid-sagittal plane by reflective symmetry (grid search of the plane's angle about the
 // forward axis, then ICP-style refinement of mirror pairs); (4) the up sign from the nose:
 // the surface falls much faster below the tip (to the subnasale) than above it (the nasal
-// ridge); (5) pitch from the least-squares plane of the face around the nose.
+// ridge); (5) pitch from the least-squares plane of the face around the nose; (6) the origin:
+// the tip vertex moved sideways onto the apex of a quadric fitted to the nose within 9 mm.
 #pragma once
 
 #include <Eigen/Core>
@@ -34,7 +35,9 @@ struct FaceFrameOptions {
 struct FaceFrame {
   /// Length of one mesh unit in mm (estimated or given).
   double mm_per_unit = 1.0;
-  /// Nose tip estimate in mesh coordinates (mesh units).
+  /// Nose tip estimate in mesh coordinates (mesh units): the most protruding vertex near the
+  /// symmetry plane, moved sideways onto the apex of the nose's crest (so the head frame's
+  /// x = 0 is the nose's midline, not a vertex up to a mesh edge beside it).
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   /// Unit axes in mesh coordinates: out of the face, up (toward the forehead), and the
   /// subject's left (left = up x forward), a right-handed orthonormal frame.

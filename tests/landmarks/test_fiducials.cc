@@ -268,23 +268,36 @@ TEST(FaceFrame, RecoversPoseAndUnitsOfSyntheticFaces) {
   SynthFaceOptions so;
   so.resolution = 20000;
   so.texture_size = 0;
+  double worst_lateral = 0.0;
   for (int id = 0; id < NumBuiltinIdentities(); ++id) {
     const SynthFace face = GenerateSynthFace(BuiltinIdentity(id), {}, so);
-    for (int trial = 0; trial < 2; ++trial) {
+    // Trial 2: one eye closed, a one-sided expression that moves the nose tip's vertex
+    // choice (identity 2: the tip vertex 1.9 mm off the midline).
+    const SynthFace blink = GenerateSynthFace(BuiltinIdentity(id), {{"blink_r", 1.0}}, so);
+    for (int trial = 0; trial < 3; ++trial) {
       const Pose p = trial == 0 && id == 3
                          ? Pose{Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), 1.0}
                          : RandomPose(rng);
-      const Mesh m = ApplyPose(face.mesh, p, 0.1, rng);
+      const Mesh m = ApplyPose(trial == 2 ? blink.mesh : face.mesh, p, 0.1, rng);
       const FaceFrame fr = EstimateFaceFrame(m);
       EXPECT_DOUBLE_EQ(fr.mm_per_unit, p.mm_per_unit);
       const double fwd = std::acos(std::clamp(fr.forward.dot(p.R.col(2)), -1.0, 1.0)) * 180 / M_PI;
       const double up = std::acos(std::clamp(fr.up.dot(p.R.col(1)), -1.0, 1.0)) * 180 / M_PI;
       EXPECT_LT(fwd, 8.0) << "identity " << id;
       EXPECT_LT(up, 8.0) << "identity " << id;
-      std::printf("identity %d trial %d: forward error %.2f deg, up error %.2f deg left %.2f sym %.2f %.1f\n", id, trial,
-                  fwd, up, std::acos(std::clamp(fr.left.dot(p.R.col(0)), -1.0, 1.0)) * 180 / M_PI, fr.symmetry_rms_mm, 0.0);
+      // The origin on the face's mid-sagittal plane (x = 0 of the synthetic face), not just
+      // at the nose tip's vertex (up to a mesh edge, 1.9 mm, beside it).
+      const double lateral =
+          std::abs((p.R.transpose() * (fr.origin * p.mm_per_unit - p.t)).x());
+      worst_lateral = std::max(worst_lateral, lateral);
+      std::printf("identity %d trial %d: forward error %.2f deg, up error %.2f deg, left %.2f deg, "
+                  "sym %.2f mm, origin %.2f mm off the midline\n",
+                  id, trial, fwd, up,
+                  std::acos(std::clamp(fr.left.dot(p.R.col(0)), -1.0, 1.0)) * 180 / M_PI,
+                  fr.symmetry_rms_mm, lateral);
     }
   }
+  EXPECT_LT(worst_lateral, 0.8);  // 0.52 (the tip vertex itself: 1.78, identity 9)
 }
 
 // A rough frame about another cap (pitched 12 degrees, centred on the chin: what puckered
@@ -451,17 +464,19 @@ TEST(Fiducials, SyntheticFacesGeometry) {
     EXPECT_LE(t.Percentile(n, 0.95), 3.6) << n;  // the outliers (p95 was up to 24 mm)
     for (double e : t.err.at(n)) all += e, ++count;
   }
-  EXPECT_LE(all / count, 0.5);  // 0.46 (was 0.67 at the start of session 6)
+  EXPECT_LE(all / count, 0.5);  // 0.44 (was 0.67 at the start of session 6, 0.46 in session 7)
   // Since session 7 alare's truth is the exact surface point, not the grid vertex nearest it
   // (up to half a cell away at 20k vertices; fixtures/synthface.h): alare's mean rose from
   // 0.68 / 0.66 to 0.80 / 0.80 mm against it, and its entries over 2 mm fell from 8 to 5; the
   // wall's foot at half the largest bend (was a quarter) then gave 0.76 / 0.77 and 2.
+  // Session 8: the frame's origin on the nose's crest, not its tip vertex (face_frame.cc):
+  // nasion 0.47 -> 0.40, pogonion 0.43 -> 0.38, labrale 0.47 / 0.45 -> 0.44 / 0.41.
   const std::map<std::string, double> mean_bound = {
-      {"pronasale", 0.3},        {"nasion", 0.6},          {"subnasale", 0.75},
+      {"pronasale", 0.3},        {"nasion", 0.5},          {"subnasale", 0.75},
       {"alare_l", 0.82},         {"alare_r", 0.82},         {"endocanthion_l", 0.5},
       {"endocanthion_r", 0.45},  {"exocanthion_l", 0.8},    {"exocanthion_r", 0.85},
       {"cheilion_l", 0.3},       {"cheilion_r", 0.3},       {"labrale_superius", 0.52},
-      {"labrale_inferius", 0.5}, {"stomion", 0.4},          {"pogonion", 0.6}};
+      {"labrale_inferius", 0.5}, {"stomion", 0.4},          {"pogonion", 0.5}};
   for (const auto& [n, b] : mean_bound) EXPECT_LE(t.Mean(n), b) << n;
   // labrale superius / inferius: the vermilion border walked from the lip's reddest point (not
   // its peak, which can sit on the border or past it), its a* smoothed over the vertices and
@@ -478,11 +493,16 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   // 3.5 mm (mean / p95 1.05 / 2.64 and 0.98 / 2.80 mm were, then 0.68 / 1.92 and 0.66 / 1.82
   // against the grid-vertex truth; against the exact one 0.84 / 1.86 / 3.61 and 0.79 / 1.66 /
   // 3.95 max, height misses); the foot at half the largest bend, not a quarter (0.76 / 1.77 /
-  // 1.97 and 0.77 / 1.57 / 2.77).
-  EXPECT_LE(t.Percentile("alare_l", 0.95), 1.9);
+  // 1.97 and 0.77 / 1.57 / 2.77); the foot's offset between bins in the height fit and the
+  // frame's origin on the nose's crest (0.78 / 1.56 / 2.14 and 0.74 / 1.59 / 1.98).
+  EXPECT_LE(t.Percentile("alare_l", 0.95), 1.75);
   EXPECT_LE(t.Percentile("alare_r", 0.95), 1.75);
   EXPECT_LE(t.Max("alare_l"), 2.3);
-  EXPECT_LE(t.Max("alare_r"), 3.0);
+  EXPECT_LE(t.Max("alare_r"), 2.3);
+  // nasion: on the profile at the frame's x = 0, which passed through the tip vertex, up to a
+  // mesh edge off the midline (identity 2 blink_r: 1.9 mm sideways, 2.00 mm); now the nose's
+  // crest (max 1.40).
+  EXPECT_LE(t.Max("nasion"), 1.7);
   // subnasale: the sharpest corner within 1 mm (depth) of the profile's deepest point, at the
   // 3 mm scale and then at 1.5 mm downward from it; see detect_fiducials.cc. A mouth off the
   // midline (lips' middle 1+ mm) takes it on a profile 0.3 of the way toward the lips' middle
@@ -758,12 +778,14 @@ TEST(Fiducials, IctFaceKit) {
   for (const auto& [name, v] : d68.err)
     for (double e : v) all += e, ++n_all;
   std::printf("ICT dlib68 17..67 mean %.2f mm over %d points\n", all / n_all, n_all);
-  EXPECT_LE(all / n_all, 2.65);  // issue target 3; was 3.93 (brows 6.4..9.1 from dlib), 2.62
-  // The brows from the ridge (the mesh has no colour): each brow point's mean.
+  EXPECT_LE(all / n_all, 2.6);  // issue target 3; was 3.93 (brows 6.4..9.1 from dlib), 2.59, 2.53
+  // The brows from the ridge (the mesh has no colour): each brow point's mean (2.5..4.2 since
+  // the brow sections cut every triangle that crosses them: point 21 was 9 mm low, dlib's own
+  // point, on a third of the faces, whose sections had gaps and found no bend).
   for (int k = 17; k <= 26; ++k) {
     char buf[16];
     std::snprintf(buf, sizeof(buf), "dlib68_%02d", k);
-    EXPECT_LE(d68.Mean(buf), 5.0) << buf;
+    EXPECT_LE(d68.Mean(buf), 4.6) << buf;
   }
 }
 
