@@ -1043,13 +1043,14 @@ class FiducialFinder {
           // The foot's lateral offset for the height fit below, between bins: the vertex of
           // the parabola through the bend at the foot's bin and its two neighbours. Near alare
           // the offset varies by only 0.3 mm over 4 mm of height, so the 0.4 mm bins alone
-          // moved the fitted height by 1-2 mm (synthetic alare p95 1.77 / 1.57 -> 1.52 / 1.49).
+          // moved the fitted height by 1-2 mm (with the tip-vertex origin, synthetic alare_r
+          // p95 / max 1.57 / 2.77 -> 1.47 / 2.41 mm; docs/method.md).
           fx[k] = pt[k].x();
-          for (size_t j = 1; j + 1 < bend.size(); ++j) {
-            if (bend[j].first != foot || bend[j - 1].first != foot - 1 ||
-                bend[j + 1].first != foot + 1)
-              continue;
-            const double bm = bend[j - 1].second, b0 = bend[j].second, bp = bend[j + 1].second;
+          const auto j = std::find_if(bend.begin(), bend.end(),
+                                      [&](const auto& b) { return b.first == foot; });
+          if (j != bend.begin() && j + 1 != bend.end() && (j - 1)->first == foot - 1 &&
+              (j + 1)->first == foot + 1) {
+            const double bm = (j - 1)->second, b0 = j->second, bp = (j + 1)->second;
             const double den = bm - 2 * b0 + bp;
             if (den < 0)
               fx[k] = e.param(foot) + std::clamp(0.5 * (bm - bp) / den, -0.5, 0.5) * e.bin;
