@@ -612,8 +612,8 @@ class FiducialFinder {
     // columella meets the lip (not the deepest point: a flat or receding upper lip has its
     // deepest point low on the lip; not the first valley: a philtrum bulge or the white roll
     // above the vermilion makes shallow valleys on the lip).
-    // The corner is looked for within 1 mm (depth) of the deepest point of that stretch: up on
-    // the columella a rounded nose has sharper bends than its corner. (0.1 mm matches the
+    // The corner is looked for within 0.5..1 mm (depth, see below) of the deepest point of that
+    // stretch: up on the columella a rounded nose has sharper bends than its corner. (0.1 mm matches the
     // synthetic faces' subnasale, their profile's deepest point: mean 1.19 -> 0.71 mm there,
     // but on all 58 ICT-FaceKit expressions 1.05 -> 1.62 mm: a raised upper lip, e.g.
     // mouthUpperUp, has its deepest point low on the lip, 5 mm below Multi-PIE's point 33.)
@@ -632,7 +632,19 @@ class FiducialFinder {
     if (ls0) {
       const auto deep =
           ArgBest(ps, *ls0 + 1.0, yp - 3.0, false, [&](double t) { return ps.at(t); });
-      const double z_max = deep ? ps.at(*deep) + 1.0 : kNaN;
+      // How far (depth) above the deepest point the corner may lie scales with the sharpest
+      // bend of the stretch: 0.3 of its 3 mm concavity, 0.5..1 mm. A sharp junction
+      // (ICT-FaceKit: -2.2 .. -6.2 mm) is the subnasale itself and lies up to 1 mm above a
+      // flat lip's deepest point; a rounded one (the synthetic faces: -1.5 .. -2.9 mm) has its
+      // subnasale at the valley's bottom, and its sharpest bends 0.7-0.8 mm higher, up the
+      // columella, are a mesh row or two off (synthetic subnasale mean / max 0.62 / 2.16 ->
+      // 0.57 / 1.72 mm, the same for a floor of 0.4..0.6 mm and a share of 0.3..0.34; ICT-19
+      // 1.04 -> 1.00, ICT-58 unchanged; a share of 0.25 took one ICT noseSneer_R corner 3.7 mm
+      // low).
+      const auto sharp = ArgBest(ps, *ls0 + 2.0, yp - 3.0, false,
+                                 [&](double t) { return Concavity(ps, t, 3.0); });
+      const double tol = sharp ? std::clamp(-0.3 * Concavity(ps, *sharp, 3.0), 0.5, 1.0) : 1.0;
+      const double z_max = deep ? ps.at(*deep) + tol : kNaN;
       sn = ArgBest(ps, *ls0 + 2.0, yp - 3.0, false, [&](double t) {
         return ps.at(t) <= z_max ? Concavity(ps, t, 3.0) : kNaN;
       });

@@ -472,7 +472,7 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   // Session 8: the frame's origin on the nose's crest, not its tip vertex (face_frame.cc):
   // nasion 0.47 -> 0.40, pogonion 0.43 -> 0.38, labrale 0.47 / 0.45 -> 0.44 / 0.41.
   const std::map<std::string, double> mean_bound = {
-      {"pronasale", 0.3},        {"nasion", 0.5},          {"subnasale", 0.75},
+      {"pronasale", 0.3},        {"nasion", 0.5},          {"subnasale", 0.65},
       {"alare_l", 0.82},         {"alare_r", 0.82},         {"endocanthion_l", 0.5},
       {"endocanthion_r", 0.45},  {"exocanthion_l", 0.8},    {"exocanthion_r", 0.85},
       {"cheilion_l", 0.3},       {"cheilion_r", 0.3},       {"labrale_superius", 0.52},
@@ -506,10 +506,11 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   // subnasale: the sharpest corner within 1 mm (depth) of the profile's deepest point, at the
   // 3 mm scale and then at 1.5 mm downward from it; see detect_fiducials.cc. A mouth off the
   // midline (lips' middle 1+ mm) takes it on a profile 0.3 of the way toward the lips' middle
-  // (mean / p95 / max were 1.19 / 2.68 / 4.63, then 0.94 / 2.01 / 2.16, now 0.67 / 1.61 /
-  // 2.16 mm; three are over 2 mm, 2.01-2.16).
-  EXPECT_LE(t.Percentile("subnasale", 0.95), 1.8);
-  EXPECT_LE(t.Max("subnasale"), 2.4);
+  // (mean / p95 / max were 1.19 / 2.68 / 4.63, then 0.94 / 2.01 / 2.16, then 0.67 / 1.61 /
+  // 2.16 mm, three over 2 mm, a mesh row up the columella). Session 9: the depth allowance
+  // scales with the corner's sharpness, 0.5..1 mm (0.57 / 1.42 / 1.72).
+  EXPECT_LE(t.Percentile("subnasale", 0.95), 1.6);
+  EXPECT_LE(t.Max("subnasale"), 1.95);
   // eye corners: identity 4 puckered took dlib's corners (8.7 mm) in a frame 10.7 degrees off;
   // the colour cue's ends interpolated on the edges (endocanthion mean 1.29 -> 0.43 mm, max
   // 3.08 -> 1.17; exocanthion max 2.91 -> 1.38).
@@ -681,6 +682,8 @@ TEST(Fiducials, IctFaceKit) {
   ErrorTable fid, d68;
   DetectLandmarksOptions opt;
   for (const auto& [name, m] : faces) {
+    // Development: FACERIG_LM_ICT_ONLY=name runs only that face.
+    if (const char* only = std::getenv("FACERIG_LM_ICT_ONLY"); only && name != only) continue;
     DetectLandmarksReport rep;
     const auto lms = DetectLandmarks(m, opt, &rep);
     ScoreIct(m, ict->lm68, lms, &fid, &d68);
