@@ -1110,10 +1110,16 @@ class FiducialFinder {
       // section's bend depends on where the plane cuts the triangles, and the foot's bend (a
       // vertex on the wall above the crease's flat lateral part) comes and goes between
       // sections while the crease's outer edge stays; the average keeps both.
+      // The foot between bins then is the bend-weighted mean bin of the hump around that
+      // bin (the contiguous bins with at least 0.4 of the largest bend): a rounded groove's
+      // bend is a broad hump, 2-3 mm wide and flat on top, whose largest bin comes and goes
+      // with the mesh while its middle stays (synthetic alare mean 0.74 -> 0.53 / 0.57 mm,
+      // max 2.14 -> 1.75 / 1.93 with the weighted fit below; a share of 0.3..0.6 did as well,
+      // 0.55 .. 0.62 mean).
       const double kAvg = 3.5;
-      auto avg_foot = [&](int kc) -> int {
+      auto avg_foot = [&](int kc) -> std::optional<double> {
         const auto [i0, i1] = win_bins[kc];
-        if (i0 < 0) return -1;
+        if (i0 < 0) return std::nullopt;
         std::vector<double> sum(i1 - i0 + 1, 0.0);
         std::vector<int> cnt(i1 - i0 + 1, 0);
         for (int k : chain) {
@@ -1129,46 +1135,73 @@ class FiducialFinder {
         std::vector<std::pair<int, double>> avg;
         for (int i = i0; i <= i1; ++i)
           if (cnt[i - i0] >= 2) avg.push_back({i, sum[i - i0] / cnt[i - i0]});
-        int foot = MostMedialBend(avg, side);
-        if (foot >= 0 && std::isnan(slices[kc].p[foot].x())) foot = -1;
-        return foot;
+        const int foot = MostMedialBend(avg, side);
+        if (foot < 0 || std::isnan(slices[kc].p[foot].x())) return std::nullopt;
+        double bmax = 0.0;
+        for (const auto& [i, b] : avg) bmax = std::max(bmax, b);
+        const double thr = 0.4 * bmax;
+        size_t ja = 0;
+        while (avg[ja].first != foot) ++ja;
+        size_t jb = ja;
+        while (ja > 0 && avg[ja - 1].first == avg[ja].first - 1 && avg[ja - 1].second >= thr) --ja;
+        while (jb + 1 < avg.size() && avg[jb + 1].first == avg[jb].first + 1 &&
+               avg[jb + 1].second >= thr)
+          ++jb;
+        double sw = 0.0, si = 0.0;
+        for (size_t j = ja; j <= jb; ++j) {
+          sw += avg[j].second;
+          si += avg[j].second * avg[j].first;
+        }
+        return si / sw;  // sw >= bmax > 0: the foot's own bend is at least 0.08 / mm
       };
       Eigen::Vector3d best = pt[seed];
       double conf = 0.6;
-      // The fit over the chain within kHalf mm of the seed's height, then again about the
-      // vertex found (the groove far from alare bends with the cheek or the nose's side).
-      const double kHalf = 5.0;
+      // The fit over the chain near the seed's height, then again about the vertex found (the
+      // groove far from alare bends with the cheek or the nose's side): weighted least squares,
+      // Gaussian weights of 4 mm standard deviation out to 7.5 mm. (A hard window of +-5 mm
+      // put alare's height where the chain's ends fell: its 4..6 mm variants flipped which
+      // faces missed 2 mm, e.g. identity 3 mouth_left's alare_l 2 mm low, pulled by the
+      // groove's flat stretch below; 3.5..5 mm and 6..9 mm did the same as the weights kept.)
+      constexpr double kSigma = 4.0, kReach = 7.5;
       double yc = pt[seed].y();
       for (int it = 0; it < 3; ++it) {
         std::vector<int> win;
         for (int k : chain)
-          if (std::abs(pt[k].y() - yc) <= kHalf) win.push_back(k);
+          if (std::abs(pt[k].y() - yc) <= kReach) win.push_back(k);
         if (win.size() < 7) break;
         Eigen::MatrixXd A(win.size(), 3);
         Eigen::VectorXd bx(win.size());
         for (size_t i = 0; i < win.size(); ++i) {
           const double u = pt[win[i]].y() - yc;
-          A.row(i) << 1.0, u, u * u;
-          bx(i) = side * (std::isnan(fx[win[i]]) ? pt[win[i]].x() : fx[win[i]]);
+          const double w = std::exp(-0.5 * u * u / (kSigma * kSigma));
+          A.row(i) << w, w * u, w * u * u;
+          bx(i) = w * side * (std::isnan(fx[win[i]]) ? pt[win[i]].x() : fx[win[i]]);
         }
         const Eigen::Vector3d c = A.colPivHouseholderQr().solve(bx);
         if (!(c(2) < 0)) break;
         const double yv = yc - c(1) / (2 * c(2));
         if (!(yv >= pt[win.front()].y() && yv <= pt[win.back()].y())) break;
-        int kb = win.front();
+        int kn = win.front();  // the section nearest the vertex
         for (int k : win)
-          if (std::abs(pt[k].y() - yv) < std::abs(pt[kb].y() - yv)) kb = k;
-        best = pt[kb];
+          if (std::abs(pt[k].y() - yv) < std::abs(pt[kn].y() - yv)) kn = k;
+        best = pt[kn];
         conf = 0.7;
         yc = yv;
       }
       {
-        // The averaged foot in the chain's section nearest the height found.
+        // The averaged foot in the chain's section nearest the height found, on the section's
+        // envelope between its bins.
         int kc = -1;
         for (int k : chain)
           if (kc < 0 || std::abs(ys[k] - best.y()) < std::abs(ys[kc] - best.y())) kc = k;
-        const int f = kc >= 0 ? avg_foot(kc) : -1;
-        if (f >= 0) best = slices[kc].p[f];
+        if (const auto f = kc >= 0 ? avg_foot(kc) : std::nullopt) {
+          const Envelope& e = slices[kc];
+          const int fa = static_cast<int>(std::floor(*f));
+          const double u = *f - fa;
+          best = e.p[fa];
+          if (u > 0.0 && fa + 1 < e.size() && !std::isnan(e.p[fa + 1].x()))
+            best = (1.0 - u) * e.p[fa] + u * e.p[fa + 1];
+        }
       }
       Set(side > 0 ? kAlareL : kAlareR, best, conf, "curvature");
     }

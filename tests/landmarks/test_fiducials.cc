@@ -447,9 +447,10 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   const ErrorTable t = RunSynth(!std::getenv("FACERIG_LM_NO_DLIB"), res, ids, true, 11);
   t.Print("Synthetic faces (every identity x neutral + every expression, random pose/units, "
           "0.1 mm noise, holes), all cues (dlib: one frontal view)");
-  // Issue 4 asks for every fiducial within 2 mm, mean <= 1 mm. The overall mean is reached;
-  // the per-landmark bounds are what the detector reaches today (README, Landmarks), with a
-  // small margin, so a regression fails the test.
+  // Issue 4 asks for every fiducial within 2 mm, mean <= 1 mm: both are reached since session
+  // 9 (largest 1.93 mm, alare_r; overall mean 0.41) and asserted below. The per-landmark
+  // bounds are what the detector reaches today (README, Landmarks), with a small margin, so a
+  // regression fails the test.
   int missing = 0;
   for (const auto& [n, c] : t.missing) missing += c;
   // The last miss (identity 4 puckered: the nasion past a profile that rises 0.8 mm) went with
@@ -462,9 +463,10 @@ TEST(Fiducials, SyntheticFacesGeometry) {
     ASSERT_TRUE(t.err.count(n)) << n;
     EXPECT_LE(t.Mean(n), 2.0) << n;
     EXPECT_LE(t.Percentile(n, 0.95), 3.6) << n;  // the outliers (p95 was up to 24 mm)
+    EXPECT_LE(t.Max(n), 2.0) << n;  // issue 4's target, on every face
     for (double e : t.err.at(n)) all += e, ++count;
   }
-  EXPECT_LE(all / count, 0.5);  // 0.44 (was 0.67 at the start of session 6, 0.46 in session 7)
+  EXPECT_LE(all / count, 0.45);  // 0.41 (0.67 at the start of session 6, 0.46 / 0.44 in 7 / 8)
   // Since session 7 alare's truth is the exact surface point, not the grid vertex nearest it
   // (up to half a cell away at 20k vertices; fixtures/synthface.h): alare's mean rose from
   // 0.68 / 0.66 to 0.80 / 0.80 mm against it, and its entries over 2 mm fell from 8 to 5; the
@@ -473,7 +475,7 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   // nasion 0.47 -> 0.40, pogonion 0.43 -> 0.38, labrale 0.47 / 0.45 -> 0.44 / 0.41.
   const std::map<std::string, double> mean_bound = {
       {"pronasale", 0.3},        {"nasion", 0.5},          {"subnasale", 0.65},
-      {"alare_l", 0.82},         {"alare_r", 0.82},         {"endocanthion_l", 0.5},
+      {"alare_l", 0.6},          {"alare_r", 0.62},         {"endocanthion_l", 0.5},
       {"endocanthion_r", 0.45},  {"exocanthion_l", 0.8},    {"exocanthion_r", 0.85},
       {"cheilion_l", 0.3},       {"cheilion_r", 0.3},       {"labrale_superius", 0.52},
       {"labrale_inferius", 0.5}, {"stomion", 0.4},          {"pogonion", 0.5}};
@@ -494,11 +496,11 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   // against the grid-vertex truth; against the exact one 0.84 / 1.86 / 3.61 and 0.79 / 1.66 /
   // 3.95 max, height misses); the foot at half the largest bend, not a quarter (0.76 / 1.77 /
   // 1.97 and 0.77 / 1.57 / 2.77); the foot's offset between bins in the height fit and the
-  // frame's origin on the nose's crest (0.78 / 1.56 / 2.14 and 0.74 / 1.59 / 1.98).
-  EXPECT_LE(t.Percentile("alare_l", 0.95), 1.75);
-  EXPECT_LE(t.Percentile("alare_r", 0.95), 1.75);
-  EXPECT_LE(t.Max("alare_l"), 2.3);
-  EXPECT_LE(t.Max("alare_r"), 2.3);
+  // frame's origin on the nose's crest (0.78 / 1.56 / 2.14 and 0.74 / 1.59 / 1.98). Session 9:
+  // the height from a Gaussian-weighted fit, the foot at the middle of the averaged bend's
+  // hump between bins (0.53 / 1.42 / 1.75 and 0.57 / 1.52 / 1.93).
+  EXPECT_LE(t.Percentile("alare_l", 0.95), 1.6);
+  EXPECT_LE(t.Percentile("alare_r", 0.95), 1.65);
   // nasion: on the profile at the frame's x = 0, which passed through the tip vertex, up to a
   // mesh edge off the midline (identity 2 blink_r: 1.9 mm sideways, 2.00 mm); now the nose's
   // crest (max 1.40).
