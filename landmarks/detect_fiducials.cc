@@ -417,7 +417,12 @@ class FiducialFinder {
 
   void Profile() {
     prof_ = MidProfile(0.0);
-    // Pronasale: the most protruding vertex near the frame origin.
+    // Pronasale: the most protruding point of the midline profile near the most protruding
+    // vertex by the frame origin, taken at the vertex nearest it. The most protruding vertex
+    // alone can sit a column off the midline (synthetic identity 2 blink_r: 1.9 mm sideways;
+    // synthetic pronasale max 1.91 -> 0.33 mm). The profile's point itself lies between the
+    // vertices, and ICT-FaceKit's Multi-PIE tip is a vertex (all 58 faces, mean / p95 0.17 /
+    // 0.00 mm, 0.23 / 1.04 with the profile's point; the same with the nearest vertex).
     std::vector<int> nb;
     grid_->Radius(Eigen::Vector3d::Zero(), 20.0, &nb);
     int best = -1;
@@ -430,6 +435,12 @@ class FiducialFinder {
       return;
     }
     Eigen::Vector3d prn = H_.row(best).transpose();
+    if (const auto t = ArgBest(prof_, prn.y() - 5.0, prn.y() + 5.0, true,
+                               [&](double t) { return prof_.at(t); })) {
+      const Eigen::Vector3d q = prof_.p[prof_.index(*t)];
+      const int v = grid_->Nearest(q, 5.0);
+      prn = v >= 0 ? Eigen::Vector3d(H_.row(v).transpose()) : q;
+    }
     Set(kPronasale, prn, 0.9, "curvature");
     const double yp = prn.y();
     // Subnasale: the concave corner under the nose.
@@ -1152,7 +1163,7 @@ class FiducialFinder {
           sw += avg[j].second;
           si += avg[j].second * avg[j].first;
         }
-        return si / sw;  // sw >= bmax > 0: the foot's own bend is at least 0.08 / mm
+        return si / sw;  // sw > 0: the foot's own bend is at least 0.08 / mm
       };
       Eigen::Vector3d best = pt[seed];
       double conf = 0.6;

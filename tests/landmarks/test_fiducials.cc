@@ -505,6 +505,9 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   // mesh edge off the midline (identity 2 blink_r: 1.9 mm sideways, 2.00 mm); now the nose's
   // crest (max 1.40).
   EXPECT_LE(t.Max("nasion"), 1.7);
+  // pronasale: the vertex nearest the midline profile's front point, not the most protruding
+  // vertex, which sat a column off the midline on identity 2 blink_r (max 1.91 -> 0.33 mm).
+  EXPECT_LE(t.Max("pronasale"), 0.6);
   // subnasale: the sharpest corner within 1 mm (depth) of the profile's deepest point, at the
   // 3 mm scale and then at 1.5 mm downward from it; see detect_fiducials.cc. A mouth off the
   // midline (lips' middle 1+ mm) takes it on a profile 0.3 of the way toward the lips' middle
