@@ -1168,11 +1168,13 @@ class FiducialFinder {
       Eigen::Vector3d best = pt[seed];
       double conf = 0.6;
       // The fit over the chain near the seed's height, then again about the vertex found (the
-      // groove far from alare bends with the cheek or the nose's side): weighted least squares,
-      // Gaussian weights of 4 mm standard deviation out to 7.5 mm. (A hard window of +-5 mm
-      // put alare's height where the chain's ends fell: its 4..6 mm variants flipped which
-      // faces missed 2 mm, e.g. identity 3 mouth_left's alare_l 2 mm low, pulled by the
-      // groove's flat stretch below; 3.5..5 mm and 6..9 mm did the same as the weights kept.)
+      // groove far from alare bends with the cheek or the nose's side): weighted least squares
+      // out to 7.5 mm, each row scaled by exp(-u^2 / (2 kSigma^2)), so the squared residuals
+      // are weighted by a Gaussian of kSigma / sqrt(2) = 2.8 mm standard deviation. (A hard
+      // window of +-5 mm put alare's height where the chain's ends fell: its 4..6 mm variants
+      // flipped which faces missed 2 mm, e.g. identity 3 mouth_left's alare_l 2 mm low, pulled
+      // by the groove's flat stretch below; kSigma 3.5..5 mm and reaches of 6..9 mm did the
+      // same as the values kept.)
       constexpr double kSigma = 4.0, kReach = 7.5;
       double yc = pt[seed].y();
       for (int it = 0; it < 3; ++it) {
