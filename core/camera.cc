@@ -1,5 +1,6 @@
 #include "core/camera.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -34,11 +35,21 @@ cv::FileStorage OpenYamlForReading(const std::string& path) {
       throw IoError("cannot open calibration file, " + path +
                     "; check that the file exists and is readable");
   }
-  // OpenCV's YAML parser can run away on some malformed mappings (a fuzzer found
-  // "cols:Rp" making it allocate 2 GB): refuse what YAML itself forbids first, a mapping key
-  // followed by ':' and no space, and files far larger than any calibration.
+  // OpenCV's YAML parser can run away on some malformed files (a fuzzer found "cols:Rp"
+  // making it allocate 2 GB, and a NUL byte making FileStorage::open loop forever): refuse
+  // what YAML itself forbids first, control characters other than tab, CR and LF, a mapping
+  // key followed by ':' and no space, and files far larger than any calibration.
   {
     const std::string text = ReadFileToString(path, 16LL << 20);
+    for (size_t i = 0; i < text.size(); ++i) {
+      const unsigned char ch = static_cast<unsigned char>(text[i]);
+      if ((ch < 0x20 && ch != '\t' && ch != '\n' && ch != '\r') || ch == 0x7f) {
+        const long line = 1 + static_cast<long>(std::count(text.begin(), text.begin() + i, '\n'));
+        throw InvalidInput("malformed OpenCV YAML (control character " + std::to_string(ch) +
+                           "), " + path + ":" + std::to_string(line) +
+                           "; write the file with cv::FileStorage");
+      }
+    }
     long line_no = 1;
     for (size_t at = 0; at < text.size(); ++line_no) {
       const size_t end = std::min(text.find('\n', at), text.size());
@@ -78,16 +89,40 @@ void WriteCameraKeys(cv::FileStorage& fs, const PinholeCamera& cam, const std::s
   fs << t_key << ToCv(cam.cam_from_world.translation());
 }
 
+// The element count an opencv-matrix node declares (rows x cols), or -1 when `rows` or `cols`
+// is missing, not an integer or below 1.
+long long DeclaredTotal(const cv::FileNode& node) {
+  const auto declared = [&node](const char* k) {
+    const cv::FileNode n = node[k];
+    return n.isInt() ? static_cast<long long>(static_cast<int>(n)) : -1LL;
+  };
+  const long long r = declared("rows"), c = declared("cols");
+  return r >= 1 && c >= 1 ? r * c : -1;
+}
+
+// Whether `node` is an opencv-matrix of at most `max_total` elements whose data holds exactly
+// the declared count. Checked before OpenCV reads it: `>>` allocates the declared shape first,
+// so `rows: 100000 cols: 100000`, or a `cols` that is not a number, must be refused here, not
+// become a multi-gigabyte allocation (a fuzzer found `cols: u` taking seconds under ASan).
+bool DeclaresSmallMatrix(const cv::FileNode& node, long long max_total) {
+  if (!node.isMap() || !node["data"].isSeq() || !node["dt"].isString()) return false;
+  const long long total = DeclaredTotal(node);
+  return total >= 1 && total <= max_total &&
+         static_cast<long long>(node["data"].size()) == total;
+}
+
 Distortion5d ReadDistortion(const cv::FileStorage& fs, const std::string& key,
                             const std::string& file) {
   cv::FileNode node = fs[key];
   if (node.empty())
     throw InvalidInput("missing key '" + key + "', " + file + "; add the distortion vector");
   cv::Mat m;
-  try {
-    node >> m;
-  } catch (const cv::Exception&) {
-    m = cv::Mat();
+  if (DeclaresSmallMatrix(node, 14)) {
+    try {
+      node >> m;
+    } catch (const std::exception&) {
+      m = cv::Mat();
+    }
   }
   const int n = static_cast<int>(m.total());
   if (m.empty() || (m.rows != 1 && m.cols != 1) ||
@@ -271,18 +306,8 @@ Eigen::MatrixXd ReadYamlMatrix(const cv::FileStorage& fs, const std::string& key
   if (node.empty())
     throw InvalidInput("missing key '" + key + "', " + file + "; add the " + std::to_string(rows) +
                        "x" + std::to_string(cols) + " matrix");
-  // Check the declared shape before OpenCV allocates it: `rows: 100000 cols: 100000` must
-  // be an error, not a 80 GB allocation.
-  const auto declared = [&node](const char* k) {
-    const cv::FileNode n = node[k];
-    return n.isInt() ? static_cast<long long>(static_cast<int>(n)) : -1LL;
-  };
-  const bool shape_ok = node.isMap() && node["data"].isSeq() && node["dt"].isString() &&
-                        declared("rows") >= 1 && declared("cols") >= 1 &&
-                        declared("rows") * declared("cols") == static_cast<long long>(rows) * cols &&
-                        static_cast<long long>(node["data"].size()) == declared("rows") * declared("cols");
   cv::Mat m;
-  if (shape_ok) {
+  if (DeclaresSmallMatrix(node, rows * cols) && DeclaredTotal(node) == rows * cols) {
     try {
       node >> m;
     } catch (const std::exception&) {

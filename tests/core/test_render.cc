@@ -516,6 +516,37 @@ TEST(CameraFiles, YamlErrorsNameFileAndKey) {
   } catch (const InvalidInput& e) {
     EXPECT_NE(std::string(e.what()).find("image_width"), std::string::npos) << e.what();
   }
+  // A distortion vector whose declared shape is not a small number of elements is refused
+  // before OpenCV allocates it (a fuzzer's `cols: u` made it allocate gigabytes).
+  for (const char* cols : {"u", "100000000", "0", "-5"}) {
+    std::string bad = good;
+    const size_t d = bad.find("\nD:");
+    ASSERT_NE(d, std::string::npos);
+    const size_t c = bad.find("cols: 5", d);
+    ASSERT_NE(c, std::string::npos);
+    bad.replace(c, 7, std::string("cols: ") + cols);
+    WriteText(dir + "/dist.yml", bad);
+    try {
+      ReadCameraYaml(dir + "/dist.yml");
+      FAIL() << "expected InvalidInput for cols: " << cols;
+    } catch (const InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find("'D'"), std::string::npos) << e.what();
+    }
+  }
+  // A NUL byte made OpenCV's FileStorage::open loop forever (found by the fuzzer): control
+  // characters are refused before OpenCV parses the file, naming the line.
+  {
+    std::string bad = good;
+    bad.insert(bad.find("\nK:") + 1, std::string("wid\0th: 3\n", 10));
+    WriteText(dir + "/nul.yml", bad);
+    try {
+      ReadStereoCalibrationYaml(dir + "/nul.yml");
+      FAIL() << "expected InvalidInput";
+    } catch (const InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find("control character 0"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("nul.yml:"), std::string::npos) << e.what();
+    }
+  }
   EXPECT_THROW(ReadCameraYaml(dir + "/absent.yml"), IoError);
   WriteText(dir + "/garbage.yml", "%YAML:1.0\nK: [1, 2\n  : ::\n");
   EXPECT_THROW(ReadCameraYaml(dir + "/garbage.yml"), InvalidInput);
