@@ -42,7 +42,7 @@ nlohmann::json JsonFileInfo(const std::string& path) {
   nlohmann::json j;
   j["file"] = path;
   j["format"] = doc["format"];
-  j["version"] = doc.value("version", 0);
+  j["version"] = doc.contains("version") ? doc["version"] : nlohmann::json(0);
   for (const auto& [key, value] : doc.items()) {
     if (value.is_array()) j["counts"][key] = value.size();
     else if (value.is_object() && key == "mesh") j["mesh"] = value;

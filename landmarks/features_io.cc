@@ -5,6 +5,7 @@
 
 #include "core/atomic_file.h"
 #include "core/errors.h"
+#include "core/json_int.h"
 
 namespace facerig {
 
@@ -107,7 +108,7 @@ Features FeaturesFromJson(const nlohmann::json& j, const std::string& where) {
   Features out;
   try {
     if (j.contains("mesh") && j["mesh"].is_object()) {
-      out.mesh_vertices = j["mesh"].value("vertices", 0);
+      out.mesh_vertices = JsonIntValue(j["mesh"], "vertices", 0);
       if (j["mesh"].contains("sha256") && j["mesh"]["sha256"].is_string())
         out.mesh_sha256 = j["mesh"]["sha256"].get<std::string>();
     }
@@ -116,8 +117,8 @@ Features FeaturesFromJson(const nlohmann::json& j, const std::string& where) {
     for (size_t i = 0; i < arr.size(); ++i) {
       const auto& e = arr[i];
       Feature f;
-      f.id = e.at("id").get<int>();
-      f.vertex = e.at("vertex").get<int>();
+      f.id = JsonInt(e.at("id"));
+      f.vertex = JsonInt(e.at("vertex"));
       const auto& p = e.at("position");
       if (!p.is_array() || p.size() != 3) {
         throw InvalidInput("feature entry " + std::to_string(i) + " position is not [x,y,z], " +

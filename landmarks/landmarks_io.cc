@@ -6,6 +6,7 @@
 
 #include "core/atomic_file.h"
 #include "core/errors.h"
+#include "core/json_int.h"
 
 namespace facerig {
 
@@ -78,7 +79,7 @@ LandmarkSet LandmarksFromJson(const nlohmann::json& j, const std::string& where)
   LandmarkSet s;
   try {
     if (j.contains("mesh")) {
-      s.mesh_vertices = j["mesh"].value("vertices", 0);
+      s.mesh_vertices = JsonIntValue(j["mesh"], "vertices", 0);
       s.mesh_sha256 = j["mesh"].value("sha256", std::string());
     }
     if (!j.contains("landmarks") || !j["landmarks"].is_array())
@@ -91,7 +92,7 @@ LandmarkSet LandmarksFromJson(const nlohmann::json& j, const std::string& where)
       lm.name = e.at("name").get<std::string>();
       if (lm.name.empty()) throw bad(at + " has an empty name");
       if (!names.insert(lm.name).second) throw bad(at + " repeats the name " + lm.name);
-      lm.vertex = e.at("vertex").get<int>();
+      lm.vertex = JsonInt(e.at("vertex"));
       if (lm.vertex < 0) throw bad(at + " (" + lm.name + ") has a negative vertex");
       const auto& p = e.at("position");
       if (!p.is_array() || p.size() != 3) throw bad(at + " position must be [x, y, z]");

@@ -6,6 +6,7 @@
 
 #include "core/atomic_file.h"
 #include "core/errors.h"
+#include "core/json_int.h"
 
 namespace facerig {
 
@@ -70,9 +71,9 @@ FeatureMotion MotionFromJsonText(const std::string& text, const std::string& whe
       throw InvalidInput("facerig.motion units must be \"mm\", " + where);
     if (!j.contains("features") || !j["features"].is_number_integer() || j["features"] < 1)
       throw InvalidInput("facerig.motion needs \"features\" >= 1, " + where);
-    const int nf = j["features"].get<int>();
+    const int nf = JsonInt(j["features"]);
     FeatureMotion m;
-    if (j.contains("ids")) m.ids = j["ids"].get<std::vector<int>>();
+    if (j.contains("ids")) m.ids = JsonIntVector(j["ids"]);
     if (!j.contains("frames") || !j["frames"].is_array() || j["frames"].empty())
       throw InvalidInput("facerig.motion has no \"frames\", " + where);
     for (const auto& fr : j["frames"]) {

@@ -7,6 +7,7 @@
 
 #include "core/atomic_file.h"
 #include "core/errors.h"
+#include "core/json_int.h"
 #include "core/sha256.h"
 
 namespace facerig {
@@ -199,13 +200,13 @@ Rig RigFromBytes(const std::string& bytes, const std::string& where) {
   const std::string blob = bytes.substr(nl + 1 + hlen);
   Rig rig;
   try {
-    if (h.at("blob").at("bytes").get<long long>() != static_cast<long long>(blob.size()))
+    if (JsonSize(h.at("blob").at("bytes")) != static_cast<long long>(blob.size()))
       throw bad("blob size differs from the header (truncated file?)");
     if (h["blob"].at("sha256").get<std::string>() != Sha256Hex(blob))
       throw bad("blob checksum mismatch (corrupted file)");
     rig.method = h.at("method").get<std::string>();
-    rig.feature_ids = h.at("features").at("ids").get<std::vector<int>>();
-    rig.feature_vertices = h["features"].at("vertices").get<std::vector<int>>();
+    rig.feature_ids = JsonIntVector(h.at("features").at("ids"));
+    rig.feature_vertices = JsonIntVector(h["features"].at("vertices"));
     if (h.contains("report")) rig.report_json = h["report"].dump();
     struct ArrayIn {
       std::string dtype;
@@ -213,12 +214,14 @@ Rig RigFromBytes(const std::string& bytes, const std::string& where) {
     };
     std::map<std::string, ArrayIn> arrays;
     for (const auto& a : h.at("arrays")) {
-      ArrayIn in{a.at("dtype").get<std::string>(), a.at("rows").get<long long>(),
-                 a.at("cols").get<long long>(), a.at("offset").get<long long>(),
-                 a.at("bytes").get<long long>()};
+      ArrayIn in{a.at("dtype").get<std::string>(), JsonSize(a.at("rows")),
+                 JsonSize(a.at("cols")), JsonSize(a.at("offset")), JsonSize(a.at("bytes"))};
       const int elem = in.dtype == "f64" ? 8 : in.dtype == "i32" ? 4 : in.dtype == "u8" ? 1 : 0;
-      if (elem == 0 || in.rows < 0 || in.cols < 0 || in.offset < 0 ||
-          in.bytes != in.rows * in.cols * elem || in.offset + in.bytes > (long long)blob.size())
+      // Sizes are in [0, 2^53]; rows is bounded by the blob before the product, so it
+      // cannot overflow.
+      const long long blob_bytes = static_cast<long long>(blob.size());
+      if (elem == 0 || in.cols > 16 || in.rows > blob_bytes || in.offset > blob_bytes ||
+          in.bytes != in.rows * in.cols * elem || in.offset + in.bytes > blob_bytes)
         throw bad("array " + a.at("name").get<std::string>() + " is out of the blob");
       arrays[a.at("name").get<std::string>()] = in;
     }

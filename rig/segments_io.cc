@@ -5,6 +5,7 @@
 
 #include "core/atomic_file.h"
 #include "core/errors.h"
+#include "core/json_int.h"
 
 namespace facerig {
 
@@ -69,7 +70,7 @@ Segmentation SegmentationFromJson(const nlohmann::json& j, const Features& featu
         throw InvalidInput("triangle " + std::to_string(t) + " is not [i,j,k], " + where);
       }
       for (int k = 0; k < 3; ++k) {
-        const int id = tris[t][k].get<int>();
+        const int id = JsonInt(tris[t][k]);
         auto it = index_of_id.find(id);
         if (it == index_of_id.end()) {
           throw InvalidInput("triangle " + std::to_string(t) + " names feature id " +
@@ -83,7 +84,7 @@ Segmentation SegmentationFromJson(const nlohmann::json& j, const Features& featu
         throw InvalidInput("triangle " + std::to_string(t) + " repeats a feature, " + where);
       }
     }
-    s.vertex_segment = j.at("vertex_segment").get<std::vector<int>>();
+    s.vertex_segment = JsonIntVector(j.at("vertex_segment"));
   } catch (const nlohmann::json::exception& e) {
     throw InvalidInput(std::string("malformed facerig.segments (") + e.what() + "), " + where +
                        "; regenerate it with `facerig segment`");

@@ -136,6 +136,12 @@ const fs::path& Fixture() {
       });
       variant("features_duplicate_id.json", [](nlohmann::json& g) { g["features"][5]["id"] = 6; });
       variant("features_nan.json", [](nlohmann::json& g) { g["features"][3]["position"][1] = "nan"; });
+      // Not an int: 1.6e88 (nlohmann's get<int> would be undefined behaviour, found by the
+      // fuzzer), and 2^32 + a valid vertex, which a plain cast would wrap to that vertex.
+      variant("features_vertex_huge.json", [](nlohmann::json& g) { g["features"][5]["vertex"] = 1.6e88; });
+      variant("features_vertex_wraps.json", [](nlohmann::json& g) {
+        g["features"][5]["vertex"] = g["features"][5]["vertex"].get<long long>() + (1LL << 32);
+      });
       Write(tmp / "features_malformed.json", f.dump().substr(0, 200));
       Write(tmp / "motion_wrong_count.json",
             R"({"format":"facerig.motion","version":1,"units":"mm","features":3,)"
@@ -224,6 +230,8 @@ const std::vector<Case>& Catalogue() {
       {"WrongJsonVersion", "segment", "--in {F}/face.ply --features {F}/features_v2.json --out {O}", "out.json", "version"},
       {"MalformedJson", "segment", "--in {F}/face.ply --features {F}/features_malformed.json --out {O}", "out.json", "features_malformed.json"},
       {"NonNumericFeaturePosition", "fit", "--in {F}/face.ply --features {F}/features_nan.json --out {O}", "out.rig", "features_nan.json"},
+      {"FeatureVertexNotAnInt", "segment", "--in {F}/face.ply --features {F}/features_vertex_huge.json --out {O}", "out.json", "expected an integer"},
+      {"FeatureVertexWrapsAround", "fit", "--in {F}/face.ply --features {F}/features_vertex_wraps.json --out {O}", "out.rig", "expected an integer"},
       {"FeaturePastTheMesh", "segment", "--in {F}/face.ply --features {F}/features_past_mesh.json --out {O}", "out.json", "out of range"},
       {"DuplicateFeatureVertex", "fit", "--in {F}/face.ply --features {F}/features_duplicate.json --out {O}", "out.rig", "twice"},
       {"DuplicateFeatureId", "segment", "--in {F}/face.ply --features {F}/features_duplicate_id.json --out {O}", "out.json", "repeated"},
