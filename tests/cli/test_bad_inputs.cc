@@ -4,7 +4,8 @@
 //
 // The valid files the rows start from (a small synthetic face, its features, segmentation
 // and rig) are made once by the first test process and shared by the others (ctest runs
-// each row as its own process, in parallel): built in a private folder, then renamed.
+// each row as its own process, in parallel): built in a private folder, then renamed, and
+// rebuilt when the test or the facerig binary is newer than it.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/file.h>
@@ -97,7 +98,13 @@ const fs::path& Fixture() {
     fs::create_directories(root);
     const int lock = ::open((root / "lock").c_str(), O_CREAT | O_RDWR, 0644);
     ::flock(lock, LOCK_EX);
-    if (!fs::exists(ready / "complete")) {
+    // The stamp names what made the fixture: this file's compilation and the facerig binary's
+    // modification time. A build folder from before a change to either rebuilds it, so new
+    // rows do not meet a stale fixture that lacks their files.
+    const std::string stamp =
+        std::string(__DATE__ " " __TIME__ " ") +
+        std::to_string(fs::last_write_time(FACERIG_BINARY).time_since_epoch().count());
+    if (!fs::exists(ready / "complete") || Slurp(ready / "complete") != stamp) {
       const fs::path tmp = root / ("building-" + std::to_string(::getpid()));
       fs::remove_all(tmp);
       fs::create_directories(tmp);
@@ -176,7 +183,7 @@ const fs::path& Fixture() {
       WriteStereoFolder(tmp / "stereo_mismatch", {64, 48}, {64, 40}, true);
       WriteStereoFolder(tmp / "stereo_no_k2", {64, 48}, {64, 48}, false);
       fs::create_directories(tmp / "folder.ply");
-      Write(tmp / "complete", "");
+      Write(tmp / "complete", stamp);
       fs::remove_all(ready);
       fs::rename(tmp, ready);
     }
@@ -277,7 +284,9 @@ TEST_P(BadInput, OneErrorLineNoOutput) {
   EXPECT_NE(r.err.find(c.expect), std::string::npos)
       << "the error should name '" << c.expect << "': " << r.err;
   // Nothing written: not the output, no temporary beside it, nothing else in the case folder.
-  if (!c.output.empty()) EXPECT_FALSE(fs::exists(output)) << output;
+  if (!c.output.empty()) {
+    EXPECT_FALSE(fs::exists(output)) << output;
+  }
   for (const auto& e : fs::recursive_directory_iterator(dir)) {
     if (e.path().filename() == "stderr.txt") continue;
     ADD_FAILURE() << "left behind: " << e.path();
