@@ -431,9 +431,8 @@ MultiviewResult ReconstructMultiview(const std::string& dir_in,
         Eigen::Vector2d px;
         double z;
         if (!c.Project(Eigen::Vector3d(p[0], p[1], p[2]), &px, &z)) continue;
-        const int u = static_cast<int>(std::lround(px.x())),
-                  v = static_cast<int>(std::lround(px.y()));
-        if (u < 0 || v < 0 || u >= c.width || v >= c.height) continue;
+        int u, v;
+        if (!NearestPixel(px, c.width, c.height, &u, &v)) continue;
         float& d = dm.depth.at<float>(v, u);
         if (d == 0 || z < d) d = static_cast<float>(z);
       }
@@ -464,9 +463,8 @@ MultiviewResult ReconstructMultiview(const std::string& dir_in,
             Eigen::Vector2d px;
             double z;
             if (!c.Project(X, &px, &z)) continue;
-            const int u = static_cast<int>(std::lround(px.x())),
-                      v = static_cast<int>(std::lround(px.y()));
-            if (u < 0 || v < 0 || u >= c.width || v >= c.height) continue;
+            int u, v;
+            if (!NearestPixel(px, c.width, c.height, &u, &v)) continue;
             const float d = maps[m].depth.at<float>(v, u);
             if (d > 0) ++seen;
             if (d > 0 &&

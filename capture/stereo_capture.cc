@@ -237,9 +237,13 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
   const double f = P1.at<double>(0, 0);
   const double baseline = -P2.at<double>(0, 3) / f;  // mm, > 0
   // Disparity of a point at depth z is f * baseline / z (zero-disparity rectification).
-  int min_disp = static_cast<int>(std::floor(f * baseline / options.max_depth_mm));
-  int max_disp = static_cast<int>(std::ceil(f * baseline / options.min_depth_mm));
-  max_disp = std::min(max_disp, size.width - 1);
+  // Clamped to [0, width - 1] as doubles before the cast: a min_depth_mm of 1e-300 makes the
+  // quotient inf, and casting that to int would be undefined behaviour (NaN gives 0).
+  const auto disparity_in_image = [&size](double d) {
+    return d >= size.width - 1 ? size.width - 1 : d > 0 ? static_cast<int>(d) : 0;
+  };
+  int min_disp = disparity_in_image(std::floor(f * baseline / options.max_depth_mm));
+  int max_disp = disparity_in_image(std::ceil(f * baseline / options.min_depth_mm));
   if (options.coarse_factor > 1) {
     const int s = options.coarse_factor;
     cv::Mat lc, rc, dc;

@@ -398,9 +398,8 @@ Mesh ReconstructStructuredLight(const StructuredLightFrames& f0, const Structure
         if (options.use_cam1) {
           Eigen::Vector2d q;
           if (calib.cam1.Project(X, &q)) {
-            const int qx = static_cast<int>(std::lround(q.x())),
-                      qy = static_cast<int>(std::lround(q.y()));
-            if (qx >= 0 && qy >= 0 && qx < d1.codes.cols && qy < d1.codes.rows) {
+            int qx, qy;
+            if (NearestPixel(q, d1.codes.cols, d1.codes.rows, &qx, &qy)) {
               const cv::Vec2i c1 = d1.codes.at<cv::Vec2i>(qy, qx);
               if (c1[0] >= 0 && (std::abs(c1[0] - obs.x()) > options.cam1_tolerance_px ||
                                  std::abs(c1[1] - obs.y()) > options.cam1_tolerance_px)) {

@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cmath>
 #include <map>
 #include <string>
 #include <vector>
@@ -68,6 +69,18 @@ struct PinholeCamera {
   /// Throws InvalidInput "<what>: <reason>; ..." unless Check().
   void Validate(const std::string& what) const;
 };
+
+/// The pixel (column `u`, row `v`) nearest to image point `px`, when it lies in a
+/// `width` x `height` image; false when it does not. Coordinates that are NaN, infinite or
+/// far outside (a point just in front of the camera) are compared as doubles before any
+/// conversion, so they are refused rather than overflowing into a valid index.
+inline bool NearestPixel(const Eigen::Vector2d& px, int width, int height, int* u, int* v) {
+  if (!(px.x() > -0.5 && px.y() > -0.5 && px.x() < width - 0.5 && px.y() < height - 0.5))
+    return false;
+  *u = static_cast<int>(std::lround(px.x()));
+  *v = static_cast<int>(std::lround(px.y()));
+  return *u >= 0 && *v >= 0 && *u < width && *v < height;
+}
 
 /// cam_from_world for a camera at `eye` looking at `target`, with world direction `up`
 /// appearing upward in the image (image y points along -up). Throws InvalidInput if eye ==

@@ -83,8 +83,8 @@ cv::Mat RenderPointsPreview(const Mesh& mesh, const std::vector<int>& vertices,
     Eigen::Vector2d px;
     double depth = 0;
     if (!cam.Project(mesh.V.row(v).transpose(), &px, &depth)) continue;
-    const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
-    if (x < 0 || y < 0 || x >= image.cols || y >= image.rows) continue;
+    int x, y;
+    if (!NearestPixel(px, image.cols, image.rows, &x, &y)) continue;
     const float zbuf = r.depth.at<float>(y, x);
     // Visible when the z-buffer holds this surface (1 mm tolerance for the vertex's own faces).
     if (zbuf > 0 && depth > zbuf + 1.0) continue;
@@ -120,6 +120,8 @@ RowMatrixX3u8 LabelColors(const std::vector<int>& labels) {
 
 void DrawMarker(cv::Mat& image, const Eigen::Vector2d& pixel, const cv::Scalar& color,
                 const std::string& label, int radius) {
+  // Far outside the image (or not finite) draws nothing; this also keeps the int cast defined.
+  if (!(std::abs(pixel.x()) < 1e6 && std::abs(pixel.y()) < 1e6)) return;
   const cv::Point p(static_cast<int>(std::lround(pixel.x())),
                     static_cast<int>(std::lround(pixel.y())));
   cv::circle(image, p, radius + 1, cv::Scalar(0, 0, 0), cv::FILLED, cv::LINE_AA);

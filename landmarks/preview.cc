@@ -43,8 +43,8 @@ cv::Mat RenderLandmarkPreview(const Mesh& mesh_in, const FaceFrame& frame,
     Eigen::Vector2d px;
     double depth;
     if (!cam.Project(lm.position, &px, &depth)) continue;
-    const cv::Point p(static_cast<int>(std::lround(px.x())), static_cast<int>(std::lround(px.y())));
-    if (p.x < 0 || p.y < 0 || p.x >= W || p.y >= W) continue;
+    cv::Point p;
+    if (!NearestPixel(px, W, W, &p.x, &p.y)) continue;
     const float zbuf = r.depth.at<float>(p.y, p.x);
     const bool visible = zbuf <= 0.0f || depth <= zbuf + 2.0;
     const bool is_dlib = lm.name.rfind("dlib68_", 0) == 0;

@@ -136,6 +136,25 @@ TEST(Camera, LookAtFollowsOpenCvAxes) {
                InvalidInput);
 }
 
+TEST(Camera, NearestPixelRefusesWhatLiesOutsideWithoutOverflow) {
+  int u = -7, v = -7;
+  EXPECT_TRUE(NearestPixel(Eigen::Vector2d(3.4, 5.6), 10, 8, &u, &v));
+  EXPECT_EQ(u, 3);
+  EXPECT_EQ(v, 6);
+  EXPECT_TRUE(NearestPixel(Eigen::Vector2d(-0.49, 7.49), 10, 8, &u, &v));
+  EXPECT_EQ(u, 0);
+  EXPECT_EQ(v, 7);
+  const double inf = std::numeric_limits<double>::infinity(),
+               nan = std::numeric_limits<double>::quiet_NaN();
+  // 2^32 + 3 would wrap to column 3 through a plain cast to int.
+  for (const Eigen::Vector2d& px :
+       {Eigen::Vector2d(-0.5, 0), Eigen::Vector2d(9.5, 0), Eigen::Vector2d(0, 7.5),
+        Eigen::Vector2d(4294967299.0, 2), Eigen::Vector2d(1e300, -1e300), Eigen::Vector2d(inf, 1),
+        Eigen::Vector2d(1, nan)}) {
+    EXPECT_FALSE(NearestPixel(px, 10, 8, &u, &v)) << px.transpose();
+  }
+}
+
 TEST(Camera, ProjectMatchesOpenCvWithDistortionAndUnprojectInverts) {
   PinholeCamera cam = PinholeCamera::FromFocal(1280, 960, 1500);
   cam.K(0, 2) = 650.25;
