@@ -235,7 +235,7 @@ ColmapModel ReadColmapModelBinaryFiles(const std::string& dir) {
         throw InvalidInput("unknown COLMAP camera model id " + std::to_string(model) + ", " +
                            where + "; re-export the model");
       }
-      if (w == 0 || h == 0 || w > 1000000 || h > 1000000) {
+      if (w == 0 || h == 0 || w > kMaxColmapImageSide || h > kMaxColmapImageSide) {
         throw InvalidInput("invalid camera size, " + where + "; re-export the model");
       }
       std::vector<double> p(np);

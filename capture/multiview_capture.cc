@@ -16,6 +16,7 @@
 #include "capture/colmap_io.h"
 #include "core/atomic_file.h"
 #include "core/errors.h"
+#include "core/safe_path.h"
 
 namespace facerig {
 namespace fs = std::filesystem;
@@ -167,7 +168,12 @@ MultiviewResult ReconstructMultiview(const std::string& dir_in,
   }
   std::vector<cv::Mat> images;
   for (size_t i = 0; i < names.size(); ++i) {
-    images.push_back(ReadImageOrThrow((image_dir / names[i]).string()));
+    const std::string image = PathInside(image_dir.string(), names[i]);
+    if (image.empty())
+      throw InvalidInput("image name \"" + PrintableName(names[i]) +
+                         "\" leaves the images folder, " + image_dir.string() +
+                         "; name images by their path inside images/");
+    images.push_back(ReadImageOrThrow(image));
     if (!calib.empty() && (images.back().cols != calib[i].camera.width ||
                            images.back().rows != calib[i].camera.height)) {
       throw InvalidInput("image " + names[i] + " is " + std::to_string(images.back().cols) + "x" +

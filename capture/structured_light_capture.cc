@@ -155,6 +155,15 @@ std::vector<cv::Mat> GenerateGrayCodePatterns(int projector_width, int projector
                        std::to_string(projector_height) +
                        " is too small, GenerateGrayCodePatterns; calibrate a real projector");
   }
+  // The patterns are projector-sized images (about 50 of them): a calibration's size is
+  // bounded before they are made.
+  if (projector_width > kMaxProjectorSide || projector_height > kMaxProjectorSide) {
+    throw InvalidInput("projector size " + std::to_string(projector_width) + "x" +
+                       std::to_string(projector_height) + " is over " +
+                       std::to_string(kMaxProjectorSide) +
+                       " pixels a side, GenerateGrayCodePatterns; check the calibration's "
+                       "projector_width and projector_height");
+  }
   cv::structured_light::GrayCodePattern::Params params;
   params.width = projector_width;
   params.height = projector_height;

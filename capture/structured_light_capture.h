@@ -48,6 +48,9 @@ struct DecodedCodes {
   int num_decoded = 0;
 };
 
+/// Largest projector side (pixels) a calibration may give: 4K projectors and below.
+inline constexpr int kMaxProjectorSide = 4096;
+
 /// The Gray-code pattern images of OpenCV's GrayCodePattern for a projector of this size, in
 /// its order (pattern, inverse, pattern, inverse, ...; columns first, then rows).
 std::vector<cv::Mat> GenerateGrayCodePatterns(int projector_width, int projector_height);

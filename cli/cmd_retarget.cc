@@ -8,6 +8,7 @@
 #include "core/errors.h"
 #include "core/mesh_io.h"
 #include "core/progress.h"
+#include "core/safe_path.h"
 #include "landmarks/detect_fiducials.h"
 #include "landmarks/features_io.h"
 #include "landmarks/landmarks_io.h"
@@ -132,6 +133,10 @@ int RunRetarget(int argc, char** argv) {
       motion = MotionFromMeshes(source_features, meshes, names);
     }
 
+    const bool to_dir = !out.empty() && (out.back() == '/' || fs::is_directory(out));
+    if (to_dir)  // every frame becomes a file: refuse unsafe names before any work
+      CheckFileStems(motion.frame_names, "motion frame name",
+                     motion_inputs.size() == 1 ? motion_inputs[0] : "--motion");
     const LandmarkSet alm = LandmarksFor(source.rest, source_lm, "actor");
     const LandmarkSet tlm = LandmarksFor(target.rest, target_lm, "target");
     const Correspondence c = Correspond(source.rest, source_features, alm, target.rest, tlm);
@@ -143,7 +148,6 @@ int RunRetarget(int argc, char** argv) {
     const FeatureTransfer ft = BuildFeatureTransfer(c, source.rest, source_features, target, to);
     const RetargetResult result = RetargetMotion(ft, motion, source_features);
 
-    const bool to_dir = !out.empty() && (out.back() == '/' || fs::is_directory(out));
     if (to_dir) {
       ExportMeshSequence(out, target, result.feature_displacements, result.frame_names, format);
     } else if (blendshapes) {

@@ -11,14 +11,15 @@
 #include "core/mesh_io.h"
 #include "core/preview.h"
 #include "core/progress.h"
+#include "core/safe_path.h"
 #include "landmarks/features_io.h"
+#include "retarget/transfer_motion.h"
 #include "rig/evaluate.h"
 #include "rig/fit_rig.h"
 #include "rig/reconstruct.h"
 #include "rig/rig.h"
 #include "rig/segment.h"
 #include "rig/segments_io.h"
-#include "retarget/transfer_motion.h"
 
 namespace facerig {
 namespace fs = std::filesystem;
@@ -194,10 +195,12 @@ int RunReconstruct(int argc, char** argv) {
     const Motion m = motion.size() == 1 && fs::path(motion[0]).extension() == ".json"
                          ? LoadJsonMotion(rig, motion[0])
                          : LoadMeshMotion(rig, motion, nullptr);
+    const std::string where = motion.size() == 1 ? motion[0] : "--motion";
+    CheckFileStems(m.names, "motion frame name", where);
     const std::vector<Mesh> frames = Reconstruct(rig, m);
     MakeDirectories(out);
     for (size_t i = 0; i < frames.size(); ++i)
-      WriteMesh((fs::path(out) / (m.names[i] + "." + format)).string(), frames[i]);
+      WriteMesh(PathInFolder(out, m.names[i], "." + format, "motion frame name", where), frames[i]);
     LogInfo("reconstruct: " + std::to_string(frames.size()) + " frames -> " + out);
   });
 }

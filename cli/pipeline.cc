@@ -1,5 +1,7 @@
 // The pipeline runner of `facerig run` and `facerig demo` (cli/pipeline.h): the calls of the
 // single-stage commands, in-process, for an actor and a target.
+#include "cli/pipeline.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -20,13 +22,13 @@
 #include "capture/surface_distance.h"
 #include "cli/cli_common.h"
 #include "cli/commands.h"
-#include "cli/pipeline.h"
 #include "cli/viewer_report.h"
 #include "core/atomic_file.h"
 #include "core/errors.h"
 #include "core/mesh_io.h"
 #include "core/preview.h"
 #include "core/progress.h"
+#include "core/safe_path.h"
 #include "landmarks/detect_fiducials.h"
 #include "landmarks/expressive_region.h"
 #include "landmarks/features_io.h"
@@ -247,10 +249,10 @@ LandmarkSet FaceLandmarks(const Cleaned& c, const LandmarkSet* given, const Pipe
   return set;
 }
 
-// A mesh file `DIR/<name>.<ext>` for a frame name, or "".
-std::string FrameFile(const std::string& dir, const std::string& name) {
+// A mesh file `DIR/<name>.<ext>` for a frame name (a safe file stem: never outside DIR), or "".
+std::string FrameFile(const std::string& dir, const std::string& name, const std::string& where) {
   for (const char* ext : {".ply", ".obj", ".stl", ".off"}) {
-    const fs::path p = fs::path(dir) / (name + ext);
+    const fs::path p = PathInFolder(dir, name, ext, "motion frame name", where);
     std::error_code ec;
     if (fs::is_regular_file(p, ec)) return p.string();
   }
@@ -405,17 +407,14 @@ json RunPipeline(const PipelineConfig& config, const PipelineRunOptions& run) {
     json_motion = ReadMotion(A.motion.json);
     frame_names = json_motion.frame_names;
   }
-  {
-    std::set<std::string> seen;
-    for (const auto& n : frame_names)
-      if (!seen.insert(n).second)
-        throw InvalidInput("two motion frames are named '" + n + "', " + config.where +
-                           " \"actor.motion\"; give every frame its own file name");
-  }
+  // Frame names choose truth files and per-frame outputs: safe stems, each its own.
+  CheckFileStems(frame_names, "motion frame name",
+                 A.motion.kind == PipelineMotion::Kind::kJson ? A.motion.json
+                                                              : config.where + " \"actor.motion\"");
   std::vector<std::string> truth_files;
   if (T.truth == PipelineTarget::Truth::kMeshes) {
     for (const auto& n : frame_names) {
-      truth_files.push_back(FrameFile(T.truth_dir, n));
+      truth_files.push_back(FrameFile(T.truth_dir, n, config.where + " \"target.truth\""));
       if (truth_files.back().empty())
         throw IoError("no truth mesh for motion frame '" + n + "' in " + T.truth_dir + ", " +
                       config.where + " \"target.truth\"; name the truth meshes like the motion frames (" + n +

@@ -9,6 +9,7 @@
 
 #include "cli/pipeline.h"
 #include "core/errors.h"
+#include "core/safe_path.h"
 
 namespace facerig {
 namespace {
@@ -170,8 +171,11 @@ void ParseMotion(const Ctx& c, const json& v, PipelineMotion& m) {
     if (!frames[i].contains("name")) c.Bad(fk, "has no \"name\"", "name every frame");
     PipelineBlendFrame f;
     f.name = c.String(frames[i]["name"], fk + ".name");
-    if (f.name.find_first_of("/\\") != std::string::npos || f.name == "." || f.name == "..")
-      c.Bad(fk + ".name", "('" + f.name + "') is not a file name", "use letters, digits, _ or -");
+    const std::string problem = FileStemProblem(f.name);
+    if (!problem.empty())
+      c.Bad(fk + ".name",
+            "(\"" + PrintableName(f.name) + "\") " + problem + " and cannot name a file",
+            "use a plain file name: no folders, no control characters");
     if (!names.insert(f.name).second)
       c.Bad(fk + ".name", "repeats the frame name '" + f.name + "'", "give every frame its own name");
     if (frames[i].contains("weights")) {

@@ -7,6 +7,7 @@ facerig_add_library(NAME core
     topology.cc
     openmesh_adapter.cc
     atomic_file.cc
+    safe_path.cc
     mesh_io.cc
     ply_io.cc
     obj_io.cc

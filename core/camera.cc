@@ -531,6 +531,10 @@ std::map<int, PinholeCamera> ReadColmapCamerasText(const std::string& path) {
     for (double x : p)
       if (!std::isfinite(x))
         throw InvalidInput("non-finite camera parameter, " + At(path, no) + "; fix the line");
+    if (w > kMaxColmapImageSide || h > kMaxColmapImageSide)
+      throw InvalidInput("camera size " + std::to_string(w) + "x" + std::to_string(h) +
+                         " is over " + std::to_string(kMaxColmapImageSide) + " pixels a side, " +
+                         At(path, no) + "; fix the line");
     PinholeCamera cam;
     cam.width = w;
     cam.height = h;

@@ -23,6 +23,9 @@ class FileStorage;
 
 namespace facerig {
 
+/// Largest image side (pixels) a COLMAP camera may declare, in text and binary models.
+inline constexpr int kMaxColmapImageSide = 1000000;
+
 using Distortion5d = Eigen::Matrix<double, 5, 1>;
 
 struct PinholeCamera {

@@ -141,8 +141,6 @@ inline std::uint8_t UnitToByte(double v) {
 std::string DirName(const std::string& path);
 /// File name without directory and extension.
 std::string StemName(const std::string& path);
-/// `name` relative to `dir` unless absolute; backslashes become slashes.
-std::string ResolveRelative(const std::string& dir, std::string name);
 
 /// A whole file's bytes, memory-mapped when possible (regular files), else read.
 /// Throws IoError if missing, a folder or unreadable; InvalidInput if over max_bytes.

@@ -115,15 +115,5 @@ std::string StemName(const std::string& path) {
   return std::filesystem::path(path).stem().string();
 }
 
-std::string ResolveRelative(const std::string& dir, std::string name) {
-  std::replace(name.begin(), name.end(), '\\', '/');
-  std::filesystem::path p(name);
-  if (p.is_absolute()) return p.lexically_normal().string();
-  std::error_code ec;
-  std::filesystem::path full = std::filesystem::absolute(std::filesystem::path(dir) / p, ec);
-  if (ec) full = std::filesystem::path(dir) / p;
-  return full.lexically_normal().string();
-}
-
 }  // namespace io_detail
 }  // namespace facerig

@@ -14,14 +14,19 @@
 #include <filesystem>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
+#include <set>
 #include <vector>
 
 #include "core/atomic_file.h"
 #include "core/io_detail.h"
+#include "core/safe_path.h"
 
 namespace facerig {
 namespace io_detail {
 namespace {
+
+// An OBJ names at most this many material libraries (each read up to 64 MiB).
+constexpr std::size_t kMaxMaterialLibraries = 16;
 
 // Texture file of each material in an MTL file ("" if it has no map_Kd).
 void ParseMtl(const std::string& mtl_path, std::map<std::string, std::string>* textures,
@@ -110,6 +115,7 @@ Mesh ReadObj(std::string_view data, const std::string& path, const ReadMeshOptio
   long long max_v = -1, max_vt = -1;  // largest positive 0-based index (checked at the end)
   long max_v_line = 0, max_vt_line = 0;
   std::vector<std::string> mtllibs, used_materials;
+  std::set<std::string> mtllib_seen, used_seen;
   std::vector<Corner> corners;
   std::vector<int> cv, ct;
 
@@ -224,13 +230,14 @@ Mesh ReadObj(std::string_view data, const std::string& path, const ReadMeshOptio
           tri_uvs.insert(tri_uvs.end(), {-1, -1, -1});
       }
     } else if (key == "mtllib") {
-      const std::string_view rest = tok.Rest();
-      if (!rest.empty()) mtllibs.emplace_back(rest);
+      // Each library is read once, and at most kMaxMaterialLibraries of them.
+      const std::string rest(tok.Rest());
+      if (!rest.empty() && mtllibs.size() < kMaxMaterialLibraries &&
+          mtllib_seen.insert(rest).second)
+        mtllibs.push_back(rest);
     } else if (key == "usemtl") {
-      const std::string name(tok.Rest());
-      if (std::find(used_materials.begin(), used_materials.end(), name) == used_materials.end()) {
-        used_materials.push_back(name);
-      }
+      std::string name(tok.Rest());
+      if (used_seen.insert(name).second) used_materials.push_back(std::move(name));
     }
     // vn, g, o, s, l, p, curves and anything else: ignored.
   }
@@ -273,7 +280,7 @@ Mesh ReadObj(std::string_view data, const std::string& path, const ReadMeshOptio
     std::vector<std::string> order;
     const std::string dir = DirName(path);
     for (const std::string& lib : mtllibs) {
-      const std::string full = ResolveRelative(dir, lib);
+      const std::string full = FileNamedIn(dir, lib);
       std::error_code ec;
       if (std::filesystem::is_regular_file(full, ec)) {
         ParseMtl(full, &textures, &order);
@@ -281,7 +288,10 @@ Mesh ReadObj(std::string_view data, const std::string& path, const ReadMeshOptio
         // "mtllib a.mtl b.mtl": several names on one line.
         Tokens names(lib);
         std::string_view n;
-        while (names.Next(&n)) ParseMtl(ResolveRelative(dir, std::string(n)), &textures, &order);
+        while (names.Next(&n)) {
+          const std::string one = FileNamedIn(dir, std::string(n));
+          if (std::filesystem::is_regular_file(one, ec)) ParseMtl(one, &textures, &order);
+        }
       }
     }
     std::string chosen;
@@ -294,7 +304,7 @@ Mesh ReadObj(std::string_view data, const std::string& path, const ReadMeshOptio
       }
     }
     if (!chosen.empty()) {
-      const std::string tex = ResolveRelative(dir, chosen);
+      const std::string tex = FileNamedIn(dir, chosen);
       cv::Mat image;
       std::error_code ec;
       if (std::filesystem::is_regular_file(tex, ec)) image = cv::imread(tex, cv::IMREAD_COLOR);

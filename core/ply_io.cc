@@ -20,6 +20,7 @@
 
 #include "core/atomic_file.h"
 #include "core/io_detail.h"
+#include "core/safe_path.h"
 
 namespace facerig {
 namespace io_detail {
@@ -743,7 +744,7 @@ Mesh ReadPly(std::string_view data, const std::string& path, const ReadMeshOptio
     ParseBody(src, h.elements, path, mesh);
   }
   if (options.load_texture && !h.texture_file.empty() && mesh.has_uvs()) {
-    const std::string tex = ResolveRelative(DirName(path), h.texture_file);
+    const std::string tex = FileNamedIn(DirName(path), h.texture_file);
     // A missing texture is not an error (the vertex colours remain); do not ask OpenCV.
     std::error_code ec;
     cv::Mat image;

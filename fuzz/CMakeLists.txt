@@ -23,7 +23,7 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   add_compile_definitions(FACERIG_VERSION="fuzz")
   include_directories(${root} ${OpenCV_INCLUDE_DIRS})
   add_library(facerig_fuzz_readers STATIC
-    ${root}/core/errors.cc ${root}/core/sha256.cc ${root}/core/atomic_file.cc
+    ${root}/core/errors.cc ${root}/core/sha256.cc ${root}/core/atomic_file.cc ${root}/core/safe_path.cc
     ${root}/core/mesh.cc ${root}/core/topology.cc ${root}/core/mesh_io.cc
     ${root}/core/ply_io.cc ${root}/core/obj_io.cc ${root}/core/stl_off_io.cc
     ${root}/core/camera.cc ${root}/core/progress.cc

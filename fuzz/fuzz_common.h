@@ -12,12 +12,14 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "core/errors.h"
+#include "core/safe_path.h"
 
 namespace facerig::fuzz {
 
@@ -71,6 +73,21 @@ void ExpectOnlyFacerigErrors(F&& read) {
     read();
   } catch (const facerig::Error&) {
   }
+}
+
+/// The per-frame files a command would write for `names` (as `reconstruct` and `retarget
+/// --out DIR/` derive them): every name either is refused with facerig::Error or gives a file
+/// directly inside the output folder; anything else aborts (libFuzzer reports it).
+inline void ExpectFramePathsInsideOutput(const std::vector<std::string>& names) {
+  namespace fs = std::filesystem;
+  const fs::path out = fs::path(TempDir()) / "out";
+  ExpectOnlyFacerigErrors([&] {
+    CheckFileStems(names, "frame name", "fuzz input");
+    for (const auto& n : names) {
+      const fs::path p(PathInFolder(out.string(), n, ".ply", "frame name", "fuzz input"));
+      if (p.lexically_normal().parent_path() != out.lexically_normal()) std::abort();
+    }
+  });
 }
 
 }  // namespace facerig::fuzz

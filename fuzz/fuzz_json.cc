@@ -1,6 +1,7 @@
 // libFuzzer target: every facerig JSON reader. The first byte picks the reader, the rest is
 // the file: landmarks.json, features.json, features.json + kPartSeparator + segments.json (the
-// segmentation read against those features, as `facerig fit` does), facerig.motion.
+// segmentation read against those features, as `facerig fit` does), facerig.motion (whose
+// frame names must never give a per-frame file outside the output folder).
 #include "fuzz/fuzz_common.h"
 #include "landmarks/features_io.h"
 #include "landmarks/landmarks_io.h"
@@ -24,7 +25,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         (void)ReadSegmentation(WriteFile("segments.json", parts[1]), features);
         break;
       }
-      default: (void)ReadMotion(path); break;
+      default:
+        ExpectFramePathsInsideOutput(ReadMotion(path).frame_names);
+        break;
     }
   });
   return 0;

@@ -2,7 +2,8 @@
 // ParsePipelineConfig). Paths resolve against a small fixed tree in the fuzz temp folder, so
 // inputs can get past the existence checks: actor.ply, target.ply, landmarks.json,
 // motion.json, shapes/{smile_l,jaw_open}.ply, target_shapes/{smile_l,jaw_open}.ply,
-// frames/f0.ply, captures/ (seeds: facerig_fuzz_seeds, "pipeline").
+// frames/f0.ply, captures/ (seeds: facerig_fuzz_seeds, "pipeline"). The frame names of a
+// parsed file must never give a per-frame file outside the output folder.
 #include <filesystem>
 
 #include "cli/pipeline.h"
@@ -29,6 +30,13 @@ const std::string& Tree() {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace facerig::fuzz;
   const std::string text(View(data, size));
-  ExpectOnlyFacerigErrors([&] { (void)facerig::ParsePipelineConfig(text, "pipeline.json", Tree()); });
+  ExpectOnlyFacerigErrors([&] {
+    const facerig::PipelineConfig config =
+        facerig::ParsePipelineConfig(text, "pipeline.json", Tree());
+    // Blendshape frame names a parsed file accepts never give a path outside the output.
+    std::vector<std::string> names;
+    for (const auto& f : config.actor.motion.frames) names.push_back(f.name);
+    ExpectFramePathsInsideOutput(names);
+  });
   return 0;
 }

@@ -17,6 +17,7 @@
 #include "core/atomic_file.h"
 #include "core/errors.h"
 #include "core/mesh_io.h"
+#include "core/safe_path.h"
 
 namespace facerig {
 
@@ -524,11 +525,7 @@ std::vector<std::string> ExportMeshSequence(const std::string& dir, const Rig& r
                        "\", ExportMeshSequence");
   rig.Validate("mesh sequence rig");
   CheckFrames(disp, frame_names, rig.num_features(), "ExportMeshSequence");
-  for (const auto& n : frame_names)
-    if (n.empty() || n.find('/') != std::string::npos || n == "." || n == "..")
-      throw InvalidInput("frame name \"" + n +
-                         "\" is not a file name, ExportMeshSequence; "
-                         "rename the frame");
+  CheckFileStems(frame_names, "frame name", "ExportMeshSequence");
   MakeDirectories(dir);
   std::vector<std::string> paths;
   Mesh frame = rig.rest;
@@ -536,7 +533,8 @@ std::vector<std::string> ExportMeshSequence(const std::string& dir, const Rig& r
   const RigEvaluator eval(rig);  // eq. (6), packed once
   for (size_t f = 0; f < disp.size(); ++f) {
     frame.V = eval.Apply(disp[f]);
-    const std::string p = (std::filesystem::path(dir) / (frame_names[f] + "." + ext)).string();
+    const std::string p =
+        PathInFolder(dir, frame_names[f], "." + ext, "frame name", "ExportMeshSequence");
     WriteMesh(p, frame);
     paths.push_back(p);
   }

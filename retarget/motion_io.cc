@@ -10,6 +10,10 @@
 
 namespace facerig {
 
+// A motion file is parsed into a JSON tree several times its size: 256 MiB of text at most
+// (FACERIG_MAX_INPUT_MB raises it).
+constexpr long long kMaxMotionFileBytes = 256LL << 20;
+
 void ValidateMotion(const FeatureMotion& motion, const std::string& where) {
   if (motion.frames.empty())
     throw InvalidInput("motion has no frames, " + where + "; give at least one frame");
@@ -109,7 +113,7 @@ void WriteMotion(const std::string& path, const FeatureMotion& motion) {
 }
 
 FeatureMotion ReadMotion(const std::string& path) {
-  return MotionFromJsonText(ReadFileToString(path), path);
+  return MotionFromJsonText(ReadFileToString(path, kMaxMotionFileBytes), path);
 }
 
 }  // namespace facerig

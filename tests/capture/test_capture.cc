@@ -511,6 +511,30 @@ TEST(Capture, MultiviewBadInput) {
   MultiviewCaptureOptions bad;
   bad.voxel_mm = 0;
   EXPECT_THROW(ReconstructMultiview(dir, bad), InvalidInput);
+  // An image name in the calibration that leaves images/ is refused before anything is read.
+  const std::string yml = dir + "/calibration.yml";
+  std::ifstream in(yml);
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  const size_t at = text.find("cam_00.png");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 10, "../../cam_00.png");
+  std::ofstream(yml) << text;
+  try {
+    ReconstructMultiview(dir, o);
+    ADD_FAILURE() << "an image outside images/ was accepted";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("leaves the images folder"), std::string::npos) << e.what();
+  }
+}
+
+// Sizes read from calibrations are bounded before they become allocations.
+TEST(Capture, CalibratedSizesAreBoundedBeforeAllocation) {
+  EXPECT_THROW(GenerateGrayCodePatterns(kMaxProjectorSide + 1, 64), InvalidInput);
+  EXPECT_THROW(GenerateGrayCodePatterns(64, 1000000000), InvalidInput);
+  EXPECT_EQ(GenerateGrayCodePatterns(64, 32).size(), 2u * (6 + 5));
+  const std::string dir = TempDir("colmap_huge_camera");
+  std::ofstream(dir + "/cameras.txt") << "1 PINHOLE 2000000 480 500 500 320 240\n";
+  EXPECT_THROW(ReadColmapCamerasText(dir + "/cameras.txt"), InvalidInput);
 }
 
 }  // namespace

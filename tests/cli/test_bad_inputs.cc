@@ -90,6 +90,33 @@ void WriteStereoFolder(const fs::path& dir, cv::Size left, cv::Size right, bool 
   }
 }
 
+// Frame names that must never become paths (kind -> name). Escapes would land beside the
+// case folder ("../../"), in a subfolder, or in /tmp: EscapedFiles() looks for them there.
+const std::vector<std::pair<std::string, std::string>>& BadFrameNames() {
+  static const std::vector<std::pair<std::string, std::string>> names = {
+      {"absolute", "/tmp/facerig_escape_absolute"},
+      {"dotdot", "../../facerig_escape_up"},
+      {"separator", "sub/facerig_escape_sub"},
+      {"nul", std::string("facerig_escape\0nul", 18)},
+      {"empty", ""}};
+  return names;
+}
+
+// Files an escaping frame name would have made: anything named facerig_escape* in the case
+// folder's parents or in /tmp.
+std::vector<fs::path> EscapedFiles(const fs::path& case_dir) {
+  std::vector<fs::path> found;
+  std::vector<fs::path> places = {"/tmp"};
+  for (fs::path p = case_dir; places.size() < 4 && p.has_parent_path(); p = p.parent_path())
+    places.push_back(p.parent_path());
+  for (const auto& place : places) {
+    std::error_code ec;
+    for (fs::directory_iterator it(place, ec), end; !ec && it != end; it.increment(ec))
+      if (it->path().filename().string().rfind("facerig_escape", 0) == 0) found.push_back(it->path());
+  }
+  return found;
+}
+
 // The shared valid inputs (built once, see the file comment). Returns their folder.
 const fs::path& Fixture() {
   static const fs::path dir = [] {
@@ -153,6 +180,27 @@ const fs::path& Fixture() {
       Write(tmp / "motion_wrong_count.json",
             R"({"format":"facerig.motion","version":1,"units":"mm","features":3,)"
             R"("frames":[{"name":"f0","positions":[[0,0,0],[1,1,1],[2,2,2]]}]})");
+      // Motion files and pipeline files whose frame names would choose a path: each is a
+      // valid frame "ok" followed by the bad one, so nothing may be written for either.
+      {
+        nlohmann::json positions = nlohmann::json::array();
+        for (const auto& feature : f["features"]) positions.push_back(feature["position"]);
+        for (const auto& [kind, name] : BadFrameNames()) {
+          nlohmann::json m = {{"format", "facerig.motion"}, {"version", 1}, {"units", "mm"},
+                              {"features", positions.size()}};
+          m["frames"] = {{{"name", "ok"}, {"positions", positions}},
+                         {{"name", name}, {"positions", positions}}};
+          Write(tmp / ("motion_name_" + kind + ".json"), m.dump());
+          const nlohmann::json actor = {{"mesh", "synth/neutral.ply"}, {"landmarks", "synth/landmarks_gt.json"}};
+          nlohmann::json run = {{"format", "facerig.pipeline"}, {"version", 1}, {"actor", actor}};
+          run["actor"]["motion"] = "motion_name_" + kind + ".json";
+          Write(tmp / ("run_motion_name_" + kind + ".json"), run.dump());
+          run["actor"]["motion"] = {{"shapes", "synth/expressions"},
+                                    {"frames", {{{"name", "ok"}, {"weights", {{"jaw_open", 0.5}}}},
+                                                {{"name", name}, {"weights", {{"jaw_open", 1.0}}}}}}};
+          Write(tmp / ("run_blend_name_" + kind + ".json"), run.dump());
+        }
+      }
       fs::create_directories(tmp / "frames_other_topology");
       Write(tmp / "frames_other_topology" / "f0.obj", "v 0 0 0\nv 10 0 0\nv 0 10 0\nf 1 2 3\n");
       Write(tmp / "nan.obj", "v 0 0 nan\nv 10 0 0\nv 0 10 0\nf 1 2 3\n");
@@ -250,6 +298,27 @@ const std::vector<Case>& Catalogue() {
       {"MotionFramesOfAnotherTopology", "reconstruct", "--rig {F}/face.rig --motion {F}/frames_other_topology --out {O}", "out", "vertices"},
       {"MotionWithWrongFeatureCount", "reconstruct", "--rig {F}/face.rig --motion {F}/motion_wrong_count.json --out {O}", "out", "features"},
       {"EvalTruthOfAnotherTopology", "eval", "--rig {F}/face.rig --truth {F}/frames_other_topology --heatmap {O}", "heat.png", "vertices"},
+      // Names inside files that would choose a path (absolute, "..", separator, NUL, empty).
+      {"MotionFrameAbsoluteReconstruct", "reconstruct", "--rig {F}/face.rig --motion {F}/motion_name_absolute.json --out {O}", "out", "holds a path separator"},
+      {"MotionFrameDotDotReconstruct", "reconstruct", "--rig {F}/face.rig --motion {F}/motion_name_dotdot.json --out {O}", "out", "holds a path separator"},
+      {"MotionFrameSeparatorReconstruct", "reconstruct", "--rig {F}/face.rig --motion {F}/motion_name_separator.json --out {O}", "out", "holds a path separator"},
+      {"MotionFrameNulReconstruct", "reconstruct", "--rig {F}/face.rig --motion {F}/motion_name_nul.json --out {O}", "out", "control character 0x00"},
+      {"MotionFrameEmptyReconstruct", "reconstruct", "--rig {F}/face.rig --motion {F}/motion_name_empty.json --out {O}", "out", "empty name"},
+      {"MotionFrameAbsoluteRetargetToFolder", "retarget", "--source-rig {F}/face.rig --target-rig {F}/face.rig --motion {F}/motion_name_absolute.json --out {O}/", "out", "holds a path separator"},
+      {"MotionFrameDotDotRetargetToFolder", "retarget", "--source-rig {F}/face.rig --target-rig {F}/face.rig --motion {F}/motion_name_dotdot.json --out {O}/", "out", "holds a path separator"},
+      {"MotionFrameSeparatorRetargetToFolder", "retarget", "--source-rig {F}/face.rig --target-rig {F}/face.rig --motion {F}/motion_name_separator.json --out {O}/", "out", "holds a path separator"},
+      {"MotionFrameNulRetargetToFolder", "retarget", "--source-rig {F}/face.rig --target-rig {F}/face.rig --motion {F}/motion_name_nul.json --out {O}/", "out", "control character 0x00"},
+      {"MotionFrameEmptyRetargetToFolder", "retarget", "--source-rig {F}/face.rig --target-rig {F}/face.rig --motion {F}/motion_name_empty.json --out {O}/", "out", "empty name"},
+      {"MotionFrameAbsoluteRun", "run", "--config {F}/run_motion_name_absolute.json --out {O}", "out", "holds a path separator"},
+      {"MotionFrameDotDotRun", "run", "--config {F}/run_motion_name_dotdot.json --out {O}", "out", "holds a path separator"},
+      {"MotionFrameSeparatorRun", "run", "--config {F}/run_motion_name_separator.json --out {O}", "out", "holds a path separator"},
+      {"MotionFrameNulRun", "run", "--config {F}/run_motion_name_nul.json --out {O}", "out", "control character 0x00"},
+      {"MotionFrameEmptyRun", "run", "--config {F}/run_motion_name_empty.json --out {O}", "out", "empty name"},
+      {"BlendFrameAbsoluteRun", "run", "--config {F}/run_blend_name_absolute.json --out {O}", "out", "holds a path separator"},
+      {"BlendFrameDotDotRun", "run", "--config {F}/run_blend_name_dotdot.json --out {O}", "out", "holds a path separator"},
+      {"BlendFrameSeparatorRun", "run", "--config {F}/run_blend_name_separator.json --out {O}", "out", "holds a path separator"},
+      {"BlendFrameNulRun", "run", "--config {F}/run_blend_name_nul.json --out {O}", "out", "control character 0x00"},
+      {"BlendFrameEmptyRun", "run", "--config {F}/run_blend_name_empty.json --out {O}", "out", "must be a non-empty string"},
       // Captures.
       {"StereoImagesOfMismatchedSizes", "capture", "--stereo {F}/stereo_mismatch --out {O}", "out.ply", "size"},
       {"CalibrationMissingAMatrix", "capture", "--stereo {F}/stereo_no_k2 --out {O}", "out.ply", "K2"},
@@ -292,6 +361,8 @@ TEST_P(BadInput, OneErrorLineNoOutput) {
     ADD_FAILURE() << "left behind: " << e.path();
   }
   EXPECT_FALSE(fs::exists("/proc/facerig_out.ply"));
+  // Nothing outside the case folder either (names in files that would choose a path).
+  for (const auto& p : EscapedFiles(dir)) ADD_FAILURE() << "written outside the output folder: " << p;
 }
 
 INSTANTIATE_TEST_SUITE_P(Catalogue, BadInput, ::testing::ValuesIn(Catalogue()),
