@@ -144,6 +144,28 @@ void BM_TransferLocal(benchmark::State& state) {
 }
 BENCHMARK(BM_TransferLocal)->Unit(benchmark::kMicrosecond);
 
+// `correspond` of two 30k-vertex faces (synthetic identities 0 and 3, different meshes of the
+// same resolution, 300 features, the ground-truth fiducials): similarity, landmark warp, dense
+// non-rigid registration, features read off. Threads: hardware concurrency (2 cores in CI).
+void BM_Correspond30k(benchmark::State& state) {
+  static const SynthFace actor =
+      GenerateSynthFace(BuiltinIdentity(0), {}, testing::SynthOptions(30000));
+  static const SynthFace target =
+      GenerateSynthFace(BuiltinIdentity(3), {}, testing::SynthOptions(30000));
+  static const Features features = testing::SynthFeatures(actor, 300);
+  Correspondence c;
+  for (auto _ : state) {
+    c = Correspond(actor.mesh, features, testing::TruthLandmarks(actor), target.mesh,
+                   testing::TruthLandmarks(target));
+    benchmark::DoNotOptimize(c.target_features.items.data());
+  }
+  state.counters["actor_vertices"] = actor.mesh.num_vertices();
+  state.counters["target_vertices"] = target.mesh.num_vertices();
+  state.counters["placed"] = c.target_features.size();
+  state.counters["solves"] = c.registration.solves;
+}
+BENCHMARK(BM_Correspond30k)->Unit(benchmark::kSecond)->Iterations(1);
+
 }  // namespace
 }  // namespace facerig
 

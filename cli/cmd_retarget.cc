@@ -12,6 +12,7 @@
 #include "landmarks/features_io.h"
 #include "landmarks/landmarks_io.h"
 #include "retarget/correspond.h"
+#include "retarget/correspond_preview.h"
 #include "retarget/export_gltf.h"
 #include "retarget/transfer_motion.h"
 #include "rig/rig.h"
@@ -45,9 +46,10 @@ Features RigFeatures(const Rig& rig) {
 
 int RunCorrespond(int argc, char** argv) {
   CLI::App app{"Place the actor's feature points on a target face (similarity + thin-plate warp "
-               "from corresponding landmarks, non-rigid ICP, projection onto the target)",
+               "from corresponding landmarks, dense non-rigid registration of the actor's "
+               "surface onto the target, features read off the registered surface)",
                "facerig correspond"};
-  std::string source, source_features, source_lm, target, target_lm, out, report;
+  std::string source, source_features, source_lm, target, target_lm, out, report, preview;
   app.add_option("--source", source, "Actor mesh (mm)")->required();
   app.add_option("--source-features", source_features, "Actor features.json")->required();
   app.add_option("--source-landmarks", source_lm, "Actor landmarks.json (detected if absent)");
@@ -55,6 +57,8 @@ int RunCorrespond(int argc, char** argv) {
   app.add_option("--target-landmarks", target_lm, "Target landmarks.json (detected if absent)");
   app.add_option("--out", out, "Output target features.json (same feature ids)")->required();
   app.add_option("--report", report, "Write the correspondence summary as JSON");
+  app.add_option("--preview", preview,
+                 "Write a PNG: target, registered actor over the target, residual heatmap");
   AddVerbosityFlags(app);
   return RunCommand("correspond", app, argc, argv, [&] {
     const Mesh actor = ReadMesh(source);
@@ -66,8 +70,11 @@ int RunCorrespond(int argc, char** argv) {
     const LandmarkSet alm = LandmarksFor(actor, source_lm, "actor");
     const LandmarkSet tlm = LandmarksFor(tgt, target_lm, "target");
     const Correspondence c = Correspond(actor, features, alm, tgt, tlm);
+    // Everything is computed before the first file is written (an error writes nothing).
+    const cv::Mat image = preview.empty() ? cv::Mat() : CorrespondPreview(actor, tgt, c);
     WriteFeatures(out, c.target_features);
     if (!report.empty()) WriteTextFileAtomically(report, CorrespondenceReportJson(c) + "\n");
+    if (!preview.empty()) WriteImageAtomically(preview, image);
     LogInfo("correspond: " + std::to_string(c.target_features.size()) + " features placed, " +
             std::to_string(c.unplaced_ids.size()) + " not placed -> " + out);
   });

@@ -7,10 +7,11 @@ endif()
 facerig_add_library(NAME retarget
   SOURCES
     correspond.cc
+    correspond_preview.cc
     transfer_motion.cc
     motion_io.cc
     export_gltf.cc
   DEPS
-    facerig::rig facerig::landmarks facerig::core nlohmann_json::nlohmann_json)
+    facerig::rig facerig::landmarks facerig::register facerig::core nlohmann_json::nlohmann_json)
 target_compile_definitions(facerig_retarget PUBLIC
   TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE)

@@ -9,35 +9,13 @@
 #include <nlohmann/json.hpp>
 
 #include "core/errors.h"
+#include "register/surface_locator.h"
 
 namespace facerig {
 
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-// Closest point on triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5).
-Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
-                                  const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
-  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Eigen::Vector3d bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
-  const Eigen::Vector3d cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
-    return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
-  const double denom = 1.0 / (va + vb + vc);
-  return a + ab * (vb * denom) + ac * (vc * denom);
-}
 
 Eigen::Vector3d FaceNormal(const Mesh& m, int f) {
   const Eigen::Vector3d a = m.V.row(m.F(f, 0)), b = m.V.row(m.F(f, 1)), c = m.V.row(m.F(f, 2));
@@ -110,108 +88,14 @@ RbfWarp FitRbfWarp(const RowMatrixX3d& source, const RowMatrixX3d& target,
 }
 
 // ---------------------------------------------------------------------------------------
-// SurfaceLocator
-
-SurfaceLocator::SurfaceLocator(const Mesh& mesh) : mesh_(mesh) {
-  if (mesh.num_faces() == 0 || mesh.num_vertices() == 0)
-    throw InvalidInput("surface has no faces, SurfaceLocator; give a triangle mesh");
-  const auto [lo, hi] = BoundingBox(mesh);
-  double edge = 0;
-  for (int f = 0; f < mesh.num_faces(); ++f)
-    edge += (mesh.V.row(mesh.F(f, 0)) - mesh.V.row(mesh.F(f, 1))).norm();
-  edge /= mesh.num_faces();
-  const Eigen::Vector3d ext = (hi - lo).cwiseMax(1e-9);
-  // About 2 mean edges per cell, at most ~2M cells.
-  cell_ = std::max(2.0 * edge, 1e-9);
-  while ((ext / cell_).array().ceil().prod() > 2e6) cell_ *= 1.5;
-  origin_ = lo;
-  for (int k = 0; k < 3; ++k) dims_[k] = std::max(1, static_cast<int>(std::ceil(ext[k] / cell_)));
-  const size_t ncell = static_cast<size_t>(dims_.x()) * dims_.y() * dims_.z();
-  std::vector<int> count(ncell + 1, 0);
-  auto cell_range = [&](int f, Eigen::Vector3i& c0, Eigen::Vector3i& c1) {
-    Eigen::Vector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)),
-                    c = mesh.V.row(mesh.F(f, 2));
-    const Eigen::Vector3d mn = a.cwiseMin(b).cwiseMin(c), mx = a.cwiseMax(b).cwiseMax(c);
-    for (int k = 0; k < 3; ++k) {
-      c0[k] =
-          std::clamp(static_cast<int>(std::floor((mn[k] - origin_[k]) / cell_)), 0, dims_[k] - 1);
-      c1[k] =
-          std::clamp(static_cast<int>(std::floor((mx[k] - origin_[k]) / cell_)), 0, dims_[k] - 1);
-    }
-  };
-  Eigen::Vector3i c0, c1;
-  for (int pass = 0; pass < 2; ++pass) {
-    std::vector<int> fill;
-    if (pass == 1) {
-      cell_offset_.assign(ncell + 1, 0);
-      for (size_t i = 0; i < ncell; ++i) cell_offset_[i + 1] = cell_offset_[i] + count[i];
-      cell_faces_.resize(cell_offset_[ncell]);
-      fill.assign(cell_offset_.begin(), cell_offset_.end() - 1);
-    }
-    for (int f = 0; f < mesh.num_faces(); ++f) {
-      cell_range(f, c0, c1);
-      for (int z = c0.z(); z <= c1.z(); ++z)
-        for (int y = c0.y(); y <= c1.y(); ++y)
-          for (int x = c0.x(); x <= c1.x(); ++x) {
-            const int ci = CellIndex(x, y, z);
-            if (pass == 0)
-              ++count[ci];
-            else
-              cell_faces_[fill[ci]++] = f;
-          }
-    }
-  }
-}
-
-SurfaceLocator::Hit SurfaceLocator::Closest(const Eigen::Vector3d& p, double max_distance) const {
-  Hit best;
-  double best_d2 = max_distance < kInf ? max_distance * max_distance : kInf;
-  Eigen::Vector3i pc;
-  for (int k = 0; k < 3; ++k) pc[k] = static_cast<int>(std::floor((p[k] - origin_[k]) / cell_));
-  // Distance from p to the grid box, so that rings start where cells exist.
-  const int max_ring =
-      dims_.maxCoeff() + std::max({std::abs(pc.x()), std::abs(pc.y()), std::abs(pc.z())}) + 1;
-  for (int r = 0; r <= max_ring; ++r) {
-    // Every point in ring r is at least (r - 1) * cell away from p.
-    const double lower = (r - 1) * cell_;
-    if (lower > 0 && lower * lower > best_d2) break;
-    for (int z = pc.z() - r; z <= pc.z() + r; ++z) {
-      if (z < 0 || z >= dims_.z()) continue;
-      for (int y = pc.y() - r; y <= pc.y() + r; ++y) {
-        if (y < 0 || y >= dims_.y()) continue;
-        const bool shell_yz = std::abs(z - pc.z()) == r || std::abs(y - pc.y()) == r;
-        for (int x = pc.x() - r; x <= pc.x() + r; ++x) {
-          if (x < 0 || x >= dims_.x()) continue;
-          if (!shell_yz && std::abs(x - pc.x()) != r) continue;
-          const int ci = CellIndex(x, y, z);
-          for (int i = cell_offset_[ci]; i < cell_offset_[ci + 1]; ++i) {
-            const int f = cell_faces_[i];
-            const Eigen::Vector3d q =
-                ClosestOnTriangle(p, mesh_.V.row(mesh_.F(f, 0)), mesh_.V.row(mesh_.F(f, 1)),
-                                  mesh_.V.row(mesh_.F(f, 2)));
-            const double d2 = (q - p).squaredNorm();
-            if (d2 < best_d2 || (best.face < 0 && d2 <= best_d2)) {
-              best_d2 = d2;
-              best.face = f;
-              best.point = q;
-            }
-          }
-        }
-      }
-    }
-  }
-  if (best.face >= 0) best.distance = std::sqrt(best_d2);
-  return best;
-}
-
-// ---------------------------------------------------------------------------------------
 // Correspond
 
 bool CorrespondOptions::Check() const {
   return landmark_regularization >= 0 && std::isfinite(landmark_regularization) &&
          icp_iterations >= 0 && icp_iterations <= 100 && icp_regularization >= 0 &&
          std::isfinite(icp_regularization) && max_distance > 0 && max_normal_angle_deg > 0 &&
-         max_normal_angle_deg <= 180 && min_landmarks >= 4;
+         max_normal_angle_deg <= 180 && min_landmarks >= 4 && registration.Check() &&
+         border_distance >= 0 && std::isfinite(border_distance);
 }
 
 Eigen::Vector3d Correspondence::Map(const Eigen::Vector3d& x) const {
@@ -240,6 +124,83 @@ std::vector<std::vector<int>> VertexFaces(const Mesh& m) {
   return vf;
 }
 
+// Nearest vertex of `m` to p (brute force; for the few landmarks without a vertex).
+int NearestVertex(const Mesh& m, const Eigen::Vector3d& p) {
+  int best = 0;
+  (m.V.rowwise() - p.transpose()).rowwise().squaredNorm().minCoeff(&best);
+  return best;
+}
+
+// Centroid of faces `faces` of `m` with the vertices at positions V.
+Eigen::Vector3d RegisteredCentroid(const Mesh& m, const std::vector<int>& faces,
+                                   const RowMatrixX3d& V) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (int f : faces)
+    c += (V.row(m.F(f, 0)) + V.row(m.F(f, 1)) + V.row(m.F(f, 2))).transpose() / 3.0;
+  return faces.empty() ? c : Eigen::Vector3d(c / static_cast<double>(faces.size()));
+}
+
+// Registers the warped actor onto the target, reads each feature off the registered surface
+// into place[], and refits the warp through the landmarks and the placed features (so Map()
+// follows the registration), and fills the residual statistics.
+void DensePlacements(const Mesh& actor, const Features& actor_features, const Mesh& target,
+                     const std::vector<RegisterLandmark>& landmarks, const RowMatrixX3d& aligned,
+                     const RowMatrixX3d& goal, const CorrespondOptions& options,
+                     const SurfaceLocator& locator, double orientation, Correspondence* out,
+                     std::vector<Placement>* place) {
+  Mesh warped = actor;
+  for (int v = 0; v < actor.num_vertices(); ++v)
+    warped.V.row(v) = out->Map(actor.V.row(v).transpose()).transpose();
+  RegisterOptions ro = options.registration;
+  ro.target_winding_reversed = orientation < 0;
+  out->registration = RegisterNonRigid(warped, target, landmarks, {}, ro);
+  const Registration& r = out->registration;
+  std::vector<double> res;
+  for (int v = 0; v < actor.num_vertices(); ++v)
+    if (r.valid[v]) res.push_back(r.residual[v]);
+  out->residual_valid_fraction = res.size() / double(std::max(1, actor.num_vertices()));
+  if (!res.empty()) {
+    double sum = 0;
+    for (double x : res) sum += x;
+    out->residual_mean = sum / res.size();
+    std::sort(res.begin(), res.end());
+    out->residual_p95 = res[static_cast<size_t>(0.95 * (res.size() - 1))];
+  }
+  const int nf = actor_features.size();
+  std::vector<int> ok;
+  for (int k = 0; k < nf; ++k) {
+    const int v = actor_features.items[k].vertex;
+    Placement& p = (*place)[k];
+    p = Placement{};
+    const SurfaceLocator::Hit hit = locator.Closest(r.V.row(v).transpose(), options.max_distance);
+    if (hit.face < 0) {
+      p.reason = "distance";
+      continue;
+    }
+    p.face = hit.face;
+    p.point = hit.point;
+    p.distance = hit.distance;
+    if (r.reject[v] == RegisterReject::kNormal && hit.distance > options.border_distance)
+      p.reason = "normal";
+    else if (r.reject[v] == RegisterReject::kBorder && hit.distance > options.border_distance)
+      p.reason = "border";
+    else
+      ok.push_back(k);
+  }
+  const int n = static_cast<int>(aligned.rows());
+  RowMatrixX3d s2(n + ok.size(), 3), d2(n + ok.size(), 3);
+  std::vector<double> reg(n + ok.size(), options.landmark_regularization);
+  s2.topRows(n) = aligned;
+  d2.topRows(n) = goal;
+  for (size_t i = 0; i < ok.size(); ++i) {
+    const int v = actor_features.items[ok[i]].vertex;
+    s2.row(n + i) = out->similarity.Apply(actor.V.row(v).transpose()).transpose();
+    d2.row(n + i) = r.V.row(v);
+    reg[n + i] = options.icp_regularization;
+  }
+  out->warp = FitRbfWarp(s2, d2, reg);
+}
+
 }  // namespace
 
 Correspondence Correspond(const Mesh& actor, const Features& actor_features,
@@ -258,6 +219,7 @@ Correspondence Correspond(const Mesh& actor, const Features& actor_features,
   Correspondence out;
   // Shared landmarks by name.
   std::vector<Eigen::Vector3d> src, dst;
+  std::vector<int> src_vertex;
   for (const Landmark& a : actor_landmarks.landmarks) {
     if (!a.found()) continue;
     const Landmark* b = target_landmarks.Find(a.name);
@@ -275,6 +237,9 @@ Correspondence Correspond(const Mesh& actor, const Features& actor_features,
     out.landmark_names.push_back(a.name);
     src.push_back(a.position);
     dst.push_back(b->position);
+    src_vertex.push_back(a.vertex >= 0 && a.vertex < actor.num_vertices()
+                             ? a.vertex
+                             : NearestVertex(actor, a.position));
   }
   const int n = static_cast<int>(src.size());
   if (n < options.min_landmarks)
@@ -357,8 +322,14 @@ Correspondence Correspond(const Mesh& actor, const Features& actor_features,
   };
   project_all();
 
-  // Optional non-rigid ICP: accepted projections become regularised centres.
-  for (int it = 0; it < options.icp_iterations; ++it) {
+  // Dense registration; otherwise the feature-only ICP: accepted projections become
+  // regularised centres.
+  std::vector<RegisterLandmark> reg_landmarks;
+  for (int i = 0; i < n; ++i) reg_landmarks.push_back({src_vertex[i], dst[i]});
+  if (options.dense)
+    DensePlacements(actor, actor_features, target, reg_landmarks, aligned, goal, options,
+                    locator, orientation, &out, &place);
+  for (int it = 0; !options.dense && it < options.icp_iterations; ++it) {
     std::vector<int> ok;
     for (int k = 0; k < nf; ++k)
       if (place[k].face >= 0 && place[k].reason.empty()) ok.push_back(k);
@@ -403,8 +374,12 @@ Correspondence Correspond(const Mesh& actor, const Features& actor_features,
       c /= static_cast<double>(actor_vf[f.vertex].size());
       const Eigen::Vector3d x = actor.V.row(f.vertex);
       // Halfway to the centroid keeps the probe near the feature.
-      const SurfaceLocator::Hit probe =
-          locator.Closest(out.Map(0.5 * (x + c)), options.max_distance);
+      const Eigen::Vector3d probe_point =
+          options.dense ? Eigen::Vector3d(0.5 * (out.registration.V.row(f.vertex).transpose() +
+                                                 RegisteredCentroid(actor, actor_vf[f.vertex],
+                                                                    out.registration.V)))
+                        : out.Map(0.5 * (x + c));
+      const SurfaceLocator::Hit probe = locator.Closest(probe_point, options.max_distance);
       if (probe.face >= 0)
         for (int j = 0; j < 3; ++j) candidates.push_back(target.F(probe.face, j));
     }
@@ -462,6 +437,12 @@ std::string CorrespondenceReportJson(const Correspondence& c) {
                               {"max", c.max_projection_distance}};
   j["snap_distance"] = {{"mean", c.mean_snap_distance}, {"max", c.max_snap_distance}};
   j["target_winding_reversed"] = c.target_winding_reversed;
+  j["dense_registration"] = c.registration.V.rows() > 0;
+  if (c.registration.V.rows() > 0)
+    j["residual"] = {{"mean", c.residual_mean},
+                     {"p95", c.residual_p95},
+                     {"valid_fraction", c.residual_valid_fraction},
+                     {"landmark_rms", c.registration.landmark_rms}};
   return j.dump();
 }
 

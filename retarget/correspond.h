@@ -29,6 +29,8 @@
 #include <vector>
 
 #include "core/mesh.h"
+#include "register/nonrigid_icp.h"
+#include "register/surface_locator.h"
 #include "landmarks/features_io.h"
 #include "landmarks/landmarks_io.h"
 
@@ -64,28 +66,6 @@ struct Similarity {
   }
 };
 
-/// Closest-point queries on a triangle mesh (uniform grid over the triangles' boxes).
-class SurfaceLocator {
- public:
-  /// Keeps a reference to `mesh`, which must outlive the locator and not change.
-  explicit SurfaceLocator(const Mesh& mesh);
-  struct Hit {
-    int face = -1;  ///< -1 when nothing lies within the search radius
-    Eigen::Vector3d point = Eigen::Vector3d::Zero();
-    double distance = 0.0;
-  };
-  /// Closest surface point within `max_distance` (+inf = anywhere).
-  Hit Closest(const Eigen::Vector3d& p, double max_distance) const;
-
- private:
-  const Mesh& mesh_;
-  Eigen::Vector3d origin_;
-  double cell_ = 1.0;
-  Eigen::Vector3i dims_;
-  std::vector<int> cell_offset_, cell_faces_;
-  int CellIndex(int x, int y, int z) const { return (z * dims_.y() + y) * dims_.x() + x; }
-};
-
 struct CorrespondOptions {
   /// Allow a global scale in the similarity (off: rigid, e.g. when both are known in mm).
   bool allow_scale = true;
@@ -104,6 +84,14 @@ struct CorrespondOptions {
   double max_normal_angle_deg = 75.0;
   /// At least this many landmark names must be shared (>= 4).
   int min_landmarks = 6;
+  /// Dense non-rigid registration of the whole warped actor surface onto the target
+  /// (register/nonrigid_icp.h); features are then read off the registered surface. Off: the
+  /// feature-only ICP rounds above.
+  bool dense = true;
+  RegisterOptions registration;
+  /// A feature whose registered position lands on the target's border (the target ends there)
+  /// farther than this from the surface is not placed ("border"; target units, mm).
+  double border_distance = 1.0;
   bool Check() const;
 };
 
@@ -114,8 +102,9 @@ struct Correspondence {
   Features target_features;
   /// For each target feature, the index into the actor's feature list.
   std::vector<int> actor_index;
-  /// Ids of actor features that could not be placed, and why ("distance", "normal",
-  /// "duplicate").
+  /// Ids of actor features that could not be placed, and why: "distance" (no target surface
+  /// within max_distance), "normal" (the surface there faces another way), "border" (the
+  /// registered feature lies beyond where the target's surface ends), "duplicate".
   std::vector<int> unplaced_ids;
   std::vector<std::string> unplaced_reasons;
   /// True when the target's faces wind the other way round from the actor's (normals
@@ -129,6 +118,11 @@ struct Correspondence {
   RbfWarp warp;
   /// RMS landmark residual after the similarity alone (target units).
   double similarity_rms = 0.0;
+  /// The dense registration (empty V when off): the actor's vertices on the target.
+  Registration registration;
+  /// Residual (distance to the target surface) over the registered vertices whose final
+  /// correspondence was accepted: mean / p95, and the accepted fraction of all vertices.
+  double residual_mean = 0.0, residual_p95 = 0.0, residual_valid_fraction = 0.0;
   /// Distance from each warped actor feature (placed ones) to its projection: mean / max.
   double mean_projection_distance = 0.0;
   double max_projection_distance = 0.0;

@@ -21,3 +21,7 @@ facerig_add_tool(NAME ict_retarget_table SOURCES ict_retarget_table.cc DEPS face
 # ICT actor retargeted onto the MediaPipe canonical face and the Lee Perry-Smith scan: previews
 # (scripts/retarget-previews runs it; test_retarget's IctOnto.* runs the same checks).
 facerig_add_tool(NAME retarget_previews SOURCES retarget_previews.cc DEPS facerig::retarget)
+
+# `correspond` on ICT identity pairs against the true correspondence, dense registration and
+# feature-only ICP (scripts/ict-correspond-table; test_retarget's IctCorrespond.* asserts).
+facerig_add_tool(NAME ict_correspond_table SOURCES ict_correspond_table.cc DEPS facerig::retarget)
