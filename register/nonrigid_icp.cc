@@ -193,7 +193,9 @@ bool RegisterOptions::Check() const {
   return finite_pos(stiffness_start) && finite_pos(stiffness_end) &&
          stiffness_end <= stiffness_start && stiffness_steps >= 1 && stiffness_steps <= 100 &&
          iterations_per_step >= 1 && iterations_per_step <= 100 &&
-         std::isfinite(landmark_weight) && landmark_weight >= 0 &&
+         std::isfinite(landmark_weight) && landmark_weight >= 0 && tangential_weight >= 0 &&
+
+         tangential_weight <= 1 &&
          std::isfinite(symmetric_weight) && symmetric_weight >= 0 && finite_pos(max_distance) &&
          max_normal_angle_deg > 0 && max_normal_angle_deg <= 180;
 }
@@ -256,7 +258,14 @@ Registration RegisterNonRigid(const Mesh& source, const Mesh& target,
       for (int i = 0; i < n; ++i) {
         const double w = fw[i].valid ? (vertex_weights.empty() ? 1.0 : vertex_weights[i]) : 0.0;
         t.emplace_back(i, i, w + kAnchorWeight);
-        b.row(i) += w * fw[i].point.transpose() + kAnchorWeight * X0.row(i);
+        Eigen::Vector3d goal = fw[i].point;
+        if (w > 0) {
+          // Point-to-plane with a share of point-to-point: the pull along the surface is cut.
+          const Eigen::Vector3d x = deformed.V.row(i).transpose(), d = goal - x;
+          const Eigen::Vector3d nt = target_fn.row(fw[i].face).transpose();
+          goal = x + nt * nt.dot(d) + o.tangential_weight * (d - nt * nt.dot(d));
+        }
+        b.row(i) += w * goal.transpose() + kAnchorWeight * X0.row(i);
       }
       for (const RegisterLandmark& l : landmarks) {
         t.emplace_back(l.source_vertex, l.source_vertex, o.landmark_weight);

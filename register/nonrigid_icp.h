@@ -33,6 +33,10 @@ struct RegisterOptions {
   double stiffness_end = 0.5;
   int stiffness_steps = 6;
   int iterations_per_step = 3;
+  /// Share of the closest-point pull along the target surface (1 = point-to-point, 0 =
+  /// point-to-plane: only the normal component pulls, the membrane places vertices along the
+  /// surface).
+  double tangential_weight = 1.0;
   /// Landmark weight (relative to one closest-point pair of weight 1).
   double landmark_weight = 10.0;
   /// Weight of each target vertex's pull on its closest source point (0 = one-directional).

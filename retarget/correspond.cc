@@ -150,7 +150,9 @@ void DensePlacements(const Mesh& actor, const Features& actor_features, const Me
                      std::vector<Placement>* place) {
   Mesh warped = actor;
   for (int v = 0; v < actor.num_vertices(); ++v)
-    warped.V.row(v) = out->Map(actor.V.row(v).transpose()).transpose();
+    warped.V.row(v) = (options.register_from_warp ? out->Map(actor.V.row(v).transpose())
+                                                  : out->similarity.Apply(actor.V.row(v).transpose()))
+                          .transpose();
   RegisterOptions ro = options.registration;
   ro.target_winding_reversed = orientation < 0;
   out->registration = RegisterNonRigid(warped, target, landmarks, {}, ro);

@@ -89,6 +89,8 @@ struct CorrespondOptions {
   /// feature-only ICP rounds above.
   bool dense = true;
   RegisterOptions registration;
+  /// The registration starts from the landmark warp (else from the similarity alone).
+  bool register_from_warp = true;
   /// A feature whose registered position lands on the target's border (the target ends there)
   /// farther than this from the surface is not placed ("border"; target units, mm).
   double border_distance = 1.0;

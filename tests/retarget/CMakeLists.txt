@@ -5,6 +5,7 @@ facerig_add_test(NAME retarget
     test_export_gltf.cc
     test_retarget_synth.cc
     test_ict_retarget.cc
+    test_ict_correspond.cc
     test_retarget_other.cc
   DEPS
     facerig::retarget facerig::fixtures)

@@ -26,24 +26,6 @@ inline std::vector<IctPair> IctCorrespondPairs() {
   return {{0, 1, 1.0}, {2, 3, 1.0}, {4, 5, 1.0}, {6, 7, 2.0}, {8, 9, 2.0}, {0, 11, 2.0}};
 }
 
-/// Identity coefficients drawn as IctIdentityCoefficients, times `spread`, clamped to
-/// +-2 of the per-mode spread.
-inline std::vector<double> IctPairCoefficients(const IctIdentityModes& m, unsigned seed,
-                                               double spread) {
-  std::vector<double> c = IctIdentityCoefficients(m, seed);
-  if (spread == 1.0) return c;
-  const int n = static_cast<int>(m.sample.size());
-  for (int i = 0; i < n; ++i) {
-    double ss = 0.0;
-    int k = 0;
-    for (int j = std::max(0, i - 5); j <= std::min(n - 1, i + 5); ++j)
-      ss += m.sample[j] * m.sample[j], ++k;
-    const double s = std::sqrt(ss / k);
-    c[i] = std::clamp(spread * c[i], -2.0 * s, 2.0 * s);
-  }
-  return c;
-}
-
 /// Front-of-face vertices of an ICT-topology mesh (see the file comment).
 inline std::vector<bool> IctFrontRegion(const Mesh& face, const std::vector<int>& lm68) {
   std::vector<Eigen::Vector2d> poly;

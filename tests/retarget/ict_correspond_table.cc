@@ -15,11 +15,33 @@ using namespace facerig::testing;
 int main(int argc, char** argv) {
   int features = 300;
   std::string markdown, dump;
+  CorrespondOptions base;
+  bool only_dense = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--features" && i + 1 < argc) features = std::stoi(argv[++i]);
     else if (a == "--markdown" && i + 1 < argc) markdown = argv[++i];
     else if (a == "--dump" && i + 1 < argc) dump = argv[++i];  // per-feature CSV, dense rows
+    else if (a == "--dense-only") only_dense = true;
+    else if (a == "--set" && i + 1 < argc) {  // a registration option, name=value
+      const std::string kv = argv[++i];
+      const std::string k = kv.substr(0, kv.find('='));
+      const double v = std::stod(kv.substr(kv.find('=') + 1));
+      RegisterOptions& r = base.registration;
+      if (k == "stiffness_start") r.stiffness_start = v;
+      else if (k == "stiffness_end") r.stiffness_end = v;
+      else if (k == "stiffness_steps") r.stiffness_steps = static_cast<int>(v);
+      else if (k == "iterations_per_step") r.iterations_per_step = static_cast<int>(v);
+      else if (k == "landmark_weight") r.landmark_weight = v;
+      else if (k == "symmetric_weight") r.symmetric_weight = v;
+      else if (k == "tangential_weight") r.tangential_weight = v;
+      else if (k == "max_normal_angle_deg") r.max_normal_angle_deg = v;
+      else if (k == "max_distance") r.max_distance = v;
+      else if (k == "match_borders") r.match_borders = v != 0;
+      else if (k == "reject_border") r.reject_border = v != 0;
+      else if (k == "from_warp") base.register_from_warp = v != 0;
+      else { std::fprintf(stderr, "unknown option %s\n", k.c_str()); return 2; }
+    }
     else {
       std::fprintf(stderr, "usage: ict_correspond_table [--features 300] [--markdown F.md]\n");
       return 2;
@@ -37,7 +59,8 @@ int main(int argc, char** argv) {
         "| front mean / p95 mm | residual mean / p95 mm | s |\n|---|---|---|---|---|---|---|\n";
   for (const IctPair& p : IctCorrespondPairs()) {
     for (bool dense : {false, true}) {
-      CorrespondOptions o;
+      if (only_dense && !dense) continue;
+      CorrespondOptions o = base;
       o.dense = dense;
       const IctCorrespondScore s = ScoreIctPair(d, m, p, features, o);
       char row[512];
@@ -53,9 +76,12 @@ int main(int argc, char** argv) {
         std::FILE* f = std::fopen(dump.c_str(), "a");
         for (size_t k = 0; k < s.errors.size(); ++k) {
           const int v = s.actor_features.items[s.corr.actor_index[k]].vertex;
-          std::fprintf(f, "%u,%u,%d,%.2f,%.2f,%.2f,%.3f,%.3f,placed\n", p.actor_seed,
-                       p.target_seed, v, d.face.V(v, 0), d.face.V(v, 1), d.face.V(v, 2),
-                       s.errors[k], s.corr.registration.residual[v]);
+          const int vt = s.corr.target_features.items[k].vertex;
+          const Eigen::Vector3d e = s.target.V.row(vt) - s.target.V.row(v);
+          std::fprintf(f, "%u,%u,%d,%.2f,%.2f,%.2f,%.3f,%.3f,placed,%.2f,%.2f,%.2f\n",
+                       p.actor_seed, p.target_seed, v, d.face.V(v, 0), d.face.V(v, 1),
+                       d.face.V(v, 2), s.errors[k], s.corr.registration.residual[v], e.x(),
+                       e.y(), e.z());
         }
         for (size_t k = 0; k < s.corr.unplaced_ids.size(); ++k) {
           int v = -1;

@@ -96,6 +96,24 @@ inline std::vector<double> IctIdentityCoefficients(const IctIdentityModes& m, un
   return c;
 }
 
+/// Identity coefficients drawn as IctIdentityCoefficients, times `spread`, clamped to
+/// +-2 of the per-mode spread.
+inline std::vector<double> IctPairCoefficients(const IctIdentityModes& m, unsigned seed,
+                                               double spread) {
+  std::vector<double> c = IctIdentityCoefficients(m, seed);
+  if (spread == 1.0) return c;
+  const int n = static_cast<int>(m.sample.size());
+  for (int i = 0; i < n; ++i) {
+    double ss = 0.0;
+    int k = 0;
+    for (int j = std::max(0, i - 5); j <= std::min(n - 1, i + 5); ++j)
+      ss += m.sample[j] * m.sample[j], ++k;
+    const double s = std::sqrt(ss / k);
+    c[i] = std::clamp(spread * c[i], -2.0 * s, 2.0 * s);
+  }
+  return c;
+}
+
 /// The face-area mesh of identity `coeffs` (generic neutral + sum a_i mode_i).
 inline Mesh IctIdentityFace(const IctData& d, const IctIdentityModes& m,
                             const std::vector<double>& coeffs) {
@@ -164,6 +182,11 @@ struct IctRetargetOptions {
   std::vector<std::string> shapes;
   /// More `local` variants scored next to the default (label, options).
   std::vector<std::pair<std::string, TransferOptions>> variants = DefaultLocalVariants();
+  /// Replace the placed features by the true correspondence (the actor features' vertices on
+  /// the target): the same rigs and transfer given the truth, for comparison.
+  bool true_correspondence = false;
+  /// Identity coefficient spread (1 = the sample's; IctPairCoefficients).
+  double spread = 1.0;
 };
 
 struct ShapeError {
@@ -251,8 +274,8 @@ inline IctRetargetResult RunIctRetarget(const IctData& d, const IctIdentityModes
     return std::chrono::duration<double>(b - a).count();
   };
   IctRetargetResult r;
-  r.actor = IctIdentityFace(d, m, IctIdentityCoefficients(m, o.actor_seed));
-  r.target = IctIdentityFace(d, m, IctIdentityCoefficients(m, o.target_seed));
+  r.actor = IctIdentityFace(d, m, IctPairCoefficients(m, o.actor_seed, o.spread));
+  r.target = IctIdentityFace(d, m, IctPairCoefficients(m, o.target_seed, o.spread));
   std::vector<int> picked;
   for (size_t i = 0; i < d.names.size(); ++i)
     if (o.shapes.empty() ||
@@ -268,6 +291,18 @@ inline IctRetargetResult RunIctRetarget(const IctData& d, const IctIdentityModes
   // Correspond with the 68 landmarks given on both faces.
   r.corr = Correspond(r.actor, r.actor_features, IctLandmarkSet(r.actor, d.landmarks), r.target,
                       IctLandmarkSet(r.target, d.landmarks));
+  if (o.true_correspondence) {
+    r.corr.target_features.items.clear();
+    r.corr.actor_index.clear();
+    r.corr.unplaced_ids.clear();
+    r.corr.unplaced_reasons.clear();
+    for (int k = 0; k < r.actor_features.size(); ++k) {
+      Feature t = r.actor_features.items[k];
+      t.position = r.target.V.row(t.vertex).transpose();
+      r.corr.target_features.items.push_back(t);
+      r.corr.actor_index.push_back(k);
+    }
+  }
   const auto t2 = clock::now();
   r.target_rig = FitRig(r.target, r.corr.target_features, nullptr, fo);
   const auto t3 = clock::now();

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <tuple>
 
 #include "tests/retarget/ict_retarget.h"
 
@@ -12,6 +13,9 @@ namespace {
 
 using namespace facerig::testing;
 
+const std::vector<std::string> kShapes = {"jawOpen",       "mouthSmile_L", "mouthPucker",
+                                          "browInnerUp_L", "eyeBlink_R",   "cheekPuff_R"};
+
 const IctRetargetResult* GetResult() {
   static const IctRetargetResult* result = [] () -> const IctRetargetResult* {
     const IctData& d = LoadIctData(FACERIG_SHARED_DATA, FACERIG_TEST_TMP);
@@ -19,8 +23,7 @@ const IctRetargetResult* GetResult() {
     const IctIdentityModes& m = LoadIctIdentityModes(d, FACERIG_SHARED_DATA, FACERIG_TEST_TMP);
     if (!m.ok) return nullptr;
     IctRetargetOptions o;
-    o.shapes = {"jawOpen", "mouthSmile_L", "mouthPucker", "browInnerUp_L", "eyeBlink_R",
-                "cheekPuff_R"};
+    o.shapes = kShapes;
     return new IctRetargetResult(RunIctRetarget(d, m, o));
   }();
   return result;
@@ -40,11 +43,11 @@ TEST(IctRetarget, CorrespondencePlacesFeaturesNearTheirCounterparts) {
               "max %.2f mm\n",
               CorrespondenceReportJson(r->corr).c_str(), r->placement_mean_mm,
               r->placement_max_mm);
-  EXPECT_GE(r->corr.target_features.size(), 290u);
-  EXPECT_LT(r->corr.mean_projection_distance, 1.5);
+  EXPECT_EQ(r->corr.target_features.size(), 300u);
+  EXPECT_LT(r->corr.mean_projection_distance, 0.2);
   // Scoring only (the shared numbering is not used by the pipeline): a placed feature lies
   // near where the same-index vertex is on the target (the identities differ by ~4.6 mm).
-  EXPECT_LT(r->placement_mean_mm, 2.5);
+  EXPECT_LT(r->placement_mean_mm, 1.1);
   EXPECT_EQ(r->target_rig.num_features(), static_cast<int>(r->corr.target_features.size()));
 }
 
@@ -76,6 +79,31 @@ TEST(IctRetarget, TransfersAreCloseToTheTruth) {
     if (r->zero.shapes[i].mean < 0.5) continue;
     EXPECT_LT(r->local.shapes[i].mean, 0.4 * r->zero.shapes[i].mean) << r->names[i];
     EXPECT_LT(r->direct.shapes[i].mean, 0.3 * r->zero.shapes[i].mean) << r->names[i];
+  }
+}
+
+// The same rigs and transfer given the true correspondence: the automatic correspondence
+// costs little retargeting accuracy.
+TEST(IctRetarget, AutomaticCorrespondenceRetargetsNearlyAsWellAsTheTruth) {
+  const IctRetargetResult* r = GetResult();
+  if (!r) GTEST_SKIP() << "ICT-FaceKit (with identities) not found under " FACERIG_SHARED_DATA;
+  static const IctRetargetResult* truth = [] {
+    const IctData& d = LoadIctData(FACERIG_SHARED_DATA, FACERIG_TEST_TMP);
+    const IctIdentityModes& m = LoadIctIdentityModes(d, FACERIG_SHARED_DATA, FACERIG_TEST_TMP);
+    IctRetargetOptions o;
+    o.shapes = kShapes;
+    o.variants.clear();
+    o.true_correspondence = true;
+    return new IctRetargetResult(RunIctRetarget(d, m, o));
+  }();
+  for (const auto& [label, a, t] :
+       {std::tuple{"direct", &r->direct, &truth->direct}, {"local", &r->local, &truth->local}}) {
+    std::printf("%s: automatic %.3f / p95 %.3f mm, true correspondence %.3f / p95 %.3f mm "
+                "(ratio %.3f / %.3f)\n",
+                label, a->pooled.mean, a->pooled.p95, t->pooled.mean, t->pooled.p95,
+                a->pooled.mean / t->pooled.mean, a->pooled.p95 / t->pooled.p95);
+    EXPECT_LT(a->pooled.mean, 1.15 * t->pooled.mean) << label;
+    EXPECT_LT(a->pooled.p95, 1.15 * t->pooled.p95) << label;
   }
 }
 
