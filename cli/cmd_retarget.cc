@@ -23,7 +23,8 @@ namespace fs = std::filesystem;
 namespace {
 
 // Landmarks from a file when given, else detected on the mesh (mm, all cues).
-LandmarkSet LandmarksFor(const Mesh& mesh, const std::string& path, const std::string& what) {
+LandmarkSet LandmarksFor(const Mesh& mesh, const std::string& path, const std::string& what,
+                         double mm_per_unit = 1.0) {
   if (!path.empty()) {
     LandmarkSet set = ReadLandmarks(path);
     ValidateLandmarks(set, mesh, path);
@@ -31,7 +32,7 @@ LandmarkSet LandmarksFor(const Mesh& mesh, const std::string& path, const std::s
   }
   LogInfo("detecting landmarks on the " + what, true);
   DetectLandmarksOptions options;
-  options.mm_per_unit = 1.0;
+  options.mm_per_unit = mm_per_unit;
   return MakeLandmarkSet(mesh, DetectLandmarks(mesh, options));
 }
 
@@ -49,7 +50,8 @@ int RunCorrespond(int argc, char** argv) {
                "from corresponding landmarks, dense non-rigid registration of the actor's "
                "surface onto the target, features read off the registered surface)",
                "facerig correspond"};
-  std::string source, source_features, source_lm, target, target_lm, out, report, preview;
+  std::string source, source_features, source_lm, target, target_lm, out, report, preview,
+      units = "mm";
   app.add_option("--source", source, "Actor mesh (mm)")->required();
   app.add_option("--source-features", source_features, "Actor features.json")->required();
   app.add_option("--source-landmarks", source_lm, "Actor landmarks.json (detected if absent)");
@@ -59,17 +61,24 @@ int RunCorrespond(int argc, char** argv) {
   app.add_option("--report", report, "Write the correspondence summary as JSON");
   app.add_option("--preview", preview,
                  "Write a PNG: target, registered actor over the target, residual heatmap");
+  app.add_option("--units", units,
+                 "The target mesh's units (mm, cm, dm, m; the actor is in mm): a target far "
+                 "smaller or larger than the actor in these units is an error")
+      ->capture_default_str();
   AddVerbosityFlags(app);
   return RunCommand("correspond", app, argc, argv, [&] {
     const Mesh actor = ReadMesh(source);
     CheckFaceSize(actor, 1.0, source);
     Features features = ReadFeatures(source_features);
     ValidateFeatures(features, actor, source_features);
+    const double mm_per_unit = UnitsToMillimetres(units);
     const Mesh tgt = ReadMesh(target);
-    CheckFaceSize(tgt, 1.0, target);
+    CheckFaceSize(tgt, mm_per_unit, target);
     const LandmarkSet alm = LandmarksFor(actor, source_lm, "actor");
-    const LandmarkSet tlm = LandmarksFor(tgt, target_lm, "target");
-    const Correspondence c = Correspond(actor, features, alm, tgt, tlm);
+    const LandmarkSet tlm = LandmarksFor(tgt, target_lm, "target", mm_per_unit);
+    CorrespondOptions options;
+    options.expected_scale = 1.0 / mm_per_unit;
+    const Correspondence c = Correspond(actor, features, alm, tgt, tlm, options);
     // Everything is computed before the first file is written (an error writes nothing).
     const cv::Mat image = preview.empty() ? cv::Mat() : CorrespondPreview(actor, tgt, c);
     WriteFeatures(out, c.target_features);

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -95,7 +96,9 @@ bool CorrespondOptions::Check() const {
          icp_iterations >= 0 && icp_iterations <= 100 && icp_regularization >= 0 &&
          std::isfinite(icp_regularization) && max_distance > 0 && max_normal_angle_deg > 0 &&
          max_normal_angle_deg <= 180 && min_landmarks >= 4 && registration.Check() &&
-         border_distance >= 0 && std::isfinite(border_distance);
+         border_distance >= 0 && std::isfinite(border_distance) && expected_scale > 0 &&
+         std::isfinite(expected_scale) && max_scale_ratio >= 1 && std::isfinite(max_scale_ratio) &&
+         max_similarity_rms_share > 0;
 }
 
 Eigen::Vector3d Correspondence::Map(const Eigen::Vector3d& x) const {
@@ -122,6 +125,43 @@ std::vector<std::vector<int>> VertexFaces(const Mesh& m) {
   for (int f = 0; f < m.num_faces(); ++f)
     for (int k = 0; k < 3; ++k) vf[m.F(f, k)].push_back(f);
   return vf;
+}
+
+// RMS of |dst - T src| for the 4x4 transform T.
+double TransformRms(const Eigen::Matrix3Xd& S, const Eigen::Matrix3Xd& D, const Eigen::Matrix4d& T) {
+  const Eigen::Matrix3Xd r = (T.topLeftCorner<3, 3>() * S).colwise() + T.topRightCorner<3, 1>() - D;
+  return std::sqrt(r.squaredNorm() / std::max<Eigen::Index>(1, S.cols()));
+}
+
+// The bad-input checks on the landmark similarity: units (size), handedness, not a face.
+void CheckSimilarity(const Eigen::Matrix3Xd& S, const Eigen::Matrix3Xd& D,
+                     const Correspondence& c, const CorrespondOptions& o) {
+  const double ratio = c.similarity.scale / o.expected_scale;
+  if (ratio > o.max_scale_ratio || ratio < 1.0 / o.max_scale_ratio) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "the target is %.3g times the actor's size", ratio);
+    throw InvalidInput(std::string(buf) +
+                       ", Correspond; check the meshes' units (--units) or the landmarks");
+  }
+  const Eigen::Vector3d centre = D.rowwise().mean();
+  const double spread = std::sqrt((D.colwise() - centre).squaredNorm() / D.cols());
+  // A mirrored copy of the actor: a reflection fits the landmarks far better than a rotation.
+  Eigen::Matrix3Xd M = S;
+  M.row(0) *= -1.0;
+  const Eigen::Matrix4d Tm = Eigen::umeyama(M, D, o.allow_scale);
+  const double mirrored_rms = TransformRms(M, D, Tm);
+  if (mirrored_rms < 0.5 * c.similarity_rms && c.similarity_rms > 0.05 * spread)
+    throw InvalidInput(
+        "the target is mirrored (the other handedness: its landmarks fit the actor's mirror "
+        "image), Correspond; flip one mesh (and its landmarks) so both have the same handedness");
+  if (c.similarity_rms > o.max_similarity_rms_share * spread) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "the target's landmarks fit the actor's no better than %.3g mm RMS over a "
+                  "%.3g mm spread: the target does not look like a face",
+                  c.similarity_rms, spread);
+    throw InvalidInput(std::string(buf) + ", Correspond; give a face mesh and its landmarks");
+  }
 }
 
 // Nearest vertex of `m` to p (brute force; for the few landmarks without a vertex).
@@ -268,6 +308,7 @@ Correspondence Correspond(const Mesh& actor, const Features& actor_features,
     ss += (aligned.row(i) - goal.row(i)).squaredNorm();
   }
   out.similarity_rms = std::sqrt(ss / n);
+  CheckSimilarity(S, D, out, options);
   out.warp = FitRbfWarp(aligned, goal, {options.landmark_regularization});
 
   const SurfaceLocator locator(target);

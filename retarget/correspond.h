@@ -84,6 +84,13 @@ struct CorrespondOptions {
   double max_normal_angle_deg = 75.0;
   /// At least this many landmark names must be shared (>= 4).
   int min_landmarks = 6;
+  /// The target's size over the actor's (after the units) is expected within
+  /// [1 / max_scale_ratio, max_scale_ratio] of expected_scale; outside, the units are wrong.
+  double expected_scale = 1.0;
+  double max_scale_ratio = 3.0;
+  /// The landmark similarity must fit within this share of the landmarks' spread (RMS over
+  /// RMS distance from their centroid); a worse fit is not a face.
+  double max_similarity_rms_share = 0.25;
   /// Dense non-rigid registration of the whole warped actor surface onto the target
   /// (register/nonrigid_icp.h); features are then read off the registered surface. Off: the
   /// feature-only ICP rounds above.
@@ -138,8 +145,11 @@ struct Correspondence {
 };
 
 /// Places the actor's features on the target. Landmarks are matched by name (found ones
-/// only). Throws InvalidInput on bad options, invalid meshes/features, or fewer than
-/// `min_landmarks` shared landmarks; SolverError if the warp cannot be solved.
+/// only). Throws InvalidInput on bad options, invalid meshes/features, fewer than
+/// `min_landmarks` shared landmarks, a target whose size is off the expected scale (units), a
+/// mirrored target (other handedness: the landmarks fit a reflection far better than a
+/// rotation) or landmarks no similarity fits (not a face); SolverError if the warp cannot be
+/// solved.
 Correspondence Correspond(const Mesh& actor, const Features& actor_features,
                           const LandmarkSet& actor_landmarks, const Mesh& target,
                           const LandmarkSet& target_landmarks,

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "core/camera.h"
+#include "core/mesh.h"
 #include "core/mesh_io.h"
 #include "landmarks/features_io.h"
 
@@ -122,6 +123,30 @@ const fs::path& Fixture() {
       RunOk("fit --in " + t + "/face.ply --features " + t + "/features.json --segments " + t +
                 "/segments.json --out " + t + "/face.rig",
             tmp);
+      // Correspond targets: the face mirrored (x -> -x, faces re-wound), ten times smaller,
+      // each with its ground-truth landmarks moved along; landmarks no target shares.
+      {
+        const facerig::Mesh face = facerig::ReadMesh((tmp / "face.ply").string());
+        const nlohmann::json lm = nlohmann::json::parse(Slurp(tmp / "synth" / "landmarks_gt.json"));
+        auto derived = [&](const std::string& name, const Eigen::Vector3d& scale, bool rewind) {
+          facerig::Mesh m = face;
+          m.V = m.V * scale.asDiagonal();
+          if (rewind) m.F.col(1).swap(m.F.col(2));
+          m.N.resize(0, 3);
+          facerig::WriteMesh((tmp / (name + ".ply")).string(), m);
+          nlohmann::json l = lm;
+          l.erase("mesh");
+          for (auto& x : l["landmarks"])
+            if (x["vertex"].get<int>() >= 0)
+              for (int k = 0; k < 3; ++k) x["position"][k] = x["position"][k].get<double>() * scale[k];
+          Write(tmp / (name + "_lm.json"), l.dump());
+        };
+        derived("mirrored", Eigen::Vector3d(-1, 1, 1), true);
+        derived("small", Eigen::Vector3d(0.1, 0.1, 0.1), false);
+        nlohmann::json other = lm;
+        for (auto& x : other["landmarks"]) x["name"] = "other_" + x["name"].get<std::string>();
+        Write(tmp / "lm_other_names.json", other.dump());
+      }
       // Bad files derived from the good ones.
       const std::string ply = Slurp(tmp / "face.ply");
       Write(tmp / "truncated.ply", ply.substr(0, ply.size() / 2));
@@ -255,6 +280,10 @@ const std::vector<Case>& Catalogue() {
       {"CalibrationMissingAMatrix", "capture", "--stereo {F}/stereo_no_k2 --out {O}", "out.ply", "K2"},
       {"PointCloudTooSmall", "capture", "--points {F}/no_faces.ply --out {O}", "out.ply", "points"},
       // Outputs that cannot be written.
+      {"CorrespondTargetNotAFace", "correspond", "--source {F}/face.ply --source-features {F}/features.json --source-landmarks {F}/synth/landmarks_gt.json --target {F}/plane.obj --out {O}", "out.json", "face"},
+      {"CorrespondTargetMirrored", "correspond", "--source {F}/face.ply --source-features {F}/features.json --source-landmarks {F}/synth/landmarks_gt.json --target {F}/mirrored.ply --target-landmarks {F}/mirrored_lm.json --out {O}", "out.json", "handedness"},
+      {"CorrespondTargetTenTimesSmaller", "correspond", "--source {F}/face.ply --source-features {F}/features.json --source-landmarks {F}/synth/landmarks_gt.json --target {F}/small.ply --target-landmarks {F}/small_lm.json --out {O}", "out.json", "--units"},
+      {"CorrespondNoLandmarksShared", "correspond", "--source {F}/face.ply --source-features {F}/features.json --source-landmarks {F}/synth/landmarks_gt.json --target {F}/face.ply --target-landmarks {F}/lm_other_names.json --out {O}", "out.json", "landmarks are shared"},
       {"OutputFolderMissing", "clean", "--in {F}/face.ply --out {O}", "no/such/folder/out.ply", "does not exist"},
       {"OutputNotWritable", "clean", "--in {F}/face.ply --out /proc/facerig_out.ply", "", "not writable"},
       {"OutputIsAFolder", "fit", "--in {F}/face.ply --features {F}/features.json --out {F}/folder.ply", "", "is a folder"},

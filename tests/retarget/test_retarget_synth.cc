@@ -93,6 +93,7 @@ const SynthSetup& GetSetup() {
 const SynthSetup& GetNoIcpSetup() {
   static const SynthSetup s = [] {
     CorrespondOptions o;
+    o.dense = false;
     o.icp_iterations = 0;
     return MakeSetup(1.0, o);
   }();
@@ -213,11 +214,13 @@ TEST(RetargetSynth, LocalTransferMeetsToleranceOnAnotherIdentity) {
   EXPECT_LT(e.local.p95, e.direct.p95);
 }
 
-TEST(RetargetSynth, IcpRefinementPlacesFeaturesOnTheSurface) {
+TEST(RetargetSynth, DenseRegistrationPlacesFeaturesOnTheSurface) {
   const SynthSetup& s = GetNoIcpSetup();
-  std::printf("correspondence without ICP: %s\n", CorrespondenceReportJson(s.corr).c_str());
-  const AllErrors e = RunAll(s, "same scale, no ICP");
-  // The default (ICP-refined) warp lies closer to the target surface than the landmark warp.
+  std::printf("correspondence from the landmark warp alone: %s\n",
+              CorrespondenceReportJson(s.corr).c_str());
+  const AllErrors e = RunAll(s, "same scale, landmark warp alone");
+  // The registered features lie on the target surface, closer than the landmark warp's.
+  EXPECT_LT(GetSetup().corr.mean_projection_distance, 0.25);
   EXPECT_LT(GetSetup().corr.mean_projection_distance, 0.5 * s.corr.mean_projection_distance);
   EXPECT_GE(GetSetup().corr.target_features.size(), s.corr.target_features.size());
   EXPECT_LT(e.local.mean, 0.5);
