@@ -13,6 +13,7 @@
 #include "landmarks/features_io.h"
 #include "landmarks/landmarks_io.h"
 #include "retarget/correspond.h"
+#include "retarget/correspond_preview.h"
 #include "retarget/export_gltf.h"
 #include "retarget/transfer_motion.h"
 #include "rig/rig.h"
@@ -23,7 +24,8 @@ namespace fs = std::filesystem;
 namespace {
 
 // Landmarks from a file when given, else detected on the mesh (mm, all cues).
-LandmarkSet LandmarksFor(const Mesh& mesh, const std::string& path, const std::string& what) {
+LandmarkSet LandmarksFor(const Mesh& mesh, const std::string& path, const std::string& what,
+                         double mm_per_unit = 1.0) {
   if (!path.empty()) {
     LandmarkSet set = ReadLandmarks(path);
     ValidateLandmarks(set, mesh, path);
@@ -31,7 +33,7 @@ LandmarkSet LandmarksFor(const Mesh& mesh, const std::string& path, const std::s
   }
   LogInfo("detecting landmarks on the " + what, true);
   DetectLandmarksOptions options;
-  options.mm_per_unit = 1.0;
+  options.mm_per_unit = mm_per_unit;
   return MakeLandmarkSet(mesh, DetectLandmarks(mesh, options));
 }
 
@@ -46,9 +48,11 @@ Features RigFeatures(const Rig& rig) {
 
 int RunCorrespond(int argc, char** argv) {
   CLI::App app{"Place the actor's feature points on a target face (similarity + thin-plate warp "
-               "from corresponding landmarks, non-rigid ICP, projection onto the target)",
+               "from corresponding landmarks, dense non-rigid registration of the actor's "
+               "surface onto the target, features read off the registered surface)",
                "facerig correspond"};
-  std::string source, source_features, source_lm, target, target_lm, out, report;
+  std::string source, source_features, source_lm, target, target_lm, out, report, preview,
+      units = "mm";
   app.add_option("--source", source, "Actor mesh (mm)")->required();
   app.add_option("--source-features", source_features, "Actor features.json")->required();
   app.add_option("--source-landmarks", source_lm, "Actor landmarks.json (detected if absent)");
@@ -56,19 +60,31 @@ int RunCorrespond(int argc, char** argv) {
   app.add_option("--target-landmarks", target_lm, "Target landmarks.json (detected if absent)");
   app.add_option("--out", out, "Output target features.json (same feature ids)")->required();
   app.add_option("--report", report, "Write the correspondence summary as JSON");
+  app.add_option("--preview", preview,
+                 "Write a PNG: target, registered actor over the target, residual heatmap");
+  app.add_option("--units", units,
+                 "The target mesh's units (mm, cm, dm, m; the actor is in mm): a target far "
+                 "smaller or larger than the actor in these units is an error")
+      ->capture_default_str();
   AddVerbosityFlags(app);
   return RunCommand("correspond", app, argc, argv, [&] {
     const Mesh actor = ReadMesh(source);
     CheckFaceSize(actor, 1.0, source);
     Features features = ReadFeatures(source_features);
     ValidateFeatures(features, actor, source_features);
+    const double mm_per_unit = UnitsToMillimetres(units);
     const Mesh tgt = ReadMesh(target);
-    CheckFaceSize(tgt, 1.0, target);
+    CheckFaceSize(tgt, mm_per_unit, target);
     const LandmarkSet alm = LandmarksFor(actor, source_lm, "actor");
-    const LandmarkSet tlm = LandmarksFor(tgt, target_lm, "target");
-    const Correspondence c = Correspond(actor, features, alm, tgt, tlm);
+    const LandmarkSet tlm = LandmarksFor(tgt, target_lm, "target", mm_per_unit);
+    CorrespondOptions options;
+    options.expected_scale = 1.0 / mm_per_unit;
+    const Correspondence c = Correspond(actor, features, alm, tgt, tlm, options);
+    // Everything is computed before the first file is written (an error writes nothing).
+    const cv::Mat image = preview.empty() ? cv::Mat() : CorrespondPreview(actor, tgt, c);
     WriteFeatures(out, c.target_features);
     if (!report.empty()) WriteTextFileAtomically(report, CorrespondenceReportJson(c) + "\n");
+    if (!preview.empty()) WriteImageAtomically(preview, image);
     LogInfo("correspond: " + std::to_string(c.target_features.size()) + " features placed, " +
             std::to_string(c.unplaced_ids.size()) + " not placed -> " + out);
   });
