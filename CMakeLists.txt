@@ -48,7 +48,7 @@ set(FACERIG_SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH 
 
 add_subdirectory(core)
 
-foreach(module fixtures capture landmarks rig register retarget)
+foreach(module fixtures capture landmarks rig register retarget track)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

@@ -1,5 +1,5 @@
 # The command implementations live in a library so tests call them in-process.
-set(FACERIG_CLI_DEPS facerig::core facerig::fixtures facerig::capture facerig::landmarks facerig::rig facerig::retarget)
+set(FACERIG_CLI_DEPS facerig::core facerig::fixtures facerig::capture facerig::landmarks facerig::rig facerig::retarget facerig::track)
 facerig_add_library(NAME cli
   SOURCES
     cli_common.cc
@@ -9,6 +9,7 @@ facerig_add_library(NAME cli
     cmd_landmarks.cc
     cmd_rig.cc
     cmd_retarget.cc
+    cmd_track.cc
     cmd_run.cc
     cmd_demo.cc
     pipeline.cc

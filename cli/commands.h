@@ -29,6 +29,7 @@ int RunReconstruct(int argc, char** argv);
 int RunEval(int argc, char** argv);
 int RunCorrespond(int argc, char** argv);
 int RunRetarget(int argc, char** argv);
+int RunTrack(int argc, char** argv);
 int RunInfo(int argc, char** argv);
 int RunRun(int argc, char** argv);
 int RunDemo(int argc, char** argv);

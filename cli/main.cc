@@ -21,6 +21,8 @@ const std::vector<CommandEntry>& Commands() {
       {"fit", "fit the rig: per-vertex weights over the features", RunFit},
       {"reconstruct", "apply a rig to feature motion, one mesh per frame", RunReconstruct},
       {"eval", "compare a rig's reconstruction with ground-truth meshes", RunEval},
+      {"track", "track a take (one scan or capture per frame) into feature motion and head pose",
+       RunTrack},
       {"correspond", "place the actor's features on a target face", RunCorrespond},
       {"retarget", "drive the target's rig with the actor's motion; export glTF or meshes",
        RunRetarget},

@@ -1,0 +1,217 @@
+// `facerig track`: a take (a folder of frame meshes or capture folders) into the actor's
+// feature motion in the rig's frame, with the head pose per frame (track/track_take.h).
+#include <unistd.h>
+
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "cli/cli_common.h"
+#include "cli/commands.h"
+#include "core/atomic_file.h"
+#include "core/errors.h"
+#include "core/mesh_io.h"
+#include "core/preview.h"
+#include "core/progress.h"
+#include "core/safe_path.h"
+#include "retarget/motion_io.h"
+#include "rig/evaluate.h"
+#include "rig/rig.h"
+#include "track/take_frames.h"
+#include "track/track_take.h"
+
+namespace facerig {
+namespace fs = std::filesystem;
+
+namespace {
+
+FeatureMotion ToMotion(const Rig& rig, const TrackResult& r) {
+  FeatureMotion m;
+  m.ids = rig.feature_ids;
+  for (const auto& f : r.frames) {
+    m.frame_names.push_back(f.name);
+    m.frames.push_back(f.positions);
+    m.head_poses.push_back({f.pose.rotation, f.pose.translation});
+    m.fits.push_back({f.median_mm, f.p95_mm, f.coverage, f.start, f.flags});
+  }
+  return m;
+}
+
+// A mesh per frame (the rig's topology) into a fresh folder, renamed into place at the end:
+// all frames or none. `dir` must not exist or be empty.
+class MeshFolderWriter {
+ public:
+  explicit MeshFolderWriter(std::string dir) : dir_(std::move(dir)) {
+    std::error_code ec;
+    if (fs::exists(dir_, ec) && !(fs::is_directory(dir_, ec) && fs::is_empty(dir_, ec)))
+      throw InvalidInput("mesh folder exists and is not empty, " + dir_ +
+                         "; give a new folder (frames are written all or none)");
+    tmp_ = dir_ + ".tmp-" + std::to_string(::getpid());
+    fs::remove_all(tmp_, ec);
+    MakeDirectories(tmp_);
+  }
+  ~MeshFolderWriter() {
+    std::error_code ec;
+    if (!tmp_.empty()) fs::remove_all(tmp_, ec);
+  }
+  void Write(const std::string& name, const Mesh& mesh) {
+    WriteMesh(PathInFolder(tmp_, name, ".ply", "take frame name", dir_), mesh);
+  }
+  void Commit() {
+    std::error_code ec;
+    fs::remove(dir_, ec);  // an empty folder given by the user
+    fs::rename(tmp_, dir_, ec);
+    if (ec) throw IoError("cannot move the meshes into " + dir_ + " (" + ec.message() + ")");
+    tmp_.clear();
+  }
+
+ private:
+  std::string dir_, tmp_;
+};
+
+Mesh Posed(const Rig& rig, const RowMatrixX3d& V, const HeadPose* pose) {
+  Mesh m = rig.rest;
+  m.N.resize(0, 3);
+  m.V = V;
+  if (pose)
+    for (Eigen::Index v = 0; v < V.rows(); ++v)
+      m.V.row(v) = pose->Apply(V.row(v).transpose()).transpose();
+  return m;
+}
+
+// Scan and tracked surface (residual to the scan as a heatmap, 0-2 mm) for a few frames.
+cv::Mat TrackPreview(const Rig& rig, const std::vector<TakeFrame>& frames, double mm_per_unit,
+                     const TrackResult& r) {
+  std::vector<cv::Mat> images;
+  std::vector<std::string> captions;
+  const RigEvaluator eval(rig);
+  const size_t n = r.frames.size();
+  for (size_t i : {size_t{0}, n / 2, n - 1}) {
+    if (!images.empty() && captions.back().find(r.frames[i].name) != std::string::npos) continue;
+    const Mesh scan = LoadTakeFrame(frames[i], mm_per_unit);
+    Mesh tracked = Posed(rig, eval.Apply(r.frames[i].displacements), &r.frames[i].pose);
+    const FrameSurface surface(scan);
+    Eigen::VectorXd err(tracked.num_vertices());
+    for (int v = 0; v < tracked.num_vertices(); ++v)
+      err(v) = surface.locator.Closest(tracked.V.row(v).transpose(), 1e9).distance;
+    tracked.C = HeatmapColors(err, 2.0);
+    tracked.texture = cv::Mat();
+    PreviewOptions po;
+    po.view_direction = r.frames[i].pose.rotation * Eigen::Vector3d::UnitZ();
+    po.up = r.frames[i].pose.rotation * Eigen::Vector3d::UnitY();
+    images.push_back(RenderPreview(scan, po));
+    captions.push_back("scan " + r.frames[i].name);
+    images.push_back(RenderPreview(tracked, po));
+    captions.push_back("tracked " + r.frames[i].name + " (0-2 mm)");
+  }
+  return SideBySide(images, captions);
+}
+
+nlohmann::json TrackReport(const TrackResult& r, const std::string& take, const std::string& kind) {
+  nlohmann::json frames = nlohmann::json::array();
+  for (const auto& f : r.frames)
+    frames.push_back({{"name", f.name},
+                      {"residual_median_mm", f.median_mm},
+                      {"residual_p95_mm", f.p95_mm},
+                      {"coverage", f.coverage},
+                      {"start", f.start},
+                      {"flags", f.flags}});
+  const double n = std::max<size_t>(1, r.frames.size());
+  return {{"format", "facerig.track_report"},
+          {"version", 1},
+          {"take", take},
+          {"frame_kind", kind},
+          {"frames", frames},
+          {"flagged", r.flagged},
+          {"seconds_per_frame",
+           {{"load", r.seconds.load / n},
+            {"surface", r.seconds.surface / n},
+            {"landmarks", r.seconds.landmarks / n},
+            {"fit", r.seconds.fit / n},
+            {"dense", r.seconds.dense / n}}}};
+}
+
+}  // namespace
+
+int RunTrack(int argc, char** argv) {
+  CLI::App app{
+      "Track a take (a folder of frame meshes or capture folders, head moving) with "
+      "the actor's rig: feature motion in the rig's frame and the head pose per frame",
+      "facerig track"};
+  std::string rig_path, take, out, meshes, dense, preview, report, units = "mm";
+  bool world = false;
+  int max_bad = -1;
+  TrackOptions options;
+  app.add_option("--rig", rig_path, "The actor's .rig")->required();
+  app.add_option("--take", take, "Take folder: one mesh file or capture folder per frame")
+      ->required();
+  app.add_option("--out", out, "Output facerig.motion (.json)")->required();
+  app.add_option("--meshes", meshes, "Write the tracked mesh per frame (rig topology, eq. 6) here");
+  app.add_option("--dense", dense,
+                 "Write the rest mesh registered densely onto each frame (rig topology, beyond "
+                 "eq. 6; what `fit --train` learns from) here");
+  app.add_flag("--world", world, "Write --meshes / --dense in the take's frame (default: rig's)");
+  app.add_option("--preview", preview, "PNG: scan and tracked surface (residual) of a few frames");
+  app.add_option("--report", report, "JSON: per-frame residuals, flags and time per part");
+  app.add_option("--units", units, "Units of the frame meshes: mm|cm|dm|m")->capture_default_str();
+  app.add_option("--max-bad-frames", max_bad,
+                 "Fail when more frames than this are flagged (-1: never)")
+      ->capture_default_str();
+  app.add_option("--iterations", options.frame.iterations, "Closest-point rounds per frame")
+      ->capture_default_str();
+  app.add_option("--max-distance", options.frame.max_distance_mm,
+                 "Reject correspondences farther than this (mm)")
+      ->capture_default_str();
+  app.add_option("--flag-p95", options.flag_p95_mm, "Flag a frame whose residual p95 is above (mm)")
+      ->capture_default_str();
+  AddVerbosityFlags(app);
+  return RunCommand("track", app, argc, argv, [&] {
+    const Rig rig = ReadRig(rig_path);
+    const double scale = UnitsToMillimetres(units);
+    const std::vector<TakeFrame> frames = ListTakeFrames(take);
+    std::vector<std::string> names;
+    for (const auto& f : frames) names.push_back(f.name);
+    std::unique_ptr<MeshFolderWriter> mesh_out, dense_out;
+    options.dense = !dense.empty();
+    const TrackResult r = TrackTake(
+        rig, names,
+        [&](int i) {
+          Mesh m;
+          try {
+            m = LoadTakeFrame(frames[i], scale);
+          } catch (const Error& e) {
+            throw InvalidInput("frame '" + frames[i].name + "' could not be read (" + e.what() +
+                               ")");
+          }
+          CheckFaceSize(m, 1.0, frames[i].path);
+          return m;
+        },
+        options);
+    if (max_bad >= 0 && r.flagged > max_bad)
+      throw InvalidInput(std::to_string(r.flagged) +
+                         " frames flagged (more than --max-bad-frames " + std::to_string(max_bad) +
+                         "), " + take + "; see --report for which");
+    const RigEvaluator eval(rig);
+    if (!meshes.empty()) {
+      MeshFolderWriter w(meshes);
+      for (const auto& f : r.frames)
+        w.Write(f.name, Posed(rig, eval.Apply(f.displacements), world ? &f.pose : nullptr));
+      w.Commit();
+    }
+    if (!dense.empty()) {
+      MeshFolderWriter w(dense);
+      for (const auto& f : r.frames)
+        w.Write(f.name, Posed(rig, f.dense, world ? &f.pose : nullptr));
+      w.Commit();
+    }
+    if (!preview.empty()) WriteImageAtomically(preview, TrackPreview(rig, frames, scale, r));
+    if (!report.empty())
+      WriteTextFileAtomically(
+          report, TrackReport(r, take, TakeFrameKindName(frames[0].kind)).dump(2) + "\n");
+    WriteMotion(out, ToMotion(rig, r));
+    LogInfo("track: " + std::to_string(r.frames.size()) + " frames (" + std::to_string(r.flagged) +
+            " flagged) -> " + out);
+  });
+}
+
+}  // namespace facerig
