@@ -2,44 +2,110 @@
 
 #include "cli/cli_common.h"
 #include "cli/commands.h"
+#include "core/errors.h"
 #include "core/progress.h"
+#include "core/safe_path.h"
 #include "fixtures/synth_dataset.h"
+#include "fixtures/synth_take.h"
+#include "fixtures/synth_take_writer.h"
 #include "fixtures/synthface.h"
 
 namespace facerig {
+namespace {
+
+std::vector<std::string> SplitList(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  for (std::string name; std::getline(ss, name, ',');)
+    if (!name.empty()) out.push_back(name);
+  return out;
+}
+
+// --captures: "stereo", "structured_light" (comma-separated) or "none".
+void ParseCaptures(const std::string& text, SynthTakeWriteOptions& w) {
+  w.stereo = w.structured_light = false;
+  for (const std::string& c : SplitList(text)) {
+    if (c == "stereo") w.stereo = true;
+    else if (c == "structured_light") w.structured_light = true;
+    else if (c != "none")
+      throw InvalidInput("unknown capture '" + c +
+                         "', --captures; use stereo, structured_light (comma-separated) or none");
+  }
+}
+
+}  // namespace
 
 int RunSynth(int argc, char** argv) {
   CLI::App app{"Write a built-in synthetic face: neutral and expression meshes, ground-truth "
-               "landmarks, and rendered stereo / structured-light / multi-view captures "
-               "(see docs/pipeline.md)",
+               "landmarks, and rendered stereo / structured-light / multi-view captures; or, "
+               "with --take, a synthetic performance (see docs/pipeline.md)",
                "facerig synth"};
-  std::string out;
+  std::string out, take_name, expressions, captures = "stereo,structured_light";
   SynthDatasetOptions options;
-  std::string expressions;
-  bool no_captures = false, no_obj = false;
+  SynthTakeOptions take;
+  SynthTakeWriteOptions write;
+  int resolution = 0, texture_size = -1;
+  double weight = 0;
+  bool no_captures = false, no_obj = false, no_meshes = false;
   app.add_option("--out", out, "Output folder (created if missing)")->required();
   std::ostringstream ids;
   for (const auto& n : BuiltinIdentityNames()) ids << (ids.tellp() ? ", " : "") << n;
   app.add_option("--identity", options.identity_name, "Built-in identity: " + ids.str());
   app.add_option("--identity-index", options.identity_index, "Built-in identity by index")
       ->check(CLI::Range(0, NumBuiltinIdentities() - 1));
-  app.add_option("--resolution", options.face.resolution, "Target vertex count")
+  app.add_option("--resolution", resolution,
+                 "Target vertex count (default 50000; 20000 for a take)")
       ->check(CLI::Range(2000, 2000000));
-  app.add_option("--texture-size", options.face.texture_size, "Texture size in pixels");
+  app.add_option("--texture-size", texture_size, "Texture size in pixels (default 1024; 512 "
+                                                 "for a take)");
   app.add_option("--expressions", expressions,
-                 "Comma-separated expression names to write (default: all)");
-  app.add_option("--weight", options.expression_weight, "Weight of each expression, (0, 1]");
+                 "Comma-separated expression names to write, or to play in a take (default: "
+                 "all; a take: jaw_open,smile_l,brow_raise,pucker,smile_r,blink_l)");
+  app.add_option("--weight", weight, "Weight of each expression (a take: its peak), (0, 1]");
   app.add_flag("--no-captures", no_captures, "Do not render the capture rigs");
   app.add_flag("--no-obj", no_obj, "Do not write neutral.obj with texture");
+  app.add_option("--take", take_name,
+                 "Write a synthetic performance into OUT/takes/NAME instead of the face dataset");
+  app.add_option("--frames", take.frames, "Take: number of frames (default 60)");
+  app.add_option("--fps", take.fps, "Take: frame rate, sets the head motion's speed (30)");
+  app.add_option("--seed", take.seed, "Take: seed of the head motion and the noise (1)");
+  app.add_option("--max-yaw", take.max_yaw_deg, "Take: largest head yaw, degrees (15)");
+  app.add_option("--max-pitch", take.max_pitch_deg, "Take: largest head pitch, degrees (10)");
+  app.add_option("--max-roll", take.max_roll_deg, "Take: largest head roll, degrees (5)");
+  app.add_option("--max-translation", take.max_translation_mm,
+                 "Take: largest head translation per axis, mm (20)");
+  app.add_option("--captures", captures,
+                 "Take: captures per frame, comma-separated: stereo, structured_light, or none "
+                 "(default both)");
+  app.add_option("--camera-scale", write.camera_scale,
+                 "Take: scale of camera image sizes and focal lengths, 0.2..1 (1)");
+  app.add_flag("--no-meshes", no_meshes, "Take: do not write the scan-like meshes/");
   AddVerbosityFlags(app);
   return RunCommand("synth", app, argc, argv, [&] {
-    std::stringstream ss(expressions);
-    for (std::string name; std::getline(ss, name, ',');)
-      if (!name.empty()) options.expressions.push_back(name);
-    options.captures = !no_captures;
-    options.write_obj = !no_obj;
-    WriteSynthDataset(out, options);
-    LogInfo("synth: wrote " + out);
+    if (take_name.empty()) {
+      options.expressions = SplitList(expressions);
+      if (resolution > 0) options.face.resolution = resolution;
+      if (texture_size >= 0) options.face.texture_size = texture_size;
+      if (weight != 0) options.expression_weight = weight;
+      options.captures = !no_captures;
+      options.write_obj = !no_obj;
+      WriteSynthDataset(out, options);
+      LogInfo("synth: wrote " + out);
+      return;
+    }
+    CheckFileStem(take_name, "take name", "--take");
+    take.identity_index = options.identity_index;
+    take.identity_name = options.identity_name;
+    take.expressions = SplitList(expressions);
+    if (resolution > 0) take.face.resolution = resolution;
+    if (texture_size >= 0) take.face.texture_size = texture_size;
+    if (weight != 0) take.peak_weight = weight;
+    ParseCaptures(no_captures ? "none" : captures, write);
+    write.meshes = !no_meshes;
+    write.progress = true;
+    const std::string dir = out + "/takes/" + take_name;
+    WriteSynthTake(dir, MakeSynthTake(take), write);
+    LogInfo("synth: wrote take " + dir);
   });
 }
 
