@@ -44,7 +44,7 @@ int RunSynth(int argc, char** argv) {
   SynthDatasetOptions options;
   SynthTakeOptions take;
   SynthTakeWriteOptions write;
-  int resolution = 0, texture_size = -1;
+  int resolution = 0, texture_size = -1, supersample = 0;
   double weight = 0;
   bool no_captures = false, no_obj = false, no_meshes = false;
   app.add_option("--out", out, "Output folder (created if missing)")->required();
@@ -79,6 +79,8 @@ int RunSynth(int argc, char** argv) {
                  "(default both)");
   app.add_option("--camera-scale", write.camera_scale,
                  "Take: scale of camera image sizes and focal lengths, 0.2..1 (1)");
+  app.add_option("--supersample", supersample,
+                 "Take: anti-aliasing samples per pixel side of the cameras, 1, 3 or 5 (3)");
   app.add_flag("--no-meshes", no_meshes, "Take: do not write the scan-like meshes/");
   AddVerbosityFlags(app);
   return RunCommand("synth", app, argc, argv, [&] {
@@ -102,6 +104,13 @@ int RunSynth(int argc, char** argv) {
     if (weight != 0) take.peak_weight = weight;
     ParseCaptures(no_captures ? "none" : captures, write);
     write.meshes = !no_meshes;
+    if (supersample != 0) {
+      if (supersample != 1 && supersample != 3 && supersample != 5)
+        throw InvalidInput("supersample " + std::to_string(supersample) +
+                           " is not 1, 3 or 5, --supersample; use an odd count up to 5");
+      write.stereo_rig.imaging.supersample = supersample;
+      write.structured_light_rig.imaging.supersample = supersample;
+    }
     write.progress = true;
     const std::string dir = out + "/takes/" + take_name;
     WriteSynthTake(dir, MakeSynthTake(take), write);
