@@ -112,6 +112,7 @@ int RunSynth(int argc, char** argv) {
       write.structured_light_rig.imaging.supersample = supersample;
     }
     write.progress = true;
+    CheckSynthTakeWriteOptions(write);
     const std::string dir = out + "/takes/" + take_name;
     WriteSynthTake(dir, MakeSynthTake(take), write);
     LogInfo("synth: wrote take " + dir);
