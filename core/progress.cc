@@ -21,7 +21,12 @@ void LogInfo(const std::string& message, bool verbose_only) {
 Progress::Progress(std::string label, long long total)
     : label_(std::move(label)), total_(total > 0 ? total : 1), tty_(isatty(fileno(stderr))) {}
 
-Progress::~Progress() { Finish(); }
+// Unwinding (an error) ends a bar's line but does not claim the work was done.
+Progress::~Progress() {
+  if (!finished_ && tty_ && g_verbosity != Verbosity::kQuiet && last_percent_ >= 0)
+    std::fprintf(stderr, "\n");
+  finished_ = true;
+}
 
 void Progress::Update(long long done) {
   if (g_verbosity == Verbosity::kQuiet || finished_) return;

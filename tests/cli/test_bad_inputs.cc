@@ -255,6 +255,19 @@ const fs::path& Fixture() {
       }
       WriteStereoFolder(tmp / "stereo_mismatch", {64, 48}, {64, 40}, true);
       WriteStereoFolder(tmp / "stereo_no_k2", {64, 48}, {64, 48}, false);
+      // Takes for `facerig track`.
+      fs::create_directories(tmp / "take_empty");
+      Write(tmp / "take_empty" / "notes.txt", "no frames here");
+      fs::create_directories(tmp / "take_mixed");
+      fs::copy_file(tmp / "face.ply", tmp / "take_mixed" / "f0000.ply");
+      fs::copy(tmp / "stereo_mismatch", tmp / "take_mixed" / "f0001", fs::copy_options::recursive);
+      fs::create_directories(tmp / "take_truncated");
+      fs::copy_file(tmp / "face.ply", tmp / "take_truncated" / "f0000.ply");
+      fs::copy_file(tmp / "truncated.ply", tmp / "take_truncated" / "f0001.ply");
+      fs::create_directories(tmp / "take_km");
+      fs::copy_file(tmp / "km_wide.ply", tmp / "take_km" / "f0000.ply");
+      fs::create_directories(tmp / "take_plane");
+      fs::copy_file(tmp / "plane.obj", tmp / "take_plane" / "f0000.obj");
       fs::create_directories(tmp / "folder.ply");
       Write(tmp / "complete", stamp);
       fs::remove_all(ready);
@@ -344,6 +357,13 @@ const std::vector<Case>& Catalogue() {
       {"BlendFrameSeparatorRun", "run", "--config {F}/run_blend_name_separator.json --out {O}", "out", "holds a path separator"},
       {"BlendFrameNulRun", "run", "--config {F}/run_blend_name_nul.json --out {O}", "out", "control character 0x00"},
       {"BlendFrameEmptyRun", "run", "--config {F}/run_blend_name_empty.json --out {O}", "out", "must be a non-empty string"},
+      // Takes.
+      {"TrackTakeMissing", "track", "--rig {F}/face.rig --take {F}/no_such_take --out {O}", "motion.json", "take folder not found"},
+      {"TrackTakeWithoutFrames", "track", "--rig {F}/face.rig --take {F}/take_empty --out {O}", "motion.json", "take has no frames"},
+      {"TrackTakeOfMixedFrames", "track", "--rig {F}/face.rig --take {F}/take_mixed --out {O}", "motion.json", "take mixes"},
+      {"TrackTruncatedFrame", "track", "--rig {F}/face.rig --take {F}/take_truncated --out {O} --meshes {O}.meshes --quiet", "motion.json", "frame 'f0001'"},
+      {"TrackFrameInAnotherUnit", "track", "--rig {F}/face.rig --take {F}/take_km --out {O}", "motion.json", "mm across"},
+      {"TrackFrameWithoutAFace", "track", "--rig {F}/face.rig --take {F}/take_plane --out {O}", "motion.json", "frame 'f0000'"},
       // Captures.
       {"StereoImagesOfMismatchedSizes", "capture", "--stereo {F}/stereo_mismatch --out {O}", "out.ply", "size"},
       {"CalibrationMissingAMatrix", "capture", "--stereo {F}/stereo_no_k2 --out {O}", "out.ply", "K2"},
