@@ -520,7 +520,7 @@ int main(int argc, char** argv) {
             {"fit_vs_features", ff.exponent},
             {"apply_vs_features", af.exponent},
             {"sample_vs_features", sf.exponent}}}};
-      md << "\n## Scaling (synthetic faces, default `bezier2`, fit = segment + fit, one Ceres "
+      md << "\n## Scaling (synthetic faces, the paper's `bezier2`, fit = segment + fit, one Ceres "
             "thread; apply = one frame, one thread: `Rig::ApplyInto` (CSR) and the packed product "
             "of `facerig reconstruct`; CPU times)\n\n";
       md << "| vertices | features | sample | fit | apply (CSR) | apply (packed) |\n"

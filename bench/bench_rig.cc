@@ -41,7 +41,9 @@ const Setup& GetSetup() {
     o.count = 1000;
     x.features = SampleFeatures(x.mesh, {}, {}, {}, o);
     x.segmentation = SegmentMesh(x.mesh, x.features);
-    x.rig = FitRig(x.mesh, x.features, &x.segmentation, FitOptions{});
+    FitOptions fo;
+    fo.method = "bezier2";  // the per-frame rows below measure the paper's rig
+    x.rig = FitRig(x.mesh, x.features, &x.segmentation, fo);
     x.disp.resize(3 * x.rig.num_features());
     for (size_t i = 0; i < x.disp.size(); ++i) x.disp[i] = std::sin(0.37 * i);
     return x;
@@ -71,6 +73,7 @@ void BM_FitRig1000(benchmark::State& state, const char* method) {
   FitOptions o;
   o.method = method;
   o.bezier.num_threads = 2;
+  o.sparse.num_threads = 2;
   for (auto _ : state) benchmark::DoNotOptimize(FitRig(s.mesh, s.features, nullptr, o));
   state.counters["vertices"] = s.mesh.num_vertices();
 }
@@ -79,6 +82,14 @@ BENCHMARK_CAPTURE(BM_FitRig1000, bezier2, "bezier2")
     ->Iterations(1)
     ->Repetitions(3)
     ->MeasureProcessCPUTime();
+// The default: the dense biharmonic solve (1000 right-hand sides) and the per-vertex fits on
+// 2 threads; wall time is what the 10 s target is about.
+BENCHMARK_CAPTURE(BM_FitRig1000, sparse_biharmonic, "sparse-biharmonic")
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->Repetitions(3)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
 BENCHMARK_CAPTURE(BM_FitRig1000, bezier3, "bezier3")
     ->Unit(benchmark::kSecond)
     ->Iterations(1)

@@ -1,7 +1,7 @@
 // Scaling of the rig (issue 8): fit and apply time against the vertex count (synthetic faces of
 // fixtures/synthface.h at resolutions 10k .. 1M, 300 features) and against the feature count
 // (100 .. 5000 features on the 100k face). Fit = the `fit` stage without a given segmentation:
-// SegmentMesh + FitRig with the default method (bezier2, one Ceres thread); apply = eq. (6) for
+// SegmentMesh + FitRig with the paper's method (bezier2, one Ceres thread); apply = eq. (6) for
 // one frame (Rig::ApplyInto, one thread; the packed product of `facerig reconstruct` as the
 // counter packed_us). Features: geodesic FPS seeded with the 15 fiducials
 // (its time is reported as the counter sample_s, not part of the fit).
@@ -71,7 +71,9 @@ Case& GetCase(int resolution, int count) {
 }
 
 void Fit(Case& c, int resolution) {
-  c.rig = FitRig(Face(resolution).mesh, c.features, nullptr, FitOptions{});
+  FitOptions o;
+  o.method = "bezier2";
+  c.rig = FitRig(Face(resolution).mesh, c.features, nullptr, o);
   c.fitted = true;
 }
 

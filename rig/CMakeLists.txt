@@ -8,6 +8,7 @@ facerig_add_library(NAME rig
     weight_matrix.cc
     fit_bezier.cc
     baselines.cc
+    sparse_biharmonic.cc
     fit_rig.cc
     rig.cc
     reconstruct.cc

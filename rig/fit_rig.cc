@@ -12,16 +12,17 @@
 
 namespace facerig {
 
-const char kDefaultFitMethod[] = "bezier2";
+const char kDefaultFitMethod[] = "sparse-biharmonic";
 
 std::vector<std::string> FitMethods() {
-  return {"bezier2", "bezier2-smooth", "bezier3",        "nearest",     "barycentric",
+  return {"sparse-biharmonic", "bezier2", "bezier2-smooth", "bezier3",        "nearest",     "barycentric",
           "rbf",     "biharmonic",     "biharmonic-fem", "triharmonic", "hessian"};
 }
 
 bool FitOptions::Check() const {
   const auto m = FitMethods();
-  return std::find(m.begin(), m.end(), method) != m.end() && bezier.Check() && segment.Check() &&
+  return std::find(m.begin(), m.end(), method) != m.end() && bezier.Check() && sparse.Check() &&
+         segment.Check() &&
          prune >= 0.0 && prune < 1.0 && std::isfinite(smooth_curvature) &&
          smooth_regularization >= 0.0 && std::isfinite(smooth_regularization);
 }
@@ -80,6 +81,11 @@ Rig FitRig(const Mesh& mesh, const Features& features, const Segmentation* given
                         {"fitted_vertices", surf.fitted_vertices},
                         {"edges", surf.edges.size()},
                         {"iterations", surf.summary.iterations.size()}};
+  } else if (m == "sparse-biharmonic") {
+    const SparseBiharmonicResult sb = SparseBiharmonicWeights(mesh, fv, options.sparse);
+    W = sb.weights;
+    report["sparse_biharmonic"] = {{"influences", options.sparse.influences},
+                                   {"negative_weights", sb.negative_weights}};
   } else if (m == "nearest") {
     std::vector<int> cell = local.vertex_cell;
     if (static_cast<int>(cell.size()) != nv)

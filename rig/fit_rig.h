@@ -10,12 +10,14 @@
 #include "rig/fit_bezier.h"
 #include "rig/rig.h"
 #include "rig/segment.h"
+#include "rig/sparse_biharmonic.h"
 
 namespace facerig {
 
 /// Method names accepted by FitOptions::method.
 std::vector<std::string> FitMethods();
-/// The default method: "bezier2", the paper's (see docs/method.md for the accuracy of each).
+/// The default method: "sparse-biharmonic" (docs/method/rig.md; "bezier2" is the paper's, see
+/// docs/method.md for the accuracy of each).
 extern const char kDefaultFitMethod[];
 
 struct FitOptions {
@@ -23,6 +25,8 @@ struct FitOptions {
   std::string method = kDefaultFitMethod;
   /// Bézier fit (bezier2 / bezier3 / bezier2-smooth; the degree follows the method).
   BezierFitOptions bezier;
+  /// sparse-biharmonic: influences per vertex and threads.
+  SparseBiharmonicOptions sparse;
   /// Used when no segmentation is given.
   SegmentOptions segment;
   /// rbf / biharmonic / biharmonic-fem / triharmonic / hessian: weights below prune * (largest

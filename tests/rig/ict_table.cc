@@ -126,7 +126,7 @@ int main(int argc, char** argv) {
         r.seam = facerig::testing::SeamRatio(d.face, rec, seg.vertex_segment) / truth_seam;
       }
       std::printf(
-          "%-14s %5d  mean %.4f  p95 %.3f  max %6.2f  influences %.1f (max %d)  seam %.2f  "
+          "%-14s %5d  mean %.5f  p95 %.4f  max %6.3f  influences %.1f (max %d)  seam %.2f  "
           "%.2f s\n",
           m.c_str(), count, r.stats.mean_mm, r.stats.p95_mm, r.stats.max_mm, r.infl.mean,
           r.infl.max, r.seam, r.seconds);

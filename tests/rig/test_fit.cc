@@ -6,6 +6,7 @@
 
 #include <cstdio>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -15,6 +16,7 @@
 #include "rig/fit_bezier.h"
 #include "rig/fit_rig.h"
 #include "rig/reconstruct.h"
+#include "rig/sparse_biharmonic.h"
 #include "rig_test_util.h"
 
 namespace facerig {
@@ -35,6 +37,12 @@ TEST(FitOptions, DefaultsAreValid) {
   o = FitOptions();
   o.prune = 1.5;
   EXPECT_FALSE(o.Check());
+  EXPECT_EQ(std::string(kDefaultFitMethod), "sparse-biharmonic");
+  for (int bad : {0, SparseBiharmonicOptions::kMaxInfluences + 1}) {
+    o = FitOptions();
+    o.sparse.influences = bad;
+    EXPECT_FALSE(o.Check()) << bad;
+  }
   const Mesh m = Bump(10);
   EXPECT_THROW(FitRig(m, SampledFeatures(m, 8), nullptr,
                       [] {
@@ -179,13 +187,15 @@ TEST_P(EveryMethod, TranslationExactFeaturesExactRowsSumToOne) {
     EXPECT_LE(is.max, 6);
   } else if (GetParam() == "barycentric") {
     EXPECT_LE(is.max, 3);
+  } else if (GetParam() == "sparse-biharmonic") {
+    EXPECT_LE(is.max, SparseBiharmonicOptions::kMaxInfluences);
   } else if (GetParam() == "nearest") {
     EXPECT_EQ(is.max, 1);
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, EveryMethod,
-                         ::testing::Values("bezier2", "bezier2-smooth", "bezier3", "nearest",
+                         ::testing::Values("sparse-biharmonic", "bezier2", "bezier2-smooth", "bezier3", "nearest",
                                            "barycentric", "rbf", "biharmonic",
                                            "biharmonic-fem", "triharmonic", "hessian"));
 
@@ -412,6 +422,61 @@ TEST(Baselines, MixedBiharmonicOnAPlaneAndAFeaturelessComponent) {
   const InfluenceStats st2 = ComputeInfluenceStats(MixedBiharmonicWeights(two, f.vertices(), 0.0));
   EXPECT_EQ(st2.empty_rows, n);
   EXPECT_LT(st2.max_row_sum_error, 1e-12);
+}
+
+// With a support as large as the feature set the best sparse estimate is the dense interpolant
+// itself; with 8 of 25 features it beats the renormalised truncation of the dense weights in
+// the prior's norm, here checked on a smooth field; a second, featureless component gets empty
+// rows; threads do not change the weights.
+TEST(SparseBiharmonic, DenseLimitTruncationAndComponents) {
+  const Mesh plane = testing::HeightField(24, 24, 1.0, [](double x, double y) {
+    return 0.02 * x * y;
+  });
+  const Features f = SampledFeatures(plane, 25);
+  const WeightMatrix dense = HarmonicWeights(plane, f.vertices(), 2, 0.0);
+  SparseBiharmonicOptions all;
+  all.influences = 8;
+  const Features f6 = SampledFeatures(plane, 6);
+  const WeightMatrix dense6 = HarmonicWeights(plane, f6.vertices(), 2, 0.0);
+  const WeightMatrix sparse6 = SparseBiharmonicWeights(plane, f6.vertices(), all).weights;
+  EXPECT_LT((Eigen::MatrixXd(dense6) - Eigen::MatrixXd(sparse6)).cwiseAbs().maxCoeff(), 1e-9);
+  const SparseBiharmonicResult r = SparseBiharmonicWeights(plane, f.vertices());
+  const InfluenceStats st = ComputeInfluenceStats(r.weights);
+  EXPECT_LE(st.max, 8);
+  EXPECT_EQ(st.empty_rows, 0);
+  EXPECT_LT(st.max_row_sum_error, 1e-12);
+  // A smooth field sampled at the features: the sparse weights stay close to the dense
+  // interpolant, closer than the truncation to the same 8 largest weights.
+  Eigen::VectorXd d(f.size());
+  for (int k = 0; k < f.size(); ++k)
+    d[k] = std::sin(0.2 * f.items[k].position.x()) * std::cos(0.15 * f.items[k].position.y());
+  const Eigen::VectorXd ref = dense * d;
+  const double sparse_err = (r.weights * d - ref).norm();
+  std::vector<WeightTriplet> t;
+  for (int v = 0; v < dense.rows(); ++v) {
+    std::vector<std::pair<double, int>> row;
+    for (WeightMatrix::InnerIterator it(dense, v); it; ++it) row.push_back({-std::abs(it.value()), static_cast<int>(it.col())});
+    std::sort(row.begin(), row.end());
+    for (size_t i = 0; i < row.size() && i < 8; ++i) t.emplace_back(v, row[i].second, dense.coeff(v, row[i].second));
+  }
+  const WeightMatrix truncated = PruneAndNormalize(WeightsFromTriplets(dense.rows(), dense.cols(), t), 0.0);
+  EXPECT_LT(sparse_err, (truncated * d - ref).norm());
+  SparseBiharmonicOptions two_threads;
+  two_threads.num_threads = 2;
+  const WeightMatrix w2 = SparseBiharmonicWeights(plane, f.vertices(), two_threads).weights;
+  EXPECT_EQ((Eigen::MatrixXd(w2) - Eigen::MatrixXd(r.weights)).cwiseAbs().maxCoeff(), 0.0);
+  Mesh two = plane;
+  const int n = plane.num_vertices();
+  two.V.conservativeResize(2 * n, 3);
+  two.V.bottomRows(n) = plane.V.rowwise() + Eigen::RowVector3d(100.0, 0.0, 0.0);
+  two.F.conservativeResize(2 * plane.F.rows(), 3);
+  two.F.bottomRows(plane.F.rows()) = plane.F.array() + n;
+  const InfluenceStats st2 = ComputeInfluenceStats(SparseBiharmonicWeights(two, f.vertices()).weights);
+  EXPECT_EQ(st2.empty_rows, n);
+  EXPECT_LT(st2.max_row_sum_error, 1e-12);
+  SparseBiharmonicOptions bad;
+  bad.influences = 9;
+  EXPECT_THROW(SparseBiharmonicWeights(plane, f.vertices(), bad), InvalidInput);
 }
 
 TEST(Reconstruct, FramesAndShapeErrors) {
