@@ -19,7 +19,7 @@ namespace facerig {
 
 bool SparseBiharmonicOptions::Check() const {
   return influences >= 1 && influences <= kMaxInfluences && candidates >= 1 &&
-         candidates <= kMaxCandidates && num_threads >= 1 && num_threads <= 256;
+         candidates <= kMaxCandidates && swap_passes >= 0 && swap_passes <= 16 && num_threads >= 1 && num_threads <= 256;
 }
 
 namespace {
@@ -255,12 +255,61 @@ Eigen::MatrixXd FeatureCovariance(const Eigen::MatrixXd& S, const std::vector<in
   return 0.5 * (C + C.transpose());
 }
 
+// Kriging weights w on the candidates `sel` from the candidates' KKT system (G, rhs; last row
+// = the sum-to-one constraint); returns the kriging error up to a constant, w^T A w - 2 w^T b
+// (+inf when singular).
+double KrigeOnSupport(const Eigen::MatrixXd& G, const Eigen::VectorXd& rhs,
+                      const std::vector<int>& sel, Eigen::VectorXd* w) {
+  const int k = static_cast<int>(sel.size());
+  const int last = static_cast<int>(G.rows()) - 1;
+  Eigen::MatrixXd A(k + 1, k + 1);
+  Eigen::VectorXd b(k + 1);
+  for (int i = 0; i <= k; ++i) {
+    const int gi = i < k ? sel[i] : last;
+    for (int j = 0; j <= k; ++j) A(i, j) = G(gi, j < k ? sel[j] : last);
+    b[i] = rhs[gi];
+  }
+  const Eigen::VectorXd x = A.partialPivLu().solve(b);
+  if (!x.allFinite() || (A * x - b).norm() > 1e-8 * (b.norm() + 1.0))
+    return std::numeric_limits<double>::infinity();
+  *w = x.head(k);
+  return w->dot(A.topLeftCorner(k, k) * *w) - 2.0 * w->dot(b.head(k));
+}
+
+// Swaps one support feature for one other candidate while that lowers the kriging error
+// (first improvement, at most `passes` sweeps).
+void SwapRefine(const Eigen::MatrixXd& G, const Eigen::VectorXd& rhs, int passes,
+                std::vector<int>* sel, Eigen::VectorXd* w) {
+  const int m = static_cast<int>(G.rows()) - 1;
+  Eigen::VectorXd trial;
+  double cur = KrigeOnSupport(G, rhs, *sel, w);
+  for (int pass = 0; pass < passes; ++pass) {
+    bool improved = false;
+    for (size_t i = 0; i < sel->size(); ++i) {
+      for (int c = 0; c < m; ++c) {
+        if (std::find(sel->begin(), sel->end(), c) != sel->end()) continue;
+        const int old = (*sel)[i];
+        (*sel)[i] = c;
+        const double e = KrigeOnSupport(G, rhs, *sel, &trial);
+        if (e < cur - 1e-12 * std::abs(cur)) {
+          cur = e;
+          *w = trial;
+          improved = true;
+        } else {
+          (*sel)[i] = old;
+        }
+      }
+    }
+    if (!improved) break;
+  }
+}
+
 // One vertex (its row of W): candidates = the `m` largest |W_v|; backward elimination down to
 // `k` (drop the candidate whose removal raises the kriging error least, x_i^2 / G^-1_ii on the
-// KKT inverse, downdated in place); weights = the kriging weights on what is left:
-// argmin (w - W_v)^T C (w - W_v) with sum(w) = 1. Appends (feature, weight) pairs to `out`.
+// KKT inverse, downdated in place), then swap refinement; weights = the kriging weights on what
+// is left: argmin (w - W_v)^T C (w - W_v) with sum(w) = 1. Appends (feature, weight) to `out`.
 void KrigeRow(const SparseRow& W, int row, const Eigen::MatrixXd& C, int k, int m,
-              std::vector<std::pair<int, double>>* out) {
+              int swap_passes, std::vector<std::pair<int, double>>* out) {
   std::vector<std::pair<double, int>> entries;
   for (SparseRow::InnerIterator it(W, row); it; ++it)
     entries.push_back({-std::abs(it.value()), static_cast<int>(it.col())});
@@ -311,16 +360,15 @@ void KrigeRow(const SparseRow& W, int row, const Eigen::MatrixXd& C, int k, int 
     Gi = next;
     alive.erase(alive.begin() + drop);
   }
-  const int n = static_cast<int>(alive.size());
-  Eigen::VectorXd r(n);
-  for (int a = 0; a < n; ++a) r[a] = rhs[alive[a]];
-  const Eigen::VectorXd x = Gi * r;
-  if (!ok || !x.allFinite()) {  // degenerate: follow the largest weight
-    out->emplace_back(idx[0], 1.0);
+  std::vector<int> sel(alive.begin(), alive.end() - 1);
+  Eigen::VectorXd x;
+  if (!ok || !std::isfinite(KrigeOnSupport(G, rhs, sel, &x))) {
+    out->emplace_back(idx[0], 1.0);  // degenerate: follow the largest weight
     return;
   }
-  for (int a = 0; a + 1 < n; ++a)
-    if (x[a] != 0.0) out->emplace_back(idx[alive[a]], x[a]);
+  if (swap_passes > 0) SwapRefine(G, rhs, swap_passes, &sel, &x);
+  for (size_t a = 0; a < sel.size(); ++a)
+    if (x[a] != 0.0) out->emplace_back(idx[sel[a]], x[a]);
 }
 
 }  // namespace
@@ -349,7 +397,7 @@ SparseBiharmonicResult SparseBiharmonicWeights(const Mesh& mesh, const std::vect
   std::vector<std::vector<std::pair<int, double>>> rows(nu);
   ParallelChunks(nu, options.num_threads, [&](int b, int e) {
     for (int i = b; i < e; ++i)
-      KrigeRow(W, i, C, options.influences, options.candidates, &rows[i]);
+      KrigeRow(W, i, C, options.influences, options.candidates, options.swap_passes, &rows[i]);
   });
   SparseBiharmonicResult result;
   std::vector<WeightTriplet> t;

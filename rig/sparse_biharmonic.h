@@ -6,7 +6,7 @@
 // are the conditional mean; the features' marginal precision is the Schur complement
 // S = Q_FF - Q_Fu Q_uu^-1 Q_uF, whose pseudo-inverse C is their covariance on sum-zero
 // combinations. A vertex's support: `influences` of its `candidates` largest |W| entries (backward
-// elimination on the kriging error); its weights w minimise
+// elimination, then single swaps, on the kriging error); its weights w minimise
 // the expected squared error of w^T d_S against d_v, which is (w - W_v)^T C (w - W_v) + const,
 // subject to sum(w) = 1 (ordinary kriging). Derivation and measurements: docs/method/rig.md.
 #pragma once
@@ -28,6 +28,9 @@ struct SparseBiharmonicOptions {
   static constexpr int kDefaultCandidates = 16;
   static constexpr int kMaxCandidates = 64;
   int candidates = kDefaultCandidates;
+  /// Sweeps of single swaps (support feature <-> other candidate) after the elimination.
+  static constexpr int kDefaultSwapPasses = 2;
+  int swap_passes = kDefaultSwapPasses;
   /// Threads for the dense biharmonic solve and the per-vertex fits.
   int num_threads = 1;
   bool Check() const;
