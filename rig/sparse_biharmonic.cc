@@ -3,7 +3,6 @@
 #include <Eigen/Dense>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <exception>
 #include <limits>
@@ -27,6 +26,7 @@ namespace {
 using SparseCol = Eigen::SparseMatrix<double>;
 using SparseRow = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 using Chol = Eigen::SimplicialLDLT<SparseCol>;
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 // The biharmonic system split into free vertices (u) and features (F).
 struct Partition {
@@ -128,101 +128,93 @@ Blocks SplitQ(const SparseCol& Q, const Partition& p) {
   return b;
 }
 
-// X (n by nb, row-major, rows in the factor's order) <- (L D L^T)^-1 X. One pass over L per
-// block of right-hand sides (Eigen's solve makes one pass per column, which is bound by the
-// memory traffic of L on large meshes).
-void SolveBlockInPlace(const Chol& chol, int nb, double* X) {
+constexpr int kBlock = 16;  // right-hand sides per pass over the factor
+
+// X (n by kBlock, row-major, rows in the factor's order) <- (L D L^T)^-1 X, one pass over L per
+// block of right-hand sides (Eigen's solve passes over L once per column, bound by the memory
+// traffic of L on large meshes). The same operations in the same order in both builds below,
+// so the AVX2 one gives the same bits.
+#define FACERIG_SOLVE_BLOCK_BODY                                                      \
+  for (int j = 0; j < n; ++j) { /* L y = x, unit diagonal */                         \
+    const double* xj = X + static_cast<size_t>(j) * kBlock;                          \
+    for (int q = outer[j]; q < outer[j + 1]; ++q) {                                  \
+      if (inner[q] <= j) continue;                                                   \
+      double* xi = X + static_cast<size_t>(inner[q]) * kBlock;                       \
+      const double l = value[q];                                                     \
+      for (int c = 0; c < kBlock; ++c) xi[c] -= l * xj[c];                           \
+    }                                                                                \
+  }                                                                                  \
+  for (int j = 0; j < n; ++j)                                                        \
+    for (int c = 0; c < kBlock; ++c) X[static_cast<size_t>(j) * kBlock + c] /= D[j]; \
+  for (int j = n - 1; j >= 0; --j) { /* L^T x = y */                                 \
+    double* xj = X + static_cast<size_t>(j) * kBlock;                                \
+    for (int q = outer[j]; q < outer[j + 1]; ++q) {                                  \
+      if (inner[q] <= j) continue;                                                   \
+      const double* xi = X + static_cast<size_t>(inner[q]) * kBlock;                 \
+      const double l = value[q];                                                     \
+      for (int c = 0; c < kBlock; ++c) xj[c] -= l * xi[c];                           \
+    }                                                                                \
+  }
+
+void SolveBlockPortable(int n, const int* outer, const int* inner, const double* value,
+                        const double* D, double* X) {
+  FACERIG_SOLVE_BLOCK_BODY
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2"))) void SolveBlockAvx2(int n, const int* outer, const int* inner,
+                                                    const double* value, const double* D,
+                                                    double* X) {
+  FACERIG_SOLVE_BLOCK_BODY
+}
+#endif
+#undef FACERIG_SOLVE_BLOCK_BODY
+
+void SolveBlockInPlace(const Chol& chol, double* X) {
   const SparseCol& L = chol.matrixL().nestedExpression();
   const Eigen::VectorXd D = chol.vectorD();
   const int n = static_cast<int>(L.cols());
-  const int* outer = L.outerIndexPtr();
-  const int* inner = L.innerIndexPtr();
-  const double* value = L.valuePtr();
-  using Row = Eigen::Map<Eigen::RowVectorXd>;
-  for (int j = 0; j < n; ++j) {  // L y = x, unit diagonal
-    const Row xj(X + static_cast<size_t>(j) * nb, nb);
-    for (int q = outer[j]; q < outer[j + 1]; ++q)
-      if (inner[q] > j) Row(X + static_cast<size_t>(inner[q]) * nb, nb) -= value[q] * xj;
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (__builtin_cpu_supports("avx2")) {
+    SolveBlockAvx2(n, L.outerIndexPtr(), L.innerIndexPtr(), L.valuePtr(), D.data(), X);
+    return;
   }
-  for (int j = 0; j < n; ++j) Row(X + static_cast<size_t>(j) * nb, nb) /= D[j];
-  for (int j = n - 1; j >= 0; --j) {  // L^T x = y
-    Row xj(X + static_cast<size_t>(j) * nb, nb);
-    for (int q = outer[j]; q < outer[j + 1]; ++q)
-      if (inner[q] > j) xj -= value[q] * Row(X + static_cast<size_t>(inner[q]) * nb, nb);
-  }
+#endif
+  SolveBlockPortable(n, L.outerIndexPtr(), L.innerIndexPtr(), L.valuePtr(), D.data(), X);
 }
 
-// Conditional weights of the free vertices `tile` (indices into the free vertices; any other
-// free vertex held at zero) against the features coupled to them, W_T = -Q_TT^-1 Q_TF. Rows
-// with keep[tile[i]] go to `out` as (free vertex, feature, weight).
-void SolveTile(const Blocks& q, const std::vector<int>& tile, const std::vector<char>& keep,
-               int threads, std::vector<WeightTriplet>* out) {
-  const int nt = static_cast<int>(tile.size());
-  std::vector<int> local(q.uu.rows(), -1);
-  for (int i = 0; i < nt; ++i) local[tile[i]] = i;
-  std::vector<Eigen::Triplet<double>> tuu;
-  for (int i = 0; i < nt; ++i)
-    for (SparseCol::InnerIterator it(q.uu, tile[i]); it; ++it)
-      if (local[it.row()] >= 0) tuu.emplace_back(local[it.row()], i, it.value());
-  std::vector<int> fcol(q.uf.cols(), -1), fglobal;
-  for (int i = 0; i < nt; ++i)
-    for (SparseRow::InnerIterator it(q.uf, tile[i]); it; ++it)
-      if (fcol[it.col()] < 0) {
-        fcol[it.col()] = static_cast<int>(fglobal.size());
-        fglobal.push_back(static_cast<int>(it.col()));
-      }
-  const int nf = static_cast<int>(fglobal.size());
-  if (nt == 0 || nf == 0) return;
-  SparseCol Quu(nt, nt);
-  Quu.setFromTriplets(tuu.begin(), tuu.end());
-  const Chol chol(Quu);
+// Conditional weights W = -Q_uu^-1 Q_uF (#free by #F, row-major dense): the biharmonic
+// weights of every free vertex, the right-hand sides in blocks shared among `threads`.
+RowMatrix ConditionalWeights(const Blocks& q, int threads) {
+  const int nu = static_cast<int>(q.uu.rows());
+  const int nf = static_cast<int>(q.uf.cols());
+  RowMatrix W = RowMatrix::Zero(nu, nf);
+  if (nu == 0 || nf == 0) return W;
+  const Chol chol(q.uu);
   if (chol.info() != Eigen::Success) {
     throw SolverError(
         "biharmonic system factorisation failed, fit --method sparse-biharmonic; check the mesh "
         "for degenerate triangles or add features");
   }
-  const auto& perm = chol.permutationP().indices();  // tile row i -> factor row perm[i]
-  const int block = 48;
-  const int nblocks = (nf + block - 1) / block;
-  std::mutex mu;
+  const auto& perm = chol.permutationP().indices();  // row i -> factor row perm[i]
+  const SparseCol uf_col = q.uf;
+  const int nblocks = (nf + kBlock - 1) / kBlock;
   ParallelChunks(nblocks, threads, [&](int b, int e) {
     std::vector<double> X;
-    std::vector<WeightTriplet> mine;
     for (int k = b; k < e; ++k) {
-      const int f0 = k * block, nb = std::min(block, nf - f0);
-      X.assign(static_cast<size_t>(nt) * nb, 0.0);
-      for (int i = 0; i < nt; ++i)
-        for (SparseRow::InnerIterator it(q.uf, tile[i]); it; ++it) {
-          const int c = fcol[it.col()] - f0;
-          if (c >= 0 && c < nb) X[static_cast<size_t>(perm[i]) * nb + c] = -it.value();
-        }
-      SolveBlockInPlace(chol, nb, X.data());
-      for (int i = 0; i < nt; ++i) {
-        if (!keep[tile[i]]) continue;
-        for (int c = 0; c < nb; ++c) {
-          const double w = X[static_cast<size_t>(perm[i]) * nb + c];
-          if (!std::isfinite(w)) {
-            throw SolverError(
-                "biharmonic solve failed, fit --method sparse-biharmonic; check the mesh");
-          }
-          if (w != 0.0) mine.emplace_back(tile[i], fglobal[f0 + c], w);
-        }
-      }
+      const int f0 = k * kBlock, nb = std::min(kBlock, nf - f0);
+      X.assign(static_cast<size_t>(nu) * kBlock, 0.0);
+      for (int c = 0; c < nb; ++c)
+        for (SparseCol::InnerIterator it(uf_col, f0 + c); it; ++it)
+          X[static_cast<size_t>(perm[it.row()]) * kBlock + c] = -it.value();
+      SolveBlockInPlace(chol, X.data());
+      for (int i = 0; i < nu; ++i)
+        for (int c = 0; c < nb; ++c) W(i, f0 + c) = X[static_cast<size_t>(perm[i]) * kBlock + c];
     }
-    std::lock_guard<std::mutex> lock(mu);
-    out->insert(out->end(), mine.begin(), mine.end());
   });
-}
-
-// Conditional weights W = -Q_uu^-1 Q_uF (#free by #F, row-major), all free vertices at once.
-SparseRow ConditionalWeights(const Blocks& q, int threads) {
-  const int nu = static_cast<int>(q.uu.rows());
-  std::vector<int> all(nu);
-  std::iota(all.begin(), all.end(), 0);
-  std::vector<WeightTriplet> t;
-  SolveTile(q, all, std::vector<char>(nu, 1), threads, &t);
-  SparseRow W(nu, static_cast<int>(q.uf.cols()));
-  W.setFromTriplets(t.begin(), t.end());
+  if (!W.allFinite()) {
+    throw SolverError("biharmonic solve failed, fit --method sparse-biharmonic; check the mesh");
+  }
   return W;
 }
 
@@ -255,25 +247,34 @@ Eigen::MatrixXd FeatureCovariance(const Eigen::MatrixXd& S, const std::vector<in
   return 0.5 * (C + C.transpose());
 }
 
-// Kriging weights w on the candidates `sel` from the candidates' KKT system (G, rhs; last row
-// = the sum-to-one constraint); returns the kriging error up to a constant, w^T A w - 2 w^T b
-// (+inf when singular).
+// Small matrices without heap allocation (supports <= 8, candidates <= 32, plus a constraint).
+using SupportMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0,
+                                    SparseBiharmonicOptions::kMaxInfluences,
+                                    SparseBiharmonicOptions::kMaxInfluences>;
+using SupportVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0,
+                                    SparseBiharmonicOptions::kMaxInfluences, 1>;
+
+// Kriging weights w on the candidates `sel` (A = C on them, b = (C W_v) on them, from the
+// candidates' KKT system G, rhs): w = A^-1 (b - mu 1) with mu fixing sum(w) = 1. Returns the
+// kriging error up to a constant, w^T A w - 2 w^T b (+inf when A is not positive definite).
 double KrigeOnSupport(const Eigen::MatrixXd& G, const Eigen::VectorXd& rhs,
                       const std::vector<int>& sel, Eigen::VectorXd* w) {
   const int k = static_cast<int>(sel.size());
-  const int last = static_cast<int>(G.rows()) - 1;
-  Eigen::MatrixXd A(k + 1, k + 1);
-  Eigen::VectorXd b(k + 1);
-  for (int i = 0; i <= k; ++i) {
-    const int gi = i < k ? sel[i] : last;
-    for (int j = 0; j <= k; ++j) A(i, j) = G(gi, j < k ? sel[j] : last);
-    b[i] = rhs[gi];
+  SupportMatrix A(k, k);
+  SupportVector b(k);
+  for (int i = 0; i < k; ++i) {
+    for (int j = 0; j < k; ++j) A(i, j) = G(sel[i], sel[j]);
+    b[i] = rhs[sel[i]];
   }
-  const Eigen::VectorXd x = A.partialPivLu().solve(b);
-  if (!x.allFinite() || (A * x - b).norm() > 1e-8 * (b.norm() + 1.0))
-    return std::numeric_limits<double>::infinity();
-  *w = x.head(k);
-  return w->dot(A.topLeftCorner(k, k) * *w) - 2.0 * w->dot(b.head(k));
+  const Eigen::LLT<SupportMatrix> llt(A);
+  if (llt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
+  const SupportVector ab = llt.solve(b);
+  const SupportVector a1 = llt.solve(SupportVector::Ones(k));
+  const double mu = (ab.sum() - 1.0) / a1.sum();
+  const SupportVector x = ab - mu * a1;
+  if (!x.allFinite() || !std::isfinite(mu)) return std::numeric_limits<double>::infinity();
+  *w = x;
+  return x.dot(A * x) - 2.0 * x.dot(b);
 }
 
 // Swaps one support feature for one other candidate while that lowers the kriging error
@@ -308,11 +309,11 @@ void SwapRefine(const Eigen::MatrixXd& G, const Eigen::VectorXd& rhs, int passes
 // `k` (drop the candidate whose removal raises the kriging error least, x_i^2 / G^-1_ii on the
 // KKT inverse, downdated in place), then swap refinement; weights = the kriging weights on what
 // is left: argmin (w - W_v)^T C (w - W_v) with sum(w) = 1. Appends (feature, weight) to `out`.
-void KrigeRow(const SparseRow& W, int row, const Eigen::MatrixXd& C, int k, int m,
+void KrigeRow(const RowMatrix& W, int row, const Eigen::MatrixXd& C, int k, int m,
               int swap_passes, std::vector<std::pair<int, double>>* out) {
   std::vector<std::pair<double, int>> entries;
-  for (SparseRow::InnerIterator it(W, row); it; ++it)
-    entries.push_back({-std::abs(it.value()), static_cast<int>(it.col())});
+  for (int f = 0; f < W.cols(); ++f)
+    if (W(row, f) != 0.0) entries.push_back({-std::abs(W(row, f)), f});
   m = std::min<int>(std::max(m, k), static_cast<int>(entries.size()));
   if (m == 0) return;
   std::partial_sort(entries.begin(), entries.begin() + m, entries.end());
@@ -324,7 +325,7 @@ void KrigeRow(const SparseRow& W, int row, const Eigen::MatrixXd& C, int k, int 
   for (int i = 0; i < m; ++i) {
     for (int j = 0; j < m; ++j) G(i, j) = C(idx[i], idx[j]);
     G(i, m) = G(m, i) = 1.0;
-    for (SparseRow::InnerIterator it(W, row); it; ++it) rhs[i] += C(idx[i], it.col()) * it.value();
+    rhs[i] = C.col(idx[i]).dot(W.row(row).transpose());
   }
   rhs[m] = 1.0;
   Eigen::FullPivLU<Eigen::MatrixXd> lu(G);
@@ -388,7 +389,7 @@ SparseBiharmonicResult SparseBiharmonicWeights(const Mesh& mesh, const std::vect
   Q = 0.5 * (Q + SparseCol(Q.transpose()));
   const Partition p = Split(mesh, features);
   const Blocks q = SplitQ(Q, p);
-  const SparseRow W = ConditionalWeights(q, options.num_threads);
+  const RowMatrix W = ConditionalWeights(q, options.num_threads);
   Eigen::MatrixXd S = Eigen::MatrixXd(q.ff) + Eigen::MatrixXd(SparseCol(q.uf.transpose()) * W);
   S = 0.5 * (S + S.transpose()).eval();
   const Eigen::MatrixXd C = FeatureCovariance(S, p.fcomponent);

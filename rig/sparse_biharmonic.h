@@ -26,7 +26,7 @@ struct SparseBiharmonicOptions {
   /// Candidates per vertex (its largest |W_v|) the support is chosen from by backward
   /// elimination; <= influences = the largest |W_v| themselves.
   static constexpr int kDefaultCandidates = 16;
-  static constexpr int kMaxCandidates = 64;
+  static constexpr int kMaxCandidates = 32;
   int candidates = kDefaultCandidates;
   /// Sweeps of single swaps (support feature <-> other candidate) after the elimination.
   static constexpr int kDefaultSwapPasses = 2;

@@ -301,7 +301,7 @@ TEST(ExportGltf, MeshSequenceKeepsFrameNames) {
 // The exports and `facerig retarget` evaluate eq. (6) through RigEvaluator (PackWeights once,
 // ApplyPackedWeights per frame): the same positions as the CSR product (Rig::Apply) within
 // 1e-9 mm, on the hand-made rig (rows wider than the packed slots: the overflow CSR) and on a
-// fitted `bezier2` rig.
+// fitted rig of the default method.
 TEST(ExportGltf, PackedProductMatchesTheCsrProduct) {
   const TestRig& t = GetTestRig();
   const RigEvaluator hand(t.rig);

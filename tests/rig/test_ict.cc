@@ -131,8 +131,11 @@ TEST(Ict, AccuracyTable) {
                   r.stats.p95_mm, r.stats.max_mm);
     }
   }
-  std::map<std::string, ErrorStats> at300, at1000;
+  std::map<std::string, ErrorStats> at100, at300, at1000;
+  std::map<std::string, int> max_influences;
   for (const Row& r : rows) {
+    max_influences[r.method] = std::max(max_influences[r.method], r.max_influences);
+    if (r.features == 100) at100[r.method] = r.stats;
     if (r.features == 300) at300[r.method] = r.stats;
     if (r.features == 1000) at1000[r.method] = r.stats;
   }
@@ -167,6 +170,28 @@ TEST(Ict, AccuracyTable) {
   EXPECT_LT(at300["triharmonic"].mean_mm, 0.088);
   EXPECT_LT(at300["hessian"].mean_mm, 0.106);
   EXPECT_LT(at300["rbf"].mean_mm, 0.24);
+  // The default, sparse-biharmonic (docs/method/rig.md): at most 8 influences, mean within 3%
+  // and p95 within 5% of biharmonic's at 100, 300 and 1000 features, max not above
+  // biharmonic's at 100 and 300 (at 1000 it is 1.9% above: measured 9.397 vs 9.223 mm).
+  EXPECT_LE(max_influences["sparse-biharmonic"], 8);
+  for (auto* at : {&at100, &at300, &at1000}) {
+    const ErrorStats& s = (*at)["sparse-biharmonic"];
+    const ErrorStats& b = (*at)["biharmonic"];
+    EXPECT_LE(s.mean_mm, 1.03 * b.mean_mm);
+    EXPECT_LE(s.p95_mm, 1.05 * b.p95_mm);
+  }
+  EXPECT_LE(at100["sparse-biharmonic"].max_mm, at100["biharmonic"].max_mm);
+  EXPECT_LE(at300["sparse-biharmonic"].max_mm, at300["biharmonic"].max_mm);
+  EXPECT_LE(at1000["sparse-biharmonic"].max_mm, 1.02 * at1000["biharmonic"].max_mm);
+  // Its rows of the tables (0.191 / 0.997 / 9.33, 0.084 / 0.418 / 9.34, 0.042 / 0.190 / 9.40).
+  EXPECT_LT(at100["sparse-biharmonic"].mean_mm, 0.1915);
+  EXPECT_LT(at100["sparse-biharmonic"].p95_mm, 1.0);
+  EXPECT_LT(at300["sparse-biharmonic"].mean_mm, 0.0845);
+  EXPECT_LT(at300["sparse-biharmonic"].p95_mm, 0.4185);
+  EXPECT_LT(at300["sparse-biharmonic"].max_mm, 9.35);
+  EXPECT_LT(at1000["sparse-biharmonic"].mean_mm, 0.0425);
+  EXPECT_LT(at1000["sparse-biharmonic"].p95_mm, 0.1905);
+  EXPECT_LT(at1000["sparse-biharmonic"].max_mm, 9.40);
   // Smooth interpolants beat the C0 ones; more features help.
   EXPECT_LT(at300["biharmonic"].p95_mm, 0.7 * at300["bezier2"].p95_mm);
 }
@@ -226,7 +251,8 @@ TEST(Ict, LipsApartAndSeams) {
   const double t = facerig::testing::SeamRatio(d.face, truth, seg.vertex_segment);
   std::map<std::string, double> seam;
   std::map<std::string, double> mean;
-  for (const char* m : {"bezier2", "barycentric", "biharmonic", "bezier2 seam_blend 1"}) {
+  for (const char* m :
+       {"sparse-biharmonic", "bezier2", "barycentric", "biharmonic", "bezier2 seam_blend 1"}) {
     FitOptions o;
     o.method = std::string(m).substr(0, std::string(m).find(' '));
     if (std::string(m).find("seam_blend") != std::string::npos) o.bezier.seam_blend = 1.0;
@@ -242,6 +268,7 @@ TEST(Ict, LipsApartAndSeams) {
   // The smooth biharmonic has no seams (about the truth's ratio); the Bézier patchwork has
   // C0 creases along the segment edges (measured 1.33), no steps (a step would blow this up).
   EXPECT_LT(seam["biharmonic"], 1.15);
+  EXPECT_LT(seam["sparse-biharmonic"], 1.08);  // measured 1.03
   EXPECT_LT(seam["bezier2"], 1.45);
   EXPECT_LT(seam["bezier2"], seam["barycentric"] + 0.02);
   // The seam blend (docs/method.md): 1.33 -> 1.26 at the same mean (0.1151 -> 0.1150).
