@@ -170,10 +170,15 @@ TEST(Cli, StagesChainOnTheSyntheticFace) {
   const auto segments = nlohmann::json::parse(Slurp(d + "/segments.json"));
   EXPECT_TRUE(segments["report"].contains("across_opening"));
   EXPECT_TRUE(segments["report"].contains("grown_unrestricted"));
+  // The default rig (sparse-biharmonic) is a glTF skin too; the seam blend is bezier2's.
+  EXPECT_LE(facerig::ComputeInfluenceStats(facerig::ReadRig(d + "/face.rig").weights).max, 8);
   r = RunFacerig("fit --in " + d + "/clean.ply --features " + d + "/features.json --segments " + d +
-                 "/segments.json --seam-blend 1 --out " + d + "/blend.rig");
+                 "/segments.json --method bezier2 --out " + d + "/bezier2.rig");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const facerig::Rig plain = facerig::ReadRig(d + "/face.rig");
+  r = RunFacerig("fit --in " + d + "/clean.ply --features " + d + "/features.json --segments " + d +
+                 "/segments.json --method bezier2 --seam-blend 1 --out " + d + "/blend.rig");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const facerig::Rig plain = facerig::ReadRig(d + "/bezier2.rig");
   const facerig::Rig blended = facerig::ReadRig(d + "/blend.rig");
   const facerig::InfluenceStats ps = facerig::ComputeInfluenceStats(plain.weights);
   const facerig::InfluenceStats bs = facerig::ComputeInfluenceStats(blended.weights);

@@ -29,7 +29,9 @@ const Actor* GetActor() {
     auto* a = new Actor;
     a->mesh = IctIdentityFace(d, m, IctIdentityCoefficients(m, 0));
     a->features = IctActorFeatures(d, a->mesh, 300);
-    a->rig = FitRig(a->mesh, a->features, nullptr, FitOptions{});
+    FitOptions fo;  // the paper's rig, on which the spike bounds below were measured
+    fo.method = "bezier2";
+    a->rig = FitRig(a->mesh, a->features, nullptr, fo);
     return a;
   }();
   return actor;
@@ -41,7 +43,9 @@ const std::vector<std::string> kShapes = {"jawOpen", "mouthSmile_L+mouthSmile_R"
 OtherRun RunAndCheck(const OtherTarget& t) {
   const Actor* a = GetActor();
   const IctData& d = LoadIctData(FACERIG_SHARED_DATA, FACERIG_TEST_TMP);
-  OtherRun r = RetargetOntoOther(d, a->mesh, a->features, a->rig, t, kShapes);
+  FitOptions fo;
+  fo.method = "bezier2";
+  OtherRun r = RetargetOntoOther(d, a->mesh, a->features, a->rig, t, kShapes, fo);
   int normal = 0;
   for (const auto& why : r.corr.unplaced_reasons) normal += why == "normal";
   std::printf(

@@ -52,7 +52,10 @@ SynthSetup MakeSetup(double scale, const CorrespondOptions& co = {},
     s.corr = Correspond(s.actor.mesh, s.actor_features, TruthLandmarks(s.actor), s.target.mesh,
                         TruthLandmarks(s.target), co);
     const auto t1 = std::chrono::steady_clock::now();
-    s.target_rig = FitRig(s.target.mesh, s.corr.target_features, nullptr, FitOptions{});
+    // The transfer modes are compared on the paper's rig, where their ratios were measured.
+    FitOptions fo;
+    fo.method = "bezier2";
+    s.target_rig = FitRig(s.target.mesh, s.corr.target_features, nullptr, fo);
     const auto t2 = std::chrono::steady_clock::now();
     s.expressions = {{{"jaw_open", 0.5}},
                      {{"smile_l", 1.0}, {"smile_r", 1.0}},
