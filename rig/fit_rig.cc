@@ -15,8 +15,9 @@ namespace facerig {
 const char kDefaultFitMethod[] = "sparse-biharmonic";
 
 std::vector<std::string> FitMethods() {
-  return {"sparse-biharmonic", "bezier2", "bezier2-smooth", "bezier3",        "nearest",     "barycentric",
-          "rbf",     "biharmonic",     "biharmonic-fem", "triharmonic", "hessian"};
+  return {"sparse-biharmonic", "bezier2",        "bezier2-smooth", "bezier3",
+          "nearest",           "barycentric",    "rbf",            "biharmonic",
+          "biharmonic-fem",    "triharmonic",    "hessian"};
 }
 
 bool FitOptions::Check() const {

@@ -26,8 +26,8 @@
 namespace facerig {
 
 struct Rig {
-  /// Fitting method name ("bezier2", "bezier3", "nearest", "barycentric", "rbf",
-  /// "biharmonic", "bezier2-smooth").
+  /// Fitting method name (FitMethods(): "sparse-biharmonic", "bezier2", "bezier3", "nearest",
+  /// "barycentric", "rbf", "biharmonic", ...).
   std::string method;
   /// Rest (neutral) mesh: positions (mm), faces, UVs and colours where present.
   Mesh rest;

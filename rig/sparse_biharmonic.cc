@@ -18,7 +18,8 @@ namespace facerig {
 
 bool SparseBiharmonicOptions::Check() const {
   return influences >= 1 && influences <= kMaxInfluences && candidates >= 1 &&
-         candidates <= kMaxCandidates && swap_passes >= 0 && swap_passes <= 16 && num_threads >= 1 && num_threads <= 256;
+         candidates <= kMaxCandidates && swap_passes >= 0 && swap_passes <= 16 &&
+         num_threads >= 1 && num_threads <= 256;
 }
 
 namespace {
@@ -134,7 +135,7 @@ constexpr int kBlock = 16;  // right-hand sides per pass over the factor
 // block of right-hand sides (Eigen's solve passes over L once per column, bound by the memory
 // traffic of L on large meshes). The same operations in the same order in both builds below,
 // so the AVX2 one gives the same bits.
-#define FACERIG_SOLVE_BLOCK_BODY                                                      \
+#define FACERIG_SOLVE_BLOCK_BODY                                                     \
   for (int j = 0; j < n; ++j) { /* L y = x, unit diagonal */                         \
     const double* xj = X + static_cast<size_t>(j) * kBlock;                          \
     for (int q = outer[j]; q < outer[j + 1]; ++q) {                                  \
@@ -248,11 +249,11 @@ Eigen::MatrixXd FeatureCovariance(const Eigen::MatrixXd& S, const std::vector<in
 }
 
 // Small matrices without heap allocation (supports <= 8, candidates <= 32, plus a constraint).
-using SupportMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0,
-                                    SparseBiharmonicOptions::kMaxInfluences,
-                                    SparseBiharmonicOptions::kMaxInfluences>;
-using SupportVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0,
-                                    SparseBiharmonicOptions::kMaxInfluences, 1>;
+using SupportMatrix =
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0,
+                  SparseBiharmonicOptions::kMaxInfluences, SparseBiharmonicOptions::kMaxInfluences>;
+using SupportVector =
+    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, SparseBiharmonicOptions::kMaxInfluences, 1>;
 
 // Kriging weights w on the candidates `sel` (A = C on them, b = (C W_v) on them, from the
 // candidates' KKT system G, rhs): w = A^-1 (b - mu 1) with mu fixing sum(w) = 1. Returns the
@@ -309,8 +310,8 @@ void SwapRefine(const Eigen::MatrixXd& G, const Eigen::VectorXd& rhs, int passes
 // `k` (drop the candidate whose removal raises the kriging error least, x_i^2 / G^-1_ii on the
 // KKT inverse, downdated in place), then swap refinement; weights = the kriging weights on what
 // is left: argmin (w - W_v)^T C (w - W_v) with sum(w) = 1. Appends (feature, weight) to `out`.
-void KrigeRow(const RowMatrix& W, int row, const Eigen::MatrixXd& C, int k, int m,
-              int swap_passes, std::vector<std::pair<int, double>>* out) {
+void KrigeRow(const RowMatrix& W, int row, const Eigen::MatrixXd& C, int k, int m, int swap_passes,
+              std::vector<std::pair<int, double>>* out) {
   std::vector<std::pair<double, int>> entries;
   for (int f = 0; f < W.cols(); ++f)
     if (W(row, f) != 0.0) entries.push_back({-std::abs(W(row, f)), f});

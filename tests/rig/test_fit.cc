@@ -195,9 +195,10 @@ TEST_P(EveryMethod, TranslationExactFeaturesExactRowsSumToOne) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, EveryMethod,
-                         ::testing::Values("sparse-biharmonic", "bezier2", "bezier2-smooth", "bezier3", "nearest",
-                                           "barycentric", "rbf", "biharmonic",
-                                           "biharmonic-fem", "triharmonic", "hessian"));
+                         ::testing::Values("sparse-biharmonic", "bezier2", "bezier2-smooth",
+                                           "bezier3", "nearest", "barycentric", "rbf",
+                                           "biharmonic", "biharmonic-fem", "triharmonic",
+                                           "hessian"));
 
 TEST(Bezier, FitsTheNeutralSurface) {
   const Case& c = BumpCase();
@@ -425,9 +426,9 @@ TEST(Baselines, MixedBiharmonicOnAPlaneAndAFeaturelessComponent) {
 }
 
 // With a support as large as the feature set the best sparse estimate is the dense interpolant
-// itself; with 8 of 25 features it beats the renormalised truncation of the dense weights in
-// the prior's norm, here checked on a smooth field; a second, featureless component gets empty
-// rows; threads do not change the weights.
+// itself; with 8 of 25 features it stays closer to the dense interpolant of a smooth field than
+// the renormalised truncation to the 8 largest weights; a second, featureless component gets
+// empty rows; threads do not change the weights.
 TEST(SparseBiharmonic, DenseLimitTruncationAndComponents) {
   const Mesh plane = testing::HeightField(24, 24, 1.0, [](double x, double y) {
     return 0.02 * x * y;
@@ -455,11 +456,14 @@ TEST(SparseBiharmonic, DenseLimitTruncationAndComponents) {
   std::vector<WeightTriplet> t;
   for (int v = 0; v < dense.rows(); ++v) {
     std::vector<std::pair<double, int>> row;
-    for (WeightMatrix::InnerIterator it(dense, v); it; ++it) row.push_back({-std::abs(it.value()), static_cast<int>(it.col())});
+    for (WeightMatrix::InnerIterator it(dense, v); it; ++it)
+      row.push_back({-std::abs(it.value()), static_cast<int>(it.col())});
     std::sort(row.begin(), row.end());
-    for (size_t i = 0; i < row.size() && i < 8; ++i) t.emplace_back(v, row[i].second, dense.coeff(v, row[i].second));
+    for (size_t i = 0; i < row.size() && i < 8; ++i)
+      t.emplace_back(v, row[i].second, dense.coeff(v, row[i].second));
   }
-  const WeightMatrix truncated = PruneAndNormalize(WeightsFromTriplets(dense.rows(), dense.cols(), t), 0.0);
+  const WeightMatrix truncated =
+      PruneAndNormalize(WeightsFromTriplets(dense.rows(), dense.cols(), t), 0.0);
   EXPECT_LT(sparse_err, (truncated * d - ref).norm());
   SparseBiharmonicOptions two_threads;
   two_threads.num_threads = 2;
@@ -471,7 +475,8 @@ TEST(SparseBiharmonic, DenseLimitTruncationAndComponents) {
   two.V.bottomRows(n) = plane.V.rowwise() + Eigen::RowVector3d(100.0, 0.0, 0.0);
   two.F.conservativeResize(2 * plane.F.rows(), 3);
   two.F.bottomRows(plane.F.rows()) = plane.F.array() + n;
-  const InfluenceStats st2 = ComputeInfluenceStats(SparseBiharmonicWeights(two, f.vertices()).weights);
+  const InfluenceStats st2 =
+      ComputeInfluenceStats(SparseBiharmonicWeights(two, f.vertices()).weights);
   EXPECT_EQ(st2.empty_rows, n);
   EXPECT_LT(st2.max_row_sum_error, 1e-12);
   SparseBiharmonicOptions bad;
