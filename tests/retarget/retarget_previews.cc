@@ -47,7 +47,9 @@ int main(int argc, char** argv) {
   }
   const Mesh actor = IctIdentityFace(d, m, IctIdentityCoefficients(m, 0));
   const Features features = IctActorFeatures(d, actor, 300);
-  const Rig actor_rig = FitRig(actor, features, nullptr, FitOptions{});
+  FitOptions fo;  // the previews (docs/retarget-*.png) show the paper's rig
+  fo.method = "bezier2";
+  const Rig actor_rig = FitRig(actor, features, nullptr, fo);
   const std::vector<std::string> shapes = {"jawOpen", "mouthSmile_L+mouthSmile_R",
                                            "mouthPucker", "eyeBlink_L+eyeBlink_R",
                                            "browInnerUp_L+browInnerUp_R"};
@@ -76,7 +78,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "skipping %s: data absent\n", it.file);
       continue;
     }
-    const OtherRun r = RetargetOntoOther(d, actor, features, actor_rig, t, shapes);
+    const OtherRun r = RetargetOntoOther(d, actor, features, actor_rig, t, shapes, fo);
     std::fprintf(stderr, "%s: %s\n", t.name.c_str(), CorrespondenceReportJson(r.corr).c_str());
     int dist = 0, normal = 0, dup = 0;
     for (const std::string& why : r.corr.unplaced_reasons)

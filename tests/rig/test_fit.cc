@@ -292,6 +292,7 @@ TEST(Bezier, SeamBlendKeepsTheInvariantsAndSmoothsTheSeams) {
     return facerig::testing::SeamRatio(c.mesh, {rig.Apply(d)}, c.seg.vertex_segment) / truth_seam;
   };
   FitOptions o;
+  o.method = "bezier2";
   const Rig plain = FitRig(c.mesh, c.features, &c.seg, o);
   o.bezier.seam_blend = 1.0;
   const Rig blended = FitRig(c.mesh, c.features, &c.seg, o);
