@@ -98,9 +98,10 @@ int RunFit(int argc, char** argv) {
   std::string methods;
   for (const auto& m : FitMethods()) methods += (methods.empty() ? "" : " | ") + m;
   CLI::App app{"Fit the rig: per-vertex weights over the features, written as a self-contained "
-               ".rig file. Default sparse-biharmonic: at most 8 weights per vertex (a glTF skin), "
-               "the best sparse approximation of the dense biharmonic interpolant "
-               "(docs/method/rig.md); bezier2 = eqs. 1-5 of the paper; the others are baselines",
+               ".rig file. Default bezier2: eqs. 1-5 of the paper; sparse-biharmonic: at most 8 "
+               "weights per vertex, the best sparse approximation of the dense biharmonic "
+               "interpolant (docs/method/rig.md; its negative weights need retarget --as morphs); "
+               "the others are baselines",
                "facerig fit"};
   std::string in, features_path, segments_path, out;
   FitOptions options;

@@ -80,7 +80,7 @@ struct PipelineStages {
   double sample_margin_mm = 80.0;
   // segment (actor)
   std::string segment_method = "combined";
-  // fit (actor and target); empty = the fit command's default (sparse-biharmonic)
+  // fit (actor and target); empty = the fit command's default (bezier2)
   std::string fit_method;
   // retarget + export
   std::string transfer = "local";

@@ -12,7 +12,7 @@
 
 namespace facerig {
 
-const char kDefaultFitMethod[] = "sparse-biharmonic";
+const char kDefaultFitMethod[] = "bezier2";
 
 std::vector<std::string> FitMethods() {
   return {"sparse-biharmonic", "bezier2",        "bezier2-smooth", "bezier3",

@@ -16,8 +16,8 @@ namespace facerig {
 
 /// Method names accepted by FitOptions::method.
 std::vector<std::string> FitMethods();
-/// The default method: "sparse-biharmonic" (docs/method/rig.md; "bezier2" is the paper's, see
-/// docs/method.md for the accuracy of each).
+/// The default method: "bezier2", the paper's (docs/method.md gives the accuracy of each;
+/// "sparse-biharmonic", docs/method/rig.md, is the most accurate with at most 8 weights).
 extern const char kDefaultFitMethod[];
 
 struct FitOptions {

@@ -170,7 +170,7 @@ TEST(Cli, StagesChainOnTheSyntheticFace) {
   const auto segments = nlohmann::json::parse(Slurp(d + "/segments.json"));
   EXPECT_TRUE(segments["report"].contains("across_opening"));
   EXPECT_TRUE(segments["report"].contains("grown_unrestricted"));
-  // The default rig (sparse-biharmonic) is a glTF skin too; the seam blend is bezier2's.
+  // The default rig (bezier2) is a glTF skin: at most 8 influences.
   EXPECT_LE(facerig::ComputeInfluenceStats(facerig::ReadRig(d + "/face.rig").weights).max, 8);
   r = RunFacerig("fit --in " + d + "/clean.ply --features " + d + "/features.json --segments " + d +
                  "/segments.json --method bezier2 --out " + d + "/bezier2.rig");

@@ -37,7 +37,7 @@ TEST(FitOptions, DefaultsAreValid) {
   o = FitOptions();
   o.prune = 1.5;
   EXPECT_FALSE(o.Check());
-  EXPECT_EQ(std::string(kDefaultFitMethod), "sparse-biharmonic");
+  EXPECT_EQ(std::string(kDefaultFitMethod), "bezier2");
   for (int bad : {0, SparseBiharmonicOptions::kMaxInfluences + 1}) {
     o = FitOptions();
     o.sparse.influences = bad;
