@@ -654,7 +654,9 @@ json RunPipeline(const PipelineConfig& config, const PipelineRunOptions& run) {
                  {"features_unplaced", corr.unplaced_ids.size()},
                  {"landmarks_used", corr.landmark_names.size()},
                  {"similarity_rms_mm", corr.similarity_rms},
-                 {"mean_projection_distance_mm", corr.mean_projection_distance}});
+                 {"mean_projection_distance_mm", corr.mean_projection_distance},
+                 {"residual_mean_mm", corr.residual_mean},
+                 {"residual_p95_mm", corr.residual_p95}});
 
     t0 = Clock::now();
     target_rig = std::make_unique<Rig>(FitRig(target.mesh, corr.target_features, nullptr, fo));

@@ -224,10 +224,18 @@ TEST(Cli, RetargetsOntoAnotherIdentity) {
                        "/a.rig").exit_code, 0);
   r = RunFacerig("correspond --source " + d + "/a/neutral.ply --source-features " + d +
                  "/af.json --source-landmarks " + alm + " --target " + d +
-                 "/b/neutral.ply --target-landmarks " + blm + " --out " + d + "/bf.json");
+                 "/b/neutral.ply --target-landmarks " + blm + " --out " + d + "/bf.json --report " +
+                 d + "/correspond.json --preview " + d + "/correspond.png");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto bf = nlohmann::json::parse(Slurp(d + "/bf.json"));
-  EXPECT_GE(bf["features"].size(), 140u);
+  EXPECT_EQ(bf["features"].size(), 150u);
+  // The report's registration residual: the registered actor lies on the target.
+  const auto cj = nlohmann::json::parse(Slurp(d + "/correspond.json"));
+  EXPECT_EQ(cj["placed"], 150);
+  EXPECT_LT(cj["residual"]["mean"].get<double>(), 0.15);
+  EXPECT_LT(cj["residual"]["p95"].get<double>(), 0.5);
+  EXPECT_GT(cj["residual"]["valid_fraction"].get<double>(), 0.95);
+  EXPECT_GT(fs::file_size(dir / "correspond.png"), 10000u);
   ASSERT_EQ(RunFacerig("fit --in " + d + "/b/neutral.ply --features " + d + "/bf.json --out " + d +
                        "/b.rig").exit_code, 0);
   const std::string rt = "retarget --source-rig " + d + "/a.rig --target-rig " + d +

@@ -129,7 +129,8 @@ TEST(Run, BlendshapeSequenceEndToEnd) {
   EXPECT_LT((*eval)["summary"]["mean_mm"].get<double>(), 0.5);
   const json* corr = Stage(report, "correspond");
   ASSERT_NE(corr, nullptr);
-  EXPECT_GE((*corr)["features_placed"].get<int>(), 140);
+  EXPECT_EQ((*corr)["features_placed"].get<int>(), 150);
+  EXPECT_LT((*corr)["residual_mean_mm"].get<double>(), 0.15);
   const json* ret = Stage(report, "retarget + export");
   ASSERT_NE(ret, nullptr);
   EXPECT_EQ((*ret)["frames"], 5);
