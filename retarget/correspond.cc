@@ -195,6 +195,7 @@ void DensePlacements(const Mesh& actor, const Features& actor_features, const Me
                           .transpose();
   RegisterOptions ro = options.registration;
   ro.target_winding_reversed = orientation < 0;
+  ro.max_distance = options.max_distance;
   out->registration = RegisterNonRigid(warped, target, landmarks, {}, ro);
   const Registration& r = out->registration;
   std::vector<double> res;

@@ -6,18 +6,20 @@
 //  2. Landmark-driven thin-plate RBF warp in 3-D (kernel phi(r) = r, plus an affine part),
 //     interpolating the similarity-aligned actor landmarks onto the target landmarks
 //     (as in expression cloning).
-//  3. Non-rigid ICP refinement (`icp_iterations`, default 2, 0 = off): the warped actor features
-//  are
-//     projected onto the target, the accepted projections become extra (regularised) RBF
-//     centres, and the warp is refitted; repeated.
-//  4. Each warped actor feature is projected onto the target surface (exact closest point on
-//     the triangles, uniform-grid accelerated). A feature is not placed when the projection is
-//     farther than `max_distance` or the surface normal there turns away from the warped actor
-//     normal by more than `max_normal_angle_deg` (a target whose faces wind the other way round,
-//     normals inward, is detected and compared reversed: `target_winding_reversed`); the vertex is the nearest vertex of the hit
+//  3. Dense non-rigid registration of the whole warped actor surface onto the target
+//     (register/nonrigid_icp.h: optimal-step non-rigid ICP, both directions, landmarks),
+//     unless `dense` is off (then `icp_iterations` feature-only rounds: accepted projections
+//     become regularised RBF centres).
+//  4. Each feature's registered position is projected onto the target surface (exact closest
+//     point on the triangles). A feature is not placed when no target surface lies within
+//     `max_distance`, or the registration found the target ends there ("border") or faces
+//     another way ("normal"), more than `border_distance` off the surface (a target whose
+//     faces wind the other way round, normals inward, is detected and compared reversed:
+//     `target_winding_reversed`); the vertex is the nearest vertex of the hit
 //     triangle (co-located duplicate vertices, e.g. a closed mouth slit, are disambiguated by
 //     the side of the actor's surface the feature lies on), and two features never share a
 //     vertex (the later one takes the next-nearest free vertex of the triangle or is dropped).
+//     The warp is refitted through the landmarks and the placed features.
 //
 // Frames and units: the actor's positions are in the actor mesh's frame, the target's in the
 // target mesh's; the warp maps actor -> target, so distances in the options are target units
@@ -71,10 +73,9 @@ struct CorrespondOptions {
   bool allow_scale = true;
   /// RBF kernel regularisation for the landmark centres (0 = interpolate exactly).
   double landmark_regularization = 0.0;
-  /// Non-rigid ICP rounds after the landmark warp (0 = off) and the regularisation of the
-  /// ICP centres (larger = smoother, less pulled onto the surface). On synthetic faces two
-  /// rounds bring the mean warp-to-surface distance from ~1.6 to ~0.4 mm and place features
-  /// near the border that the landmark warp alone leaves more than max_distance away.
+  /// Feature-only ICP rounds after the landmark warp when `dense` is off (0 = none), and the
+  /// regularisation of the ICP centres and of the placed features' centres in the warp
+  /// refitted after the dense registration (larger = smoother).
   int icp_iterations = 2;
   double icp_regularization = 50.0;
   /// A feature whose warped position lies farther than this from the target surface is not
@@ -95,6 +96,7 @@ struct CorrespondOptions {
   /// (register/nonrigid_icp.h); features are then read off the registered surface. Off: the
   /// feature-only ICP rounds above.
   bool dense = true;
+  /// Its options; Correspond sets max_distance (to the one above) and the target's winding.
   RegisterOptions registration;
   /// The registration starts from the landmark warp (else from the similarity alone).
   bool register_from_warp = true;

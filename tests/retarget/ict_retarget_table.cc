@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
      << "landmark vertices, rig `" << o.method << "`"
      << Fmt(" (reconstructs the actor's own shapes within %.3f mm mean).\n",
             r.actor_rig_mean_mm)
-     << "- Correspond: `Correspond()` (similarity, thin-plate warp, non-rigid ICP, projection) "
+     << "- Correspond: `Correspond()` (similarity, landmark thin-plate warp, dense non-rigid registration, features read off the registered surface) "
         "with the 68 landmarks given on both faces (`--source-landmarks/--target-landmarks`); "
         "the shared vertex numbering is not used. "
      << r.corr.target_features.size() << " of " << r.actor_features.size()

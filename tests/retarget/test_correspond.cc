@@ -88,6 +88,11 @@ TEST(Correspond, RecoversSimilarityAcrossResolutionUnitsAndOrientation) {
   const Features fa = SynthFeatures(a, 150);
   CorrespondOptions o;
   o.max_distance = 1.0;  // cm
+  o.border_distance = 0.1;
+  // Without the units the target reads as a tenth of the actor's size: an error.
+  EXPECT_THROW(Correspond(a.mesh, fa, TruthLandmarks(a), b.mesh, TruthLandmarks(b), o),
+               InvalidInput);
+  o.expected_scale = s;
   const Correspondence c = Correspond(a.mesh, fa, TruthLandmarks(a), b.mesh, TruthLandmarks(b), o);
   EXPECT_NEAR(c.similarity.scale, s, 1e-3);
   EXPECT_LT((c.similarity.rotation - R).norm(), 1e-2);

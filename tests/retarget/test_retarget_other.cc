@@ -64,17 +64,12 @@ OtherRun RunAndCheck(const OtherTarget& t) {
     EXPECT_EQ(V.rows(), t.mesh.num_vertices());
     EXPECT_TRUE(V.allFinite());
   }
-  // Nothing degenerate, (almost) nothing flipped. The Lee Perry-Smith scan's target rig has
-  // one segment of 401 whose corner normals disagree with its face (three features round the
-  // rim of a nostril, normals 100+ degrees apart) since the landmark changes of session 4
-  // moved the correspondence's anchors (0 before); the MediaPipe mask has none. Measured
-  // against the area-weighted normal of the surface that segment covers (65 vertices) instead,
-  // it is not flipped (cosine +0.21); that measure flags two others instead (a lip segment at
-  // cosine -0.04, and one over the ear whose folds dominate its vector area), so the corner
-  // normals stay the measure.
-  EXPECT_LE(r.segments.target_flipped, r.segments.target_segments / 200);
+  // Nothing degenerate, nothing flipped; every landmark feature placed.
+  EXPECT_EQ(r.segments.target_flipped, 0);
+  EXPECT_EQ(r.unplaced_inner_landmarks, 0);
+  EXPECT_EQ(r.unplaced_jaw_landmarks, 0);
   EXPECT_EQ(r.segments.mapped_degenerate, 0);
-  EXPECT_LE(r.segments.mapped_flipped, r.segments.actor_segments / 100);
+  EXPECT_EQ(r.segments.mapped_flipped, 0);
   EXPECT_GT(r.segments.actor_segments, 150);
   // The motion keeps its direction and size (about: the characters are of similar size).
   EXPECT_GT(r.mean_cosine, 0.9);
@@ -106,8 +101,7 @@ TEST(IctOnto, MediaPipeCanonicalFace) {
   const OtherRun r = RunAndCheck(t);
   // The mask covers the face from brows to chin: actor features on the neck, the forehead top
   // and the ears find no surface ("distance"); every inner-face landmark feature is placed.
-  EXPECT_GE(r.corr.target_features.size(), 130u);
-  EXPECT_EQ(r.unplaced_inner_landmarks, 0);
+  EXPECT_GE(r.corr.target_features.size(), 135u);
   EXPECT_FALSE(r.corr.target_winding_reversed);
   EXPECT_LT(r.corr.similarity_rms, 10.0);
 }
@@ -124,9 +118,8 @@ TEST(IctOnto, LeePerrySmithScan) {
   EXPECT_TRUE(r.corr.target_winding_reversed);
   int normal = 0;
   for (const auto& why : r.corr.unplaced_reasons) normal += why == "normal";
-  EXPECT_LE(normal, 30);
-  EXPECT_GE(r.corr.target_features.size(), 230u);
-  EXPECT_LE(r.unplaced_inner_landmarks, 6);
+  EXPECT_LE(normal, 10);
+  EXPECT_GE(r.corr.target_features.size(), 260u);
   EXPECT_LT(r.corr.similarity_rms, 10.0);
 }
 
