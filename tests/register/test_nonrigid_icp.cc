@@ -58,21 +58,28 @@ TEST(RegisterNonRigid, RejectsWhereTheTargetEndsAndKeepsZeroWeightVerticesOnTheM
     keep[f] = a.mesh.V(a.mesh.F(f, 0), 1) > y_cut && a.mesh.V(a.mesh.F(f, 1), 1) > y_cut &&
               a.mesh.V(a.mesh.F(f, 2), 1) > y_cut;
   cut = SubMesh(a.mesh, keep);
-  const Registration r = RegisterNonRigid(a.mesh, cut, {}, {});
-  int below_rejected = 0, below = 0, above_valid = 0, above = 0;
-  for (int v = 0; v < a.mesh.num_vertices(); ++v) {
-    const double y = a.mesh.V(v, 1);
-    if (y < y_cut - 10) ++below, below_rejected += !r.valid[v];
-    if (y > y_cut + 10) ++above, above_valid += r.valid[v];
+  // Interior pairs onto the cut edge are rejected: the part the target lacks is left out
+  // (border or distance), the rest fits and, with border-to-border matching off, stays where
+  // it was (the identity needs no deformation). With it on (the default) the source's own
+  // outer edge near the cut is drawn onto the cut edge, which moves the rest a little.
+  for (bool match : {false, true}) {
+    RegisterOptions o;
+    o.match_borders = match;
+    const Registration r = RegisterNonRigid(a.mesh, cut, {}, {}, o);
+    int below_rejected = 0, below = 0, above_valid = 0, above = 0;
+    double moved = 0;
+    for (int v = 0; v < a.mesh.num_vertices(); ++v) {
+      const double y = a.mesh.V(v, 1);
+      if (y < y_cut - 10) ++below, below_rejected += !r.valid[v];
+      if (y > y_cut + 10) {
+        ++above, above_valid += r.valid[v];
+        moved = std::max(moved, (r.V.row(v) - a.mesh.V.row(v)).norm());
+      }
+    }
+    EXPECT_GT(below_rejected, 0.95 * below) << match;
+    EXPECT_GT(above_valid, 0.9 * above) << match;  // the face's own outer border is rejected too
+    EXPECT_LT(moved, match ? 0.8 : 0.05) << match;
   }
-  // The part the target lacks is rejected (border or distance), the rest fits; the rest
-  // stays where it was (the identity needs no deformation).
-  EXPECT_GT(below_rejected, 0.95 * below);
-  EXPECT_GT(above_valid, 0.9 * above);  // the face's own outer border is rejected too
-  double moved = 0;
-  for (int v = 0; v < a.mesh.num_vertices(); ++v)
-    if (a.mesh.V(v, 1) > y_cut + 10) moved = std::max(moved, (r.V.row(v) - a.mesh.V.row(v)).norm());
-  EXPECT_LT(moved, 0.05);
   // Zero weights: the closest points do not pull; with no landmarks nothing moves.
   std::vector<double> zero(a.mesh.num_vertices(), 0.0);
   RegisterOptions one_way;
