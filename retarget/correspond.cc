@@ -190,9 +190,7 @@ void DensePlacements(const Mesh& actor, const Features& actor_features, const Me
                      std::vector<Placement>* place) {
   Mesh warped = actor;
   for (int v = 0; v < actor.num_vertices(); ++v)
-    warped.V.row(v) = (options.register_from_warp ? out->Map(actor.V.row(v).transpose())
-                                                  : out->similarity.Apply(actor.V.row(v).transpose()))
-                          .transpose();
+    warped.V.row(v) = out->Map(actor.V.row(v).transpose()).transpose();
   RegisterOptions ro = options.registration;
   ro.target_winding_reversed = orientation < 0;
   ro.max_distance = options.max_distance;
@@ -242,6 +240,85 @@ void DensePlacements(const Mesh& actor, const Features& actor_features, const Me
     reg[n + i] = options.icp_regularization;
   }
   out->warp = FitRbfWarp(s2, d2, reg);
+}
+
+// Snaps each accepted placement to the nearest free vertex of its triangle (a probe on the
+// feature's side of a closed seam first) and fills the target features and statistics.
+void SnapToVertices(const Mesh& actor, const Features& actor_features, const Mesh& target,
+                    const SurfaceLocator& locator, const std::vector<std::vector<int>>& actor_vf,
+                    std::vector<Placement>& place, const CorrespondOptions& options,
+                    Correspondence* out) {
+  std::vector<int> owner(target.num_vertices(), -1);
+  out->target_features.mesh_vertices = target.num_vertices();
+  out->target_features.mesh_sha256 = MeshChecksum(target);
+  double sum_proj = 0, sum_snap = 0;
+  for (int k = 0; k < actor_features.size(); ++k) {
+    const Feature& f = actor_features.items[k];
+    Placement& p = place[k];
+    if (p.face < 0 || !p.reason.empty()) {
+      out->unplaced_ids.push_back(f.id);
+      out->unplaced_reasons.push_back(p.reason.empty() ? "distance" : p.reason);
+      continue;
+    }
+    // Side probe: the warped centroid of the actor's incident faces picks the side of a
+    // seam of co-located vertices.
+    std::vector<int> candidates;
+    if (!actor_vf[f.vertex].empty()) {
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (int af : actor_vf[f.vertex])
+        c += (actor.V.row(actor.F(af, 0)) + actor.V.row(actor.F(af, 1)) +
+              actor.V.row(actor.F(af, 2)))
+                 .transpose() /
+             3.0;
+      c /= static_cast<double>(actor_vf[f.vertex].size());
+      const Eigen::Vector3d x = actor.V.row(f.vertex);
+      // Halfway to the centroid keeps the probe near the feature.
+      const Eigen::Vector3d probe_point =
+          options.dense ? Eigen::Vector3d(0.5 * (out->registration.V.row(f.vertex).transpose() +
+                                                 RegisteredCentroid(actor, actor_vf[f.vertex],
+                                                                    out->registration.V)))
+                        : out->Map(0.5 * (x + c));
+      const SurfaceLocator::Hit probe = locator.Closest(probe_point, options.max_distance);
+      if (probe.face >= 0)
+        for (int j = 0; j < 3; ++j) candidates.push_back(target.F(probe.face, j));
+    }
+    for (int j = 0; j < 3; ++j) candidates.push_back(target.F(p.face, j));
+    // Nearest free candidate; earlier (probe-side) candidates win ties.
+    int best = -1;
+    double best_d = kInf;
+    for (int v : candidates) {
+      if (owner[v] >= 0) continue;
+      const double d = (target.V.row(v).transpose() - p.point).norm();
+      if (best < 0 || d < best_d - 1e-9 * (1.0 + best_d)) {
+        best_d = d;
+        best = v;
+      }
+    }
+    if (best < 0) {
+      out->unplaced_ids.push_back(f.id);
+      out->unplaced_reasons.push_back("duplicate");
+      continue;
+    }
+    owner[best] = k;
+    Feature t;
+    t.id = f.id;
+    t.vertex = best;
+    t.position = target.V.row(best).transpose();
+    t.landmark = f.landmark;
+    out->target_features.items.push_back(t);
+    out->actor_index.push_back(k);
+    sum_proj += p.distance;
+    sum_snap += best_d;
+    out->max_projection_distance = std::max(out->max_projection_distance, p.distance);
+    out->max_snap_distance = std::max(out->max_snap_distance, best_d);
+  }
+  const int placed = out->target_features.size();
+  if (placed == 0)
+    throw InvalidInput(
+        "no actor feature could be placed on the target, Correspond; check the "
+        "landmarks (names, frames) and max_distance");
+  out->mean_projection_distance = sum_proj / placed;
+  out->mean_snap_distance = sum_snap / placed;
 }
 
 }  // namespace
@@ -392,78 +469,7 @@ Correspondence Correspond(const Mesh& actor, const Features& actor_features,
     project_all();
   }
 
-  // Snap to vertices.
-  std::vector<int> owner(target.num_vertices(), -1);
-  out.target_features.mesh_vertices = target.num_vertices();
-  out.target_features.mesh_sha256 = MeshChecksum(target);
-  double sum_proj = 0, sum_snap = 0;
-  for (int k = 0; k < nf; ++k) {
-    const Feature& f = actor_features.items[k];
-    Placement& p = place[k];
-    if (p.face < 0 || !p.reason.empty()) {
-      out.unplaced_ids.push_back(f.id);
-      out.unplaced_reasons.push_back(p.reason.empty() ? "distance" : p.reason);
-      continue;
-    }
-    // Side probe: the warped centroid of the actor's incident faces picks the side of a
-    // seam of co-located vertices.
-    std::vector<int> candidates;
-    if (!actor_vf[f.vertex].empty()) {
-      Eigen::Vector3d c = Eigen::Vector3d::Zero();
-      for (int af : actor_vf[f.vertex])
-        c += (actor.V.row(actor.F(af, 0)) + actor.V.row(actor.F(af, 1)) +
-              actor.V.row(actor.F(af, 2)))
-                 .transpose() /
-             3.0;
-      c /= static_cast<double>(actor_vf[f.vertex].size());
-      const Eigen::Vector3d x = actor.V.row(f.vertex);
-      // Halfway to the centroid keeps the probe near the feature.
-      const Eigen::Vector3d probe_point =
-          options.dense ? Eigen::Vector3d(0.5 * (out.registration.V.row(f.vertex).transpose() +
-                                                 RegisteredCentroid(actor, actor_vf[f.vertex],
-                                                                    out.registration.V)))
-                        : out.Map(0.5 * (x + c));
-      const SurfaceLocator::Hit probe = locator.Closest(probe_point, options.max_distance);
-      if (probe.face >= 0)
-        for (int j = 0; j < 3; ++j) candidates.push_back(target.F(probe.face, j));
-    }
-    for (int j = 0; j < 3; ++j) candidates.push_back(target.F(p.face, j));
-    // Nearest free candidate; earlier (probe-side) candidates win ties.
-    int best = -1;
-    double best_d = kInf;
-    for (int v : candidates) {
-      if (owner[v] >= 0) continue;
-      const double d = (target.V.row(v).transpose() - p.point).norm();
-      if (best < 0 || d < best_d - 1e-9 * (1.0 + best_d)) {
-        best_d = d;
-        best = v;
-      }
-    }
-    if (best < 0) {
-      out.unplaced_ids.push_back(f.id);
-      out.unplaced_reasons.push_back("duplicate");
-      continue;
-    }
-    owner[best] = k;
-    Feature t;
-    t.id = f.id;
-    t.vertex = best;
-    t.position = target.V.row(best).transpose();
-    t.landmark = f.landmark;
-    out.target_features.items.push_back(t);
-    out.actor_index.push_back(k);
-    sum_proj += p.distance;
-    sum_snap += best_d;
-    out.max_projection_distance = std::max(out.max_projection_distance, p.distance);
-    out.max_snap_distance = std::max(out.max_snap_distance, best_d);
-  }
-  const int placed = out.target_features.size();
-  if (placed == 0)
-    throw InvalidInput(
-        "no actor feature could be placed on the target, Correspond; check the "
-        "landmarks (names, frames) and max_distance");
-  out.mean_projection_distance = sum_proj / placed;
-  out.mean_snap_distance = sum_snap / placed;
+  SnapToVertices(actor, actor_features, target, locator, actor_vf, place, options, &out);
   return out;
 }
 

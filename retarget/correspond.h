@@ -98,8 +98,6 @@ struct CorrespondOptions {
   bool dense = true;
   /// Its options; Correspond sets max_distance (to the one above) and the target's winding.
   RegisterOptions registration;
-  /// The registration starts from the landmark warp (else from the similarity alone).
-  bool register_from_warp = true;
   /// A feature whose registered position lands on the target's border (the target ends there)
   /// farther than this from the surface is not placed ("border"; target units, mm).
   double border_distance = 1.0;

@@ -40,7 +40,6 @@ int main(int argc, char** argv) {
       else if (k == "match_borders") r.match_borders = v != 0;
       else if (k == "reject_border") r.reject_border = v != 0;
       else if (k == "landmark_regularization") base.landmark_regularization = v;
-      else if (k == "from_warp") base.register_from_warp = v != 0;
       else { std::fprintf(stderr, "unknown option %s\n", k.c_str()); return 2; }
     }
     else {
