@@ -19,6 +19,9 @@ target_link_libraries(bench_scaling PRIVATE facerig::rig facerig::fixtures bench
 # Retargeting one frame of a 100k-vertex target after the fit (transfer + eq. 6).
 add_executable(bench_retarget bench_retarget.cc)
 target_link_libraries(bench_retarget PRIVATE facerig::retarget facerig::fixtures benchmark::benchmark)
+# Tracking one frame against a 300k-vertex scan, and plain non-rigid ICP beside it.
+add_executable(bench_track bench_track.cc)
+target_link_libraries(bench_track PRIVATE facerig::track facerig::fixtures benchmark::benchmark)
 # Google Benchmark JSON -> bench/results.json, results.md, gnuplot data (used by bench/run).
 add_executable(bench_report bench_report.cc)
 target_link_libraries(bench_report PRIVATE nlohmann_json::nlohmann_json)
