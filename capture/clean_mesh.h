@@ -1,4 +1,4 @@
-// The `clean` stage (PIPELINE.md: `facerig clean --in scan.ply --out clean.ply --report r.json`):
+// The `clean` stage (docs/pipeline.md: `facerig clean --in scan.ply --out clean.ply --report r.json`):
 // turns a raw reconstruction into one manifold face mesh and counts every defect it fixed.
 //
 // Steps, in order (each in its own file):

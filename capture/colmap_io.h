@@ -4,7 +4,7 @@
 //
 // Frames and units: COLMAP's world frame and unit, unchanged (a reconstruction without known
 // poses has no metric scale; `ColmapCaptureOptions::scale` multiplies positions, as
-// PIPELINE.md's --units does). Pixel centres are converted to OpenCV's (cx_ours = cx_colmap -
+// docs/pipeline.md's --units does). Pixel centres are converted to OpenCV's (cx_ours = cx_colmap -
 // 0.5), as in core/camera.h.
 #pragma once
 

@@ -8,7 +8,7 @@
 // Frames: with calibration.yml (or sparse/ with poses), everything is in that world frame
 // (mm). With `use_given_poses` false, COLMAP's mapper poses are aligned to the calibration's
 // camera centres by a similarity (reported); without any calibration the result is in
-// COLMAP's arbitrary frame and scale (see PIPELINE.md --units).
+// COLMAP's arbitrary frame and scale (see docs/pipeline.md --units).
 #pragma once
 
 #include <Eigen/Core>

@@ -1,5 +1,5 @@
 // Shared plumbing for facerig commands: exit codes, the one-line error format of
-// PIPELINE.md, --quiet/--verbose.
+// docs/pipeline.md, --quiet/--verbose.
 #pragma once
 
 #include <CLI/CLI.hpp>

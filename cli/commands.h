@@ -1,5 +1,5 @@
 // The facerig commands: one Run<Command>(argc, argv) per command (argv[0] is the command
-// name), each only parsing options and calling the library. See PIPELINE.md.
+// name), each only parsing options and calling the library. See docs/pipeline.md.
 #pragma once
 
 #include <string>

@@ -24,7 +24,7 @@ inline constexpr std::string_view kLabraleInferius = "labrale_inferius";
 inline constexpr std::string_view kStomion = "stomion";
 inline constexpr std::string_view kPogonion = "pogonion";
 
-/// The fiducials of PIPELINE.md, in the order files list them.
+/// The fiducials of docs/pipeline.md, in the order files list them.
 inline constexpr std::array<std::string_view, 15> kLandmarkNames = {
     kPronasale,     kNasion,          kSubnasale,       kAlareL,       kAlareR,
     kEndocanthionL, kEndocanthionR,   kExocanthionL,    kExocanthionR, kCheilionL,

@@ -1,4 +1,4 @@
-// landmarks.json (../shared/PIPELINE.md):
+// landmarks.json (docs/pipeline.md):
 //   {"format":"facerig.landmarks","version":1,"units":"mm",
 //    "mesh":{"vertices":V,"sha256":"..."},
 //    "landmarks":[{"name":"pronasale","vertex":i,"position":[x,y,z],"confidence":c,

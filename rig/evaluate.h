@@ -46,7 +46,7 @@ struct EvalReport {
 EvalReport EvaluateRig(const Rig& rig, const std::vector<Mesh>& truth,
                        const std::vector<std::string>& names, const std::vector<bool>& region = {});
 
-/// {"frames":[{"name","rms_mm","mean_mm","p95_mm","max_mm"}],"summary":{...}} (PIPELINE.md).
+/// {"frames":[{"name","rms_mm","mean_mm","p95_mm","max_mm"}],"summary":{...}} (docs/pipeline.md).
 nlohmann::json EvalReportToJson(const EvalReport& report);
 
 /// #V by 3 RGB colours: 0 mm blue, max_mm and above red (a perceptual blue-cyan-yellow-red

@@ -1,4 +1,4 @@
-// End-to-end tests of the `facerig` command: exit codes, the one-line error of PIPELINE.md,
+// End-to-end tests of the `facerig` command: exit codes, the one-line error of docs/pipeline.md,
 // and that a failed command leaves no output file.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
