@@ -13,6 +13,9 @@ facerig_add_library(NAME cli
     cmd_run.cc
     cmd_demo.cc
     pipeline.cc
+    pipeline_faces.cc
+    pipeline_report.cc
+    stage_common.cc
     pipeline_config.cc
     viewer_report.cc
   DEPS ${FACERIG_CLI_DEPS} CLI11::CLI11)

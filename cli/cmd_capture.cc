@@ -2,13 +2,9 @@
 #include <nlohmann/json.hpp>
 
 #include "capture/clean_mesh.h"
-#include "capture/colmap_io.h"
-#include "capture/multiview_capture.h"
-#include "capture/point_cloud_mesh.h"
-#include "capture/stereo_capture.h"
-#include "capture/structured_light_capture.h"
 #include "cli/cli_common.h"
 #include "cli/commands.h"
+#include "cli/stage_common.h"
 #include "core/atomic_file.h"
 #include "core/errors.h"
 #include "core/mesh_io.h"
@@ -43,21 +39,12 @@ int RunCapture(int argc, char** argv) {
   app.add_option("--preview", preview, "Write a PNG rendering of the result");
   AddVerbosityFlags(app);
   return RunCommand("capture", app, argc, argv, [&] {
-    Mesh mesh;
-    if (!stereo.empty()) {
-      mesh = CaptureStereo(stereo);
-    } else if (!sl.empty()) {
-      mesh = CaptureStructuredLight(sl);
-    } else if (!mv.empty()) {
-      mesh = CaptureMultiview(mv);
-    } else if (!colmap.empty()) {
-      mesh = CaptureColmap(colmap);
-      mesh.V *= UnitsToMillimetres(units);
-    } else {
-      mesh = CapturePoints(points);
-      mesh.V *= UnitsToMillimetres(units);
-    }
-    CheckFaceSize(mesh, 1.0, "the reconstruction");
+    const auto [kind, path] = !stereo.empty() ? std::pair{CaptureKind::kStereo, stereo}
+                              : !sl.empty()   ? std::pair{CaptureKind::kStructuredLight, sl}
+                              : !mv.empty()   ? std::pair{CaptureKind::kMultiview, mv}
+                              : !colmap.empty() ? std::pair{CaptureKind::kColmap, colmap}
+                                                : std::pair{CaptureKind::kPoints, points};
+    const Mesh mesh = CaptureFace(kind, path, units);
     WriteMesh(out, mesh);
     WritePreviewIfAsked(preview, mesh);
     LogInfo("capture: " + std::to_string(mesh.num_vertices()) + " vertices, " +

@@ -27,6 +27,7 @@
 #include "cli/cli_common.h"
 #include "cli/commands.h"
 #include "cli/pipeline.h"
+#include "cli/stage_common.h"
 #include "core/atomic_file.h"
 #include "core/camera.h"
 #include "core/mesh_io.h"
@@ -38,16 +39,9 @@
 namespace facerig {
 namespace {
 
-namespace fs = std::filesystem;
-using Clock = std::chrono::steady_clock;
+using Clock = StageClock;
 
-double Seconds(Clock::time_point since) {
-  return std::chrono::duration<double>(Clock::now() - since).count();
-}
-
-std::string Path(const std::string& dir, const std::string& name) {
-  return (fs::path(dir) / name).string();
-}
+std::string Path(const std::string& dir, const std::string& name) { return JoinPath(dir, name); }
 
 // The first stage whose name is `name`, or null.
 const nlohmann::json* FindStage(const nlohmann::json& report, const std::string& name) {
@@ -76,11 +70,9 @@ void RunDemoImpl(const std::string& out) {
   const auto start = Clock::now();
   MakeDirectories(out);
   nlohmann::json extra = nlohmann::json::array();
+  const StageLog log{extra, "demo"};
   auto stage = [&](const std::string& name, Clock::time_point t0, nlohmann::json details) {
-    details["stage"] = name;
-    details["seconds"] = Seconds(t0);
-    LogInfo("demo: " + name + " (" + std::to_string(Seconds(t0)).substr(0, 5) + " s)");
-    extra.push_back(details);
+    log.Done(name, t0, std::move(details));
   };
 
   // Inputs: the actor (built-in identity 0) with its expressions and rendered captures; the
@@ -169,22 +161,12 @@ void RunDemoImpl(const std::string& out) {
   clean_options.spike_threshold = 12.0;
   const CleanReport stereo_clean_report = CleanMesh(stereo_clean, clean_options);
   WriteMesh(Path(stereo_dir, "clean.ply"), stereo_clean);
-  {
-    nlohmann::json j = ToJson(stereo_clean_report);
-    j["format"] = "facerig.clean_report";
-    j["version"] = 1;
-    j["input"] = Path(stereo_dir, "scan.ply");
-    j["output"] = Path(stereo_dir, "clean.ply");
-    WriteTextFileAtomically(Path(stereo_dir, "clean_report.json"), j.dump(2) + "\n");
-  }
+  WriteTextFileAtomically(
+      Path(stereo_dir, "clean_report.json"),
+      CleanReportFile(stereo_clean_report, Path(stereo_dir, "scan.ply"), Path(stereo_dir, "clean.ply")).dump(2) +
+          "\n");
   WriteImageAtomically(Path(stereo_dir, "clean_preview.png"), RenderPreview(stereo_clean));
-  stage("stereo: clean", t0,
-        {{"out", Path(stereo_dir, "clean.ply")},
-         {"vertices_before", stereo_clean_report.vertices_before},
-         {"vertices", stereo_clean.num_vertices()},
-         {"faces", stereo_clean.num_faces()},
-         {"holes_filled", stereo_clean_report.holes_filled},
-         {"islands_removed", stereo_clean_report.islands_removed}});
+  stage("stereo: clean", t0, CleanStageDetails(stereo_clean_report, stereo_clean, Path(stereo_dir, "clean.ply")));
   t0 = Clock::now();
   {
     const Mesh truth = ReadMesh(Path(actor_dir, "neutral.ply"));
@@ -232,7 +214,7 @@ void RunDemoImpl(const std::string& out) {
       At(acc, P("/structured_light/clean/distance_to_truth_mm/median")),
       100 * At(acc, P("/structured_light/clean/coverage")),
       At(acc, P("/stereo/clean/distance_to_truth_mm/median")),
-      100 * At(acc, P("/stereo/clean/coverage")), Seconds(start), Path(out, "report.json").c_str());
+      100 * At(acc, P("/stereo/clean/coverage")), SecondsSince(start), Path(out, "report.json").c_str());
 }
 
 int RunDemo(int argc, char** argv) {

@@ -4,6 +4,7 @@
 
 #include "cli/cli_common.h"
 #include "cli/commands.h"
+#include "cli/stage_names.h"
 #include "core/atomic_file.h"
 #include "core/errors.h"
 #include "core/mesh_io.h"
@@ -111,7 +112,7 @@ int RunRetarget(int argc, char** argv) {
   app.add_option("--out", out, "Output .glb / .gltf, or a folder ending in / for a mesh sequence")
       ->required();
   app.add_option("--transfer", transfer, "local (scaled to the target's local frame) | direct")
-      ->check(CLI::IsMember({"local", "direct"}))
+      ->check(CLI::IsMember(Names(TransferModeNames())))
       ->capture_default_str();
   std::string local_frame = "smooth";
   app.add_option("--local-frame", local_frame,
@@ -121,7 +122,7 @@ int RunRetarget(int argc, char** argv) {
       ->check(CLI::IsMember({"smooth", "neighbour", "warp"}))
       ->capture_default_str();
   app.add_option("--as", as, "glTF animation: skin | morphs")
-      ->check(CLI::IsMember({"skin", "morphs"}))
+      ->check(CLI::IsMember(Names(GltfAnimationNames())))
       ->capture_default_str();
   app.add_flag("--blendshapes", blendshapes,
                "Write each motion frame as a named morph target (a blendshape rig), no animation");
@@ -157,7 +158,7 @@ int RunRetarget(int argc, char** argv) {
     const LandmarkSet tlm = LandmarksFor(target.rest, target_lm, "target");
     const Correspondence c = Correspond(source.rest, source_features, alm, target.rest, tlm);
     TransferOptions to;
-    to.mode = ParseTransferMode(transfer);
+    to.mode = FromName(TransferModeNames(), transfer, "--transfer");
     to.local_frame = local_frame == "warp"        ? LocalFrame::kWarpJacobian
                      : local_frame == "neighbour" ? LocalFrame::kNeighbourSimilarity
                                                   : LocalFrame::kSmoothSimilarity;
@@ -172,7 +173,7 @@ int RunRetarget(int argc, char** argv) {
       for (const auto& d : result.feature_displacements) shapes.push_back(eval.Apply(d));
       ExportBlendshapesGltf(out, target.rest, shapes, result.frame_names, gltf);
     } else {
-      gltf.mode = as == "morphs" ? GltfAnimation::kMorphs : GltfAnimation::kSkin;
+      gltf.mode = FromName(GltfAnimationNames(), as, "--as");
       const GltfExportStats stats = ExportAnimationGltf(out, target, result.feature_displacements,
                                                         result.frame_names, gltf);
       if (stats.truncated_vertices > 0) {

@@ -6,6 +6,7 @@
 
 #include "cli/cli_common.h"
 #include "cli/commands.h"
+#include "cli/stage_names.h"
 #include "core/atomic_file.h"
 #include "core/errors.h"
 #include "core/mesh_io.h"
@@ -70,14 +71,12 @@ int RunSegment(int argc, char** argv) {
   app.add_option("--features", features_path, "features.json of this mesh")->required();
   app.add_option("--out", out, "Output segments.json")->required();
   app.add_option("--method", method, "combined | geometric | topological")
-      ->check(CLI::IsMember({"combined", "geometric", "topological"}))
+      ->check(CLI::IsMember(Names(SegmentMethodNames())))
       ->capture_default_str();
   app.add_option("--preview", preview, "Write a PNG with every segment in its own colour");
   AddVerbosityFlags(app);
   return RunCommand("segment", app, argc, argv, [&] {
-    options.method = method == "geometric"     ? SegmentMethod::kGeometric
-                     : method == "topological" ? SegmentMethod::kTopological
-                                               : SegmentMethod::kCombined;
+    options.method = FromName(SegmentMethodNames(), method, "--method");
     const Mesh mesh = ReadMesh(in);
     CheckFaceSize(mesh, 1.0, in);
     const Features features = ReadFeaturesFor(features_path, mesh);

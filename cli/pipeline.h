@@ -13,6 +13,8 @@
 #include <utility>
 #include <vector>
 
+#include "cli/stage_names.h"
+
 namespace facerig {
 
 /// One frame of a blendshape sequence: neutral + sum_s w_s (shape_s - neutral).
@@ -37,10 +39,12 @@ struct PipelineMotion {
 };
 
 struct PipelineActor {
-  /// Exactly one of `mesh` and `capture_kind` is set.
+  /// Exactly one of `mesh` and a capture (`captured`) is given.
   std::string mesh;
-  /// "structured_light" | "stereo" | "multiview" | "colmap" | "points", and its folder/file.
-  std::string capture_kind, capture_path;
+  /// A captured actor: how, and its folder (a file for kPoints).
+  bool captured = false;
+  CaptureKind capture_kind = CaptureKind::kStructuredLight;
+  std::string capture_path;
   /// mm | cm | dm | m: the input mesh's (or a COLMAP/points capture's) units.
   std::string units = "mm";
   /// Optional landmarks.json of the input mesh (given instead of detected).
@@ -79,12 +83,12 @@ struct PipelineStages {
   bool sample_whole_mesh = false;
   double sample_margin_mm = 80.0;
   // segment (actor)
-  std::string segment_method = "combined";
+  SegmentMethod segment_method = SegmentMethod::kCombined;
   // fit (actor and target); empty = the fit command's default (bezier2)
   std::string fit_method;
   // retarget + export
-  std::string transfer = "local";
-  std::string as = "skin";
+  TransferMode transfer = TransferMode::kLocal;
+  GltfAnimation as = GltfAnimation::kSkin;
   double fps = 30.0;
   // report.html
   bool viewer = true;

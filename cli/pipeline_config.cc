@@ -108,8 +108,6 @@ struct Ctx {
 };
 
 const std::vector<std::string> kUnits = {"mm", "cm", "dm", "m"};
-const std::vector<std::string> kCaptures = {"structured_light", "stereo", "multiview", "colmap",
-                                            "points"};
 
 bool IsJsonPath(const std::string& p) { return fs::path(p).extension() == ".json"; }
 
@@ -202,24 +200,25 @@ void ParseActor(const Ctx& c, const json& v, PipelineActor& a) {
     a.mesh = c.File(v["mesh"], "actor.mesh");
   } else {
     const json& cap = v["capture"];
-    c.Keys(cap, "actor.capture", kCaptures);
+    c.Keys(cap, "actor.capture", Names(CaptureKindNames()));
     if (cap.size() != 1)
       c.Bad("actor.capture", "needs exactly one capture", "give one of structured_light, stereo, multiview, colmap, points");
-    a.capture_kind = cap.begin().key();
-    const std::string key = "actor.capture." + a.capture_kind;
-    a.capture_path = a.capture_kind == "points" ? c.File(cap.begin().value(), key)
-                                                : c.Folder(cap.begin().value(), key);
+    a.captured = true;
+    a.capture_kind = FromName(CaptureKindNames(), cap.begin().key(), "actor.capture");
+    const std::string key = "actor.capture." + cap.begin().key();
+    a.capture_path = a.capture_kind == CaptureKind::kPoints ? c.File(cap.begin().value(), key)
+                                                            : c.Folder(cap.begin().value(), key);
   }
   if (v.contains("landmarks")) a.landmarks = c.File(v["landmarks"], "actor.landmarks");
   if (v.contains("landmarks_truth")) a.landmarks_truth = c.File(v["landmarks_truth"], "actor.landmarks_truth");
   if (v.contains("surface_truth")) {
-    if (a.capture_kind.empty())
+    if (!a.captured)
       c.Bad("actor.surface_truth", "is for a captured actor", "drop it (a mesh actor is its own surface)");
     a.surface_truth = c.File(v["surface_truth"], "actor.surface_truth");
   }
   if (v.contains("motion")) {
     ParseMotion(c, v["motion"], a.motion);
-    if (!a.capture_kind.empty() && a.motion.kind != PipelineMotion::Kind::kJson) {
+    if (a.captured && a.motion.kind != PipelineMotion::Kind::kJson) {
       c.Bad("actor.motion",
             "is mesh or blendshape motion, but a captured actor has no fixed topology to read it on",
             "give the actor as \"mesh\" (the topology of its motion meshes) or its motion as a "
@@ -293,7 +292,9 @@ void ParseStages(const Ctx& c, const json& v, PipelineStages& s) {
     const json& o = v["segment"];
     c.Keys(o, "stages.segment", {"method"});
     if (o.contains("method"))
-      s.segment_method = c.OneOf(o["method"], "stages.segment.method", {"combined", "geometric", "topological"});
+      s.segment_method = FromName(SegmentMethodNames(),
+                                  c.OneOf(o["method"], "stages.segment.method", Names(SegmentMethodNames())),
+                                  "stages.segment.method");
   }
   if (v.contains("fit")) {
     const json& o = v["fit"];
@@ -304,8 +305,13 @@ void ParseStages(const Ctx& c, const json& v, PipelineStages& s) {
   if (v.contains("retarget")) {
     const json& o = v["retarget"];
     c.Keys(o, "stages.retarget", {"transfer", "as", "fps"});
-    if (o.contains("transfer")) s.transfer = c.OneOf(o["transfer"], "stages.retarget.transfer", {"local", "direct"});
-    if (o.contains("as")) s.as = c.OneOf(o["as"], "stages.retarget.as", {"skin", "morphs"});
+    if (o.contains("transfer"))
+      s.transfer = FromName(TransferModeNames(),
+                            c.OneOf(o["transfer"], "stages.retarget.transfer", Names(TransferModeNames())),
+                            "stages.retarget.transfer");
+    if (o.contains("as"))
+      s.as = FromName(GltfAnimationNames(), c.OneOf(o["as"], "stages.retarget.as", Names(GltfAnimationNames())),
+                      "stages.retarget.as");
     if (o.contains("fps")) s.fps = c.Number(o["fps"], "stages.retarget.fps", 0.001, 1e4);
   }
   if (v.contains("viewer")) s.viewer = c.Bool(v["viewer"], "stages.viewer");
