@@ -36,7 +36,7 @@ struct StereoCaptureOptions {
   /// Optional ximgproc DisparityWLSFilter (edge-aware smoothing guided by the left image, with
   /// the left-right confidence of a right-view matcher); pixels whose confidence (0..255) is
   /// below `wls_min_confidence` are dropped. Off by default: on the synthetic fixture it
-  /// lowers coverage and does not improve accuracy (README, capture table).
+  /// lowers coverage and does not improve accuracy (docs/accuracy/capture.md).
   bool wls_filter = false;
   double wls_lambda = 8000.0;
   double wls_sigma_color = 1.5;

@@ -115,7 +115,7 @@ int RunFit(int argc, char** argv) {
   app.add_option("--seam-blend", options.bezier.seam_blend,
                  "bezier2/bezier3: blend the weights of neighbouring segments within this "
                  "fraction (0..1] of the band at each shared side (smooth across segment edges, at "
-                 "most 8 influences, docs/method.md); 0 = off")
+                 "most 8 influences, docs/method/rig-segmentation.md); 0 = off")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   AddVerbosityFlags(app);

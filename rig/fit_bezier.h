@@ -2,8 +2,8 @@
 // eq. (1)-(3) parameterise each vertex over its segment, a quadratic (or cubic) Bézier
 // triangle per segment is fitted to the neutral vertices by nonlinear least squares (Ceres),
 // and eq. (5) replaces every free control point by features so that each vertex ends up with
-// weights over at most six features (quadratic and cubic alike). docs/method.md derives the
-// exact reading of eq. (5) implemented here.
+// weights over at most six features (quadratic and cubic alike).
+// docs/method/rig-segmentation.md derives the exact reading of eq. (5) implemented here.
 #pragma once
 
 #include <ceres/ceres.h>
@@ -23,8 +23,8 @@ namespace facerig {
 struct VertexParameter {
   int segment = -1;
   Eigen::Vector3d bary = Eigen::Vector3d::Zero();
-  /// Seam blend (docs/method.md): a vertex near side k of its segment (chord coordinates
-  /// t_i, t_j > 0 and opposite coordinate t_o < h = t_i t_j / (t_i + t_j)) that has a
+  /// Seam blend (docs/method/rig-segmentation.md): a vertex near side k of its segment (chord
+  /// coordinates t_i, t_j > 0 and opposite coordinate t_o < h = t_i t_j / (t_i + t_j)) that has a
   /// neighbour across that side: the neighbour, the vertex's barycentrics there and in its own
   /// segment (not clamped), and s = t_o / h (1: the band's inner edge, 0: the chord, < 0: past
   /// it). blend_segment -1: no blend.
@@ -49,12 +49,14 @@ struct BezierFitOptions {
   /// flat-patch position; keeps control points of edges without data defined.
   double prior_weight = 1e-2;
   /// Eq. (5) substitution: Tikhonov weight (relative, dimensionless) pulling the affine
-  /// coordinates of a control point towards their flat-patch values (see docs/method.md).
+  /// coordinates of a control point towards their flat-patch values
+  /// (see docs/method/rig-segmentation.md).
   double substitution_regularization = 1.0;
   /// Eq. (5) substitution prior of an interior edge's control points: the flat-patch
   /// coefficients plus t * (1, 1, -1, -1) over (alpha, beta, gamma, delta). t = 0 (the paper:
   /// the fit alone bends the patch) is linear interpolation where the fit is flat; t = 1/2 is
-  /// the rule that reproduces isotropic quadratics on a symmetric diamond (docs/method.md).
+  /// the rule that reproduces isotropic quadratics on a symmetric diamond
+  /// (docs/method/rig-segmentation.md).
   double edge_prior_curvature = 0.0;
   /// Seam blend width beta in (0, 1] (0 = off): within |s| < beta of a shared side (see
   /// VertexParameter) the weights are psi W_own + (1 - psi) W_neighbour, psi = 1/2 + (3 r -

@@ -16,7 +16,7 @@ namespace facerig {
 
 /// Method names accepted by FitOptions::method.
 std::vector<std::string> FitMethods();
-/// The default method: "bezier2", the paper's (docs/method.md gives the accuracy of each;
+/// The default method: "bezier2", the paper's (docs/accuracy/rig.md gives the accuracy of each;
 /// "sparse-biharmonic", docs/method/rig.md, is the most accurate with at most 8 weights).
 extern const char kDefaultFitMethod[];
 
@@ -34,7 +34,7 @@ struct FitOptions {
   double prune = 1e-3;
   /// bezier2-smooth: the eq. (5) substitution prior's curvature term and the strength of that
   /// prior (BezierFitOptions::edge_prior_curvature / substitution_regularization), see
-  /// docs/method.md.
+  /// docs/method/rig-segmentation.md.
   double smooth_curvature = 0.125;
   double smooth_regularization = 10.0;
   bool Check() const;

@@ -188,7 +188,8 @@ TEST(Capture, StereoOtherFacesAndPosesMeetAccuracyTargets) {
 }
 
 // ximgproc's DisparityWLSFilter with left-right confidence (StereoCaptureOptions::wls_filter)
-// runs, but on this face it smooths the steep sides away: it is off by default (README).
+// runs, but on this face it smooths the steep sides away: it is off by default
+// (docs/accuracy/capture.md).
 TEST(Capture, StereoWlsFilterIsMeasuredAndOffByDefault) {
   EXPECT_FALSE(StereoCaptureOptions().wls_filter);
   const std::string dir = TempDir("stereo_wls");
