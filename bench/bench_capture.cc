@@ -1,4 +1,4 @@
-// Benchmarks of the capture stage (issue 3) on the synthetic face at the fixtures' default
+// Benchmarks of the capture stage on the synthetic face at the fixtures' default
 // 1280x960 cameras ~500 mm away. Timing covers reading the capture folder to the mesh; the
 // accuracy against ground truth is reported as counters (median_mm, p95_mm, coverage).
 // Targets: stereo <= 5 s, structured light <= 5 s on the 2-core build machine.

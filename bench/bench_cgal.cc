@@ -1,4 +1,4 @@
-// Peer comparison (issue 8): facerig's rigs against CGAL's Surface_mesh_deformation on the
+// Peer comparison: facerig's rigs against CGAL's Surface_mesh_deformation on the
 // ICT-FaceKit protocol of tests/rig/test_ict.cc, in one run on the same inputs.
 //
 // Protocol: face area (9,409 vertices, quads split), 57 expressions at weight 1, 300 features by

@@ -1,6 +1,6 @@
 // Benchmark of the clean stage (capture/clean_mesh.h) on a synthetic 200k-vertex scan with the
-// defects of issue 3 (holes, fins, islands, border spikes, duplicate faces, noise).
-// Target (issue 3): <= 5 s on the 2-core build machine.
+// defects clean handles (holes, fins, islands, border spikes, duplicate faces, noise).
+// Target: <= 5 s on the 2-core build machine.
 #include <benchmark/benchmark.h>
 
 #include <cmath>

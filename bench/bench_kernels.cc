@@ -1,4 +1,4 @@
-// Kernels of the stages before the rig (issue 8), on the built-in synthetic face:
+// Kernels of the stages before the rig, on the built-in synthetic face:
 //   curvature  quadric fit over a 4 mm ball at every vertex (landmarks/curvature.h), 100k vertices
 //   sampling   geodesic FPS of 300 features seeded with the 15 fiducials (landmarks), 100k vertices
 //   landmarks  every fiducial plus dlib's 68 points on three rendered views (landmarks/
@@ -57,7 +57,7 @@ void BM_SampleFeatures300(benchmark::State& state) {
 }
 BENCHMARK(BM_SampleFeatures300)->Arg(300)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
-// Issue 4: landmarks on a 100k-vertex mesh <= 3 s including the image cue (model loaded once).
+// Target: landmarks on a 100k-vertex mesh <= 3 s including the image cue (model loaded once).
 void BM_DetectLandmarks(benchmark::State& state) {
   static const SynthFace face = [] {
     SynthFaceOptions o;

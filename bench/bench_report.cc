@@ -5,7 +5,7 @@
 //
 // Every number written comes from the inputs: the median aggregate of each benchmark when it was
 // repeated, else its single run. Growth exponents are least-squares slopes of log(time) against
-// log(size). Nothing is hard-coded except the targets of issue 8, which are stated as targets.
+// log(size). Nothing is hard-coded except the speed targets, which are stated as targets.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

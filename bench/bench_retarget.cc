@@ -1,4 +1,4 @@
-// Speed of retargeting one frame after the fit (issue 6: <= 1 ms for a 100k-vertex target):
+// Speed of retargeting one frame after the fit (target <= 1 ms for a 100k-vertex target):
 // the actor's feature displacements mapped through the `local` transfer (the default frame:
 // one 3x3 map per target feature), then eq. (6) on the target rig, one thread.
 //

@@ -1,4 +1,4 @@
-// Scaling of the rig (issue 8): fit and apply time against the vertex count (synthetic faces of
+// Scaling of the rig: fit and apply time against the vertex count (synthetic faces of
 // fixtures/synthface.h at resolutions 10k .. 1M, 300 features) and against the feature count
 // (100 .. 5000 features on the 100k face). Fit = the `fit` stage without a given segmentation:
 // SegmentMesh + FitRig with the paper's method (bezier2, one Ceres thread); apply = eq. (6) for

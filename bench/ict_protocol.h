@@ -1,4 +1,4 @@
-// The ICT-FaceKit rig protocol of tests/rig/test_ict.cc (issue 5), for the benchmarks: face area
+// The ICT-FaceKit rig protocol of tests/rig/test_ict.cc, for the benchmarks: face area
 // (vertices 0..9408, quads fan-split), cm -> mm, 57 expressions at weight 1, features by
 // geodesic FPS seeded with the 68 Multi-PIE landmark vertices, errors at every non-feature face
 // vertex. The data is read from FACERIG_SHARED_DATA (../shared/data) and the expressions archive

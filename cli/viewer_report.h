@@ -1,4 +1,4 @@
-// The report viewer (issue 9): `report.html` beside the .glb files of an output folder, a
+// The report viewer: `report.html` beside the .glb files of an output folder, a
 // self-contained page that plays the animations side by side (three.js, copied into the folder)
 // with feature points, the segmentation mesh and an error heatmap, the stage report and the
 // preview images. It opens from disk (file://) or from a local web server and loads nothing

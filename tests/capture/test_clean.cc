@@ -109,7 +109,7 @@ struct DefectScan {
   int grid_vertices = kN * kN;
 };
 
-// The defects of issue 3, each a known number of times.
+// The scan defects clean handles, each a known number of times.
 DefectScan MakeDefectScan() {
   DefectScan scan;
   Mesh& m = scan.mesh;

@@ -274,7 +274,7 @@ TEST(Run, DemoScoresStructuredLightAndStereoScans) {
                    coverage = a["coverage"];
       std::printf("[demo] %-16s %-7s median %.3f mm  p95 %.3f mm  coverage %.1f%%\n", method, step,
                   median, p95, 100 * coverage);
-      // Issue 3's targets: structured light median <= 0.3, p95 <= 0.8; stereo <= 0.4, <= 1.2.
+      // The capture targets: structured light median <= 0.3, p95 <= 0.8; stereo <= 0.4, <= 1.2.
       const bool sl = std::string(method) == "structured_light";
       EXPECT_LE(median, sl ? 0.3 : 0.4) << method << " " << step;
       EXPECT_LE(p95, sl ? 0.8 : 1.2) << method << " " << step;

@@ -1,4 +1,4 @@
-// ICT-FaceKit identity -> identity retargeting (issue 6): actor = one identity, target =
+// ICT-FaceKit identity -> identity retargeting: actor = one identity, target =
 // another, both built from the 100 identity modes of ../shared/data/ict-facekit on the face
 // area (vertices 0..9408, cm -> mm). ICT expression deltas are the same on every identity, so
 // the truth for each of the 57 shapes at weight 1 is the target neutral + that delta.

@@ -1,5 +1,5 @@
 // Retargeting the ICT actor (tests/retarget/ict_retarget.h: the sample identity, 300 features,
-// `bezier2`) onto characters of other topology from ../shared/data (issue 6):
+// `bezier2`) onto characters of other topology from ../shared/data:
 //  - the MediaPipe canonical face (468 vertices, cm): landmarks detected as for any target
 //    (dlib finds the face on the renders of the 468-vertex mask); since vertex i is MediaPipe
 //    landmark i, the detected dlib68 points are also scored against the documented MediaPipe ->
@@ -132,8 +132,7 @@ struct SegmentCheck {
   int target_flipped = 0;   ///< ... facing against the target surface normals at the corners
 };
 
-/// Orientation of the segments after the correspondence (issue 6: "no flipped or degenerate
-/// segments").
+/// Orientation of the segments after the correspondence: none may be flipped or degenerate.
 inline SegmentCheck CheckSegments(const Correspondence& c, const Rig& actor_rig,
                                   const Rig& target_rig) {
   SegmentCheck s;

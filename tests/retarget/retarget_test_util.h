@@ -50,7 +50,7 @@ inline SynthFaceOptions SynthOptions(int resolution, int texture = 0) {
   return o;
 }
 
-/// The `local` frames other than the default that the tables show (the former default, the
+/// The `local` frames other than the default that the tables show (the warp Jacobian, the
 /// unsmoothed least-squares neighbourhood similarity).
 inline std::vector<std::pair<std::string, TransferOptions>> DefaultLocalVariants() {
   TransferOptions jac, nb;

@@ -1,4 +1,4 @@
-// ICT-FaceKit identity -> identity retargeting (issue 6), a few shapes of the
+// ICT-FaceKit identity -> identity retargeting, a few shapes of the
 // ict_retarget_table protocol (tests/retarget/ict_retarget.h): the pipeline a user runs, scored
 // against the exact truth (target neutral + the same ICT delta). Skips without ../shared/data.
 #include <gtest/gtest.h>
@@ -71,7 +71,7 @@ TEST(IctRetarget, TransfersAreCloseToTheTruth) {
   EXPECT_LT(r->local.pooled.mean, 0.6);
   // The default `local` frame (smoothed similarity) stays near `direct`, the exact model here,
   // and throws no vertex far (measured on these six shapes: mean 0.221 vs 0.204, p95 1.21 vs
-  // 1.04, max 10.3 vs 9.6 mm; the former warp-Jacobian default 0.360 / 1.83 / 20.5).
+  // 1.04, max 10.3 vs 9.6 mm; the warp-Jacobian frame 0.360 / 1.83 / 20.5).
   EXPECT_LT(r->local.pooled.mean, 1.2 * r->direct.pooled.mean);
   EXPECT_LT(r->local.pooled.p95, 1.3 * r->direct.pooled.p95);
   EXPECT_LT(r->local.pooled.max, 1.25 * r->direct.pooled.max);

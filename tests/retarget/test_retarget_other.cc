@@ -81,8 +81,8 @@ OtherRun RunAndCheck(const OtherTarget& t) {
   EXPECT_LT(r.median_ratio, 1.4);
   // No spike: with the default `local` frame (smoothed similarity) no target vertex moves much
   // more than the actor's largest motion in any shape, nor much more than `direct` moves it
-  // (the former warp-Jacobian frame threw a MediaPipe lower-lip vertex 82.6 mm on jawOpen,
-  // actor 42.0, direct 41.6; now 44.0).
+  // (the warp-Jacobian frame throws a MediaPipe lower-lip vertex 82.6 mm on jawOpen, where
+  // the actor moves 42.0 and direct 41.6).
   for (size_t i = 0; i < kShapes.size(); ++i) {
     const double direct = (r.direct_v[i] - t.mesh.V).rowwise().norm().maxCoeff();
     EXPECT_LT(r.max_target_disp[i], 1.15 * r.max_actor_disp[i] + 0.5) << kShapes[i];

@@ -211,7 +211,7 @@ TEST(RetargetSynth, LocalTransferMeetsToleranceOnAnotherIdentity) {
   EXPECT_LT(e.local.moving_mean, 0.25 * e.neutral.moving_mean);
   EXPECT_LE(e.local.moving_mean, 1.1 * e.direct.moving_mean);
   // The default frame (smoothed similarity, measured 0.073) beats `direct` (0.083) and the
-  // former warp-Jacobian default (0.085) on a target of the actor's proportions.
+  // warp-Jacobian frame (0.085) on a target of the actor's proportions.
   EXPECT_LT(e.local.mean, 0.95 * e.direct.mean);
   EXPECT_LT(e.local.mean, e.jacobian.mean);
   EXPECT_LT(e.local.p95, e.direct.p95);
@@ -235,7 +235,7 @@ TEST(RetargetSynth, LocalTransferScalesMotionForASmallerCharacter) {
   // Direct keeps the actor's (larger) motion; local scales it down.
   EXPECT_LT(e.local.moving_mean, 0.7 * e.direct.moving_mean);
   EXPECT_LT(e.neighbours.moving_mean, 0.7 * e.direct.moving_mean);
-  // Measured 0.052 (oracle 0.034, former warp-Jacobian default 0.059, direct 0.205).
+  // Measured 0.052 (oracle 0.034, warp-Jacobian frame 0.059, direct 0.205).
   EXPECT_LT(e.local.mean, 1.7 * e.oracle.mean);
   EXPECT_LT(e.local.mean, e.jacobian.mean);
 }

@@ -1,4 +1,4 @@
-// ICT-FaceKit (../shared/data/ict-facekit, MIT) on the protocol of issue 5: face area
+// ICT-FaceKit (../shared/data/ict-facekit, MIT) on the rig protocol: face area
 // (vertices 0..9408, quads fan-split), cm -> mm, the 57 expressions at weight 1, the 68
 // Multi-PIE landmark vertices as FPS seeds. Shared by test_ict and the ict_table tool.
 #pragma once

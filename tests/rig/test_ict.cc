@@ -1,5 +1,5 @@
-// Accuracy on real data: ICT-FaceKit (../shared/data/ict-facekit, MIT), the protocol of
-// issue 5: face area (vertices 0..9408, quads split), cm -> mm, 57 expressions at weight 1,
+// Accuracy on real data: ICT-FaceKit (../shared/data/ict-facekit, MIT), the rig protocol:
+// face area (vertices 0..9408, quads split), cm -> mm, 57 expressions at weight 1,
 // features by geodesic FPS seeded with the 68 Multi-PIE landmarks, error at every non-feature
 // face vertex. Skipped when the data is absent.
 #include <gtest/gtest.h>
@@ -73,7 +73,7 @@ Row Evaluate(const Mesh& face, const Features& f, const Segmentation& seg,
   return {method, f.size(), r.summary, is.mean, is.max, s, std::move(r)};
 }
 
-// The table of issue 5 (method x 100/300/1000 features), and the accuracy targets at 300.
+// The accuracy table (method x 100/300/1000 features), and the accuracy targets at 300.
 TEST(Ict, AccuracyTable) {
   const Ict& d = LoadIct();
   if (!d.ok) GTEST_SKIP() << "ICT-FaceKit data not found";
@@ -139,8 +139,8 @@ TEST(Ict, AccuracyTable) {
     if (r.features == 300) at300[r.method] = r.stats;
     if (r.features == 1000) at1000[r.method] = r.stats;
   }
-  // 1000 features: the lips kept apart (keep_openings_apart) took the maxima from 27.0 / 27.2
-  // to 16.6 / 16.6 mm and the means from 0.0681 / 0.0685 to 0.0642 / 0.0641.
+  // 1000 features: keeping the lips apart (keep_openings_apart) holds the maxima at the inner
+  // lips near the corners (measured 16.6 / 16.6 mm, means 0.0642 / 0.0641).
   EXPECT_LT(at1000["bezier2"].mean_mm, 0.066);
   EXPECT_LT(at1000["bezier2"].p95_mm, 0.32);
   EXPECT_LT(at1000["bezier2"].max_mm, 17.5);
@@ -148,9 +148,9 @@ TEST(Ict, AccuracyTable) {
   EXPECT_LT(at1000["barycentric"].max_mm, 17.5);
   // Sanity: zero motion would be 0.752 mean; every method does far better.
   for (const auto& [m, s] : at300) EXPECT_LT(s.mean_mm, 0.3) << m;
-  // Measured (docs/method.md, scripts/ict-table) with a small margin; issue 5's targets at 300
-  // features: bezier2 mean <= 0.12 (met: 0.115); a default better than biharmonic (mean <= 0.075,
-  // p95 <= 0.38, max <= 6): not met by any method here, see docs/method.md.
+  // Measured (docs/accuracy/rig.md, scripts/ict-table) with a small margin; the target at 300
+  // features is bezier2 mean <= 0.12 (measured 0.115); docs/accuracy/rig.md says why no method
+  // here beats biharmonic.
   EXPECT_LT(at300["biharmonic"].mean_mm, 0.086);
   EXPECT_LT(at300["biharmonic"].p95_mm, 0.43);
   EXPECT_LT(at300["biharmonic"].max_mm, 9.8);
@@ -161,7 +161,7 @@ TEST(Ict, AccuracyTable) {
   EXPECT_LT(at300["biharmonic-fem"].mean_mm, at300["biharmonic"].mean_mm);
   EXPECT_LE(at300["bezier2"].mean_mm, 0.12);
   EXPECT_LT(at300["bezier2"].p95_mm, 0.64);
-  EXPECT_LT(at300["bezier2"].max_mm, 10.5);  // 20.5 before the lips were kept apart
+  EXPECT_LT(at300["bezier2"].max_mm, 10.5);  // needs the lips kept apart in the segmentation
   EXPECT_LE(at300["barycentric"].mean_mm, 0.12);
   EXPECT_LT(at300["barycentric"].max_mm, 10.0);
   EXPECT_LT(at300["nearest"].mean_mm, 0.195);
@@ -170,7 +170,7 @@ TEST(Ict, AccuracyTable) {
   EXPECT_LT(at300["triharmonic"].mean_mm, 0.088);
   EXPECT_LT(at300["hessian"].mean_mm, 0.106);
   EXPECT_LT(at300["rbf"].mean_mm, 0.24);
-  // The default, sparse-biharmonic (docs/method/rig.md): at most 8 influences, mean within 3%
+  // The sparse rig, sparse-biharmonic (docs/method/rig.md): at most 8 influences, mean within 3%
   // and p95 within 5% of biharmonic's at 100, 300 and 1000 features, max not above
   // biharmonic's at 100 and 300 (at 1000 it is 1.9% above: measured 9.397 vs 9.223 mm).
   EXPECT_LE(max_influences["sparse-biharmonic"], 8);
@@ -241,7 +241,7 @@ TEST(Ict, LipsApartAndSeams) {
     EXPECT_EQ(all, 0);
     EXPECT_LE(two, two_before);
     if (count == 1000) {
-      EXPECT_LT(two, two_before);  // the lower-lip vertices of issue 5's 27 mm maxima
+      EXPECT_LT(two, two_before);  // lower-lip vertices in segments with upper-lip corners
     }
   }
   const Features f = IctFeatures(300);
@@ -271,7 +271,8 @@ TEST(Ict, LipsApartAndSeams) {
   EXPECT_LT(seam["sparse-biharmonic"], 1.08);  // measured 1.03
   EXPECT_LT(seam["bezier2"], 1.45);
   EXPECT_LT(seam["bezier2"], seam["barycentric"] + 0.02);
-  // The seam blend (docs/method.md): 1.33 -> 1.26 at the same mean (0.1151 -> 0.1150).
+  // The seam blend (docs/method/rig-segmentation.md): measured seam ratio 1.26 against 1.33,
+  // at the same mean (0.1150).
   EXPECT_LT(seam["bezier2 seam_blend 1"], seam["bezier2"] - 0.05);
   EXPECT_LT(mean["bezier2 seam_blend 1"], 0.1155);
 }

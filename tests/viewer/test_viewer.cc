@@ -1,4 +1,4 @@
-// The report viewer (issue 9): the files WriteViewerReport writes, its errors, and the page in a
+// The report viewer: the files WriteViewerReport writes, its errors, and the page in a
 // real browser: `facerig demo` output served on 127.0.0.1 and opened from disk in headless
 // Chromium (tests/viewer/browser_check.mjs), with pixel checks of the screenshots.
 #include <gtest/gtest.h>
