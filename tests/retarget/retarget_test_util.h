@@ -57,7 +57,7 @@ inline std::vector<std::pair<std::string, TransferOptions>> DefaultLocalVariants
   jac.local_frame = LocalFrame::kWarpJacobian;
   nb.local_frame = LocalFrame::kNeighbourSimilarity;
   nb.neighbours = 12;
-  return {{"`local`, warp-Jacobian frame (`kWarpJacobian`, the former default)", jac},
+  return {{"`local`, warp-Jacobian frame (`kWarpJacobian`, `--local-frame warp`)", jac},
           {"`local`, least-squares neighbour similarity (`kNeighbourSimilarity`)", nb}};
 }
 
