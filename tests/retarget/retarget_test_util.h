@@ -50,14 +50,14 @@ inline SynthFaceOptions SynthOptions(int resolution, int texture = 0) {
   return o;
 }
 
-/// The `local` frames other than the default that the tables show (the former default, the
+/// The `local` frames other than the default that the tables show (the warp Jacobian, the
 /// unsmoothed least-squares neighbourhood similarity).
 inline std::vector<std::pair<std::string, TransferOptions>> DefaultLocalVariants() {
   TransferOptions jac, nb;
   jac.local_frame = LocalFrame::kWarpJacobian;
   nb.local_frame = LocalFrame::kNeighbourSimilarity;
   nb.neighbours = 12;
-  return {{"`local`, warp-Jacobian frame (`kWarpJacobian`, the former default)", jac},
+  return {{"`local`, warp-Jacobian frame (`kWarpJacobian`, `--local-frame warp`)", jac},
           {"`local`, least-squares neighbour similarity (`kNeighbourSimilarity`)", nb}};
 }
 
