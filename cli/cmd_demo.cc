@@ -55,7 +55,7 @@ double At(const nlohmann::json* stage, const nlohmann::json::json_pointer& p) {
   return stage->at(p).get<double>();
 }
 
-// Distance of `scan` to the true surface over `region` (capture protocol of the README):
+// Distance of `scan` to the true surface over `region` (capture protocol of docs/accuracy/capture.md):
 // median / p95 / mean (mm) and coverage (share of the region's area within 2 mm).
 nlohmann::json Accuracy(const Mesh& scan, const Mesh& truth, const std::vector<bool>& region) {
   const SurfaceDistanceReport r = MeasureSurfaceDistance(scan, truth, region);
