@@ -24,6 +24,32 @@ void AddVerbosityFlags(CLI::App& app) {
   app.add_flag("-v,--verbose", g_verbose, "Print more detail");
 }
 
+namespace {
+
+// A mesh written to DIR/STEM.ply or .obj brings its texture DIR/STEM.png (and DIR/STEM.mtl):
+// no other output of the same command may be one of those files.
+void CheckMeshCompanions(const CLI::App& app) {
+  namespace fs = std::filesystem;
+  const CLI::Option* out = app.get_option_no_throw("--out");
+  if (!out || out->count() == 0) return;
+  const fs::path mesh(out->as<std::string>());
+  const std::string ext = mesh.extension().string();
+  if (ext != ".ply" && ext != ".obj") return;
+  for (const char* companion : {".png", ".mtl"}) {
+    const fs::path taken = fs::path(mesh).replace_extension(companion).lexically_normal();
+    for (const char* name : {"--report", "--preview", "--heatmap"}) {
+      const CLI::Option* opt = app.get_option_no_throw(name);
+      if (!opt || opt->count() == 0) continue;
+      if (fs::path(opt->as<std::string>()).lexically_normal() == taken)
+        throw InvalidInput(std::string(name) + " " + opt->as<std::string>() +
+                           " is where the mesh's texture goes (--out " + mesh.string() +
+                           " writes " + taken.string() + " beside it); give it another name");
+    }
+  }
+}
+
+}  // namespace
+
 int RunCommand(const std::string& command, CLI::App& app, int argc, char** argv,
                const std::function<void()>& run) {
   g_quiet = g_verbose = false;
@@ -46,6 +72,7 @@ int RunCommand(const std::string& command, CLI::App& app, int argc, char** argv,
       const CLI::Option* opt = app.get_option_no_throw(name);
       if (opt && opt->count() > 0) CheckOutputPath(opt->as<std::string>(), name);
     }
+    CheckMeshCompanions(app);
     run();
   } catch (const Error& e) {
     std::fprintf(stderr, "facerig %s: error: %s\n", command.c_str(), e.what());

@@ -1,4 +1,4 @@
-foreach(module core fixtures capture landmarks rig register retarget track cli viewer)
+foreach(module core fixtures capture landmarks rig register retarget track cli viewer readme)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

@@ -283,7 +283,7 @@ const fs::path& Fixture() {
 struct Case {
   std::string name;
   std::string command;  // the facerig command (first word of the error line)
-  std::string args;     // {F}: the fixture folder, {O}: the output (inside the case folder)
+  std::string args;     // {F}: the fixture folder, {O}: the output (inside the case folder), {C}: the case folder
   std::string output;   // the output's file name (or folder name)
   std::string expect;   // a phrase the error line must contain (case-sensitive)
 };
@@ -384,6 +384,7 @@ const std::vector<Case>& Catalogue() {
       {"OutputFolderMissing", "clean", "--in {F}/face.ply --out {O}", "no/such/folder/out.ply", "does not exist"},
       {"OutputNotWritable", "clean", "--in {F}/face.ply --out /proc/facerig_out.ply", "", "not writable"},
       {"OutputIsAFolder", "fit", "--in {F}/face.ply --features {F}/features.json --out {F}/folder.ply", "", "is a folder"},
+      {"PreviewIsTheTexture", "clean", "--in {F}/face.ply --out {O} --preview {C}/out.png", "out.obj", "where the mesh's texture goes"},
       {"ReportFolderMissing", "clean", "--in {F}/face.ply --out {O} --report {F}/no/such/report.json", "out.ply", "does not exist"},
   };
   return cases;
@@ -400,6 +401,7 @@ TEST_P(BadInput, OneErrorLineNoOutput) {
   const fs::path output = dir / c.output;
   std::string args = Expand(c.args, "{F}", fixture.string());
   args = Expand(args, "{O}", output.string());
+  args = Expand(args, "{C}", dir.string());
   const Result r = RunFacerig(c.command + " " + args, dir / "stderr.txt");
   EXPECT_EQ(r.exit_code, 1) << "facerig " << c.command << " " << args << "\n" << r.err;
   int lines = 0;
