@@ -131,257 +131,293 @@ Similarity3 AlignSimilarity(const std::vector<Eigen::Vector3d>& src,
   return s;
 }
 
-MultiviewResult ReconstructMultiview(const std::string& dir_in,
-                                     const MultiviewCaptureOptions& options) {
-  if (!options.Check()) {
-    throw InvalidInput(
-        "multi-view options are out of range, ReconstructMultiview; see "
-        "MultiviewCaptureOptions for the valid ranges");
-  }
+namespace {
+
+// The capture folder's calibration (calibration.yml, else a COLMAP text model in sparse/), its
+// image names (the calibration's, else images/ sorted) and the images.
+struct MultiviewInputs {
+  std::vector<NamedCamera> calib;
+  std::vector<std::string> names;
+  std::vector<cv::Mat> images;
+  fs::path image_dir;
+};
+
+MultiviewInputs ReadMultiviewInputs(const std::string& dir_in, const MultiviewCaptureOptions& options) {
   const fs::path dir(dir_in);
-  const fs::path image_dir = dir / "images";
-  if (!fs::is_directory(image_dir)) {
-    throw IoError("multi-view images folder not found, " + image_dir.string() +
+  MultiviewInputs in;
+  in.image_dir = dir / "images";
+  if (!fs::is_directory(in.image_dir)) {
+    throw IoError("multi-view images folder not found, " + in.image_dir.string() +
                   "; pass a folder with images/ and calibration.yml");
   }
-  // Calibration: calibration.yml, else a COLMAP text model with poses in sparse/.
-  std::vector<NamedCamera> calib;
   if (fs::exists(dir / "calibration.yml")) {
-    calib = ReadMultiviewCalibrationYaml((dir / "calibration.yml").string());
+    in.calib = ReadMultiviewCalibrationYaml((dir / "calibration.yml").string());
   } else if (fs::exists(dir / "sparse" / "cameras.txt")) {
-    calib = ReadColmapModelText((dir / "sparse").string());
+    in.calib = ReadColmapModelText((dir / "sparse").string());
   }
-  std::vector<std::string> names;
-  if (!calib.empty()) {
-    for (const auto& c : calib) names.push_back(c.name);
+  if (!in.calib.empty()) {
+    for (const auto& c : in.calib) in.names.push_back(c.name);
   } else {
-    for (const auto& e : fs::directory_iterator(image_dir)) {
+    for (const auto& e : fs::directory_iterator(in.image_dir)) {
       const std::string ext = e.path().extension().string();
       if (ext == ".png" || ext == ".jpg" || ext == ".PNG" || ext == ".JPG")
-        names.push_back(e.path().filename().string());
+        in.names.push_back(e.path().filename().string());
     }
-    std::sort(names.begin(), names.end());
+    std::sort(in.names.begin(), in.names.end());
   }
-  if (names.size() < 2) {
-    throw InvalidInput("multi-view capture has " + std::to_string(names.size()) + " images, " +
-                       image_dir.string() + "; pass at least two");
+  if (in.names.size() < 2) {
+    throw InvalidInput("multi-view capture has " + std::to_string(in.names.size()) + " images, " +
+                       in.image_dir.string() + "; pass at least two");
   }
-  std::vector<cv::Mat> images;
-  for (size_t i = 0; i < names.size(); ++i) {
-    const std::string image = PathInside(image_dir.string(), names[i]);
+  for (size_t i = 0; i < in.names.size(); ++i) {
+    const std::string image = PathInside(in.image_dir.string(), in.names[i]);
     if (image.empty())
-      throw InvalidInput("image name \"" + PrintableName(names[i]) +
-                         "\" leaves the images folder, " + image_dir.string() +
+      throw InvalidInput("image name \"" + PrintableName(in.names[i]) +
+                         "\" leaves the images folder, " + in.image_dir.string() +
                          "; name images by their path inside images/");
-    images.push_back(ReadImageOrThrow(image));
-    if (!calib.empty() && (images.back().cols != calib[i].camera.width ||
-                           images.back().rows != calib[i].camera.height)) {
-      throw InvalidInput("image " + names[i] + " is " + std::to_string(images.back().cols) + "x" +
-                         std::to_string(images.back().rows) + " but its calibration says " +
-                         std::to_string(calib[i].camera.width) + "x" +
-                         std::to_string(calib[i].camera.height) + ", " + dir_in +
+    in.images.push_back(ReadImageOrThrow(image));
+    const cv::Mat& im = in.images.back();
+    if (!in.calib.empty() && (im.cols != in.calib[i].camera.width || im.rows != in.calib[i].camera.height)) {
+      throw InvalidInput("image " + in.names[i] + " is " + std::to_string(im.cols) + "x" +
+                         std::to_string(im.rows) + " but its calibration says " +
+                         std::to_string(in.calib[i].camera.width) + "x" +
+                         std::to_string(in.calib[i].camera.height) + ", " + dir_in +
                          "; use the images the calibration belongs to");
     }
   }
-  if (calib.empty() && (!options.run_colmap || options.use_given_poses)) {
+  if (in.calib.empty() && (!options.run_colmap || options.use_given_poses)) {
     throw InvalidInput("multi-view capture has no calibration.yml and no sparse/ model, " + dir_in +
                        "; add the calibration or run COLMAP's mapper "
                        "(use_given_poses = false)");
   }
+  return in;
+}
 
-  MultiviewResult result;
-  std::vector<NamedCamera> cams = calib;  // cameras used for dense stereo
+// COLMAP's feature extraction and exhaustive matching into `ws`/database.db; returns whether the
+// intrinsics were given (one shared calibration) and so are kept fixed.
+bool ExtractAndMatch(const MultiviewInputs& in, const MultiviewCaptureOptions& options,
+                     const std::string& ws, const std::string& db) {
+  std::string list;
+  for (const auto& n : in.names) list += n + "\n";
+  WriteTextFileAtomically(ws + "/image_list.txt", list);
+  const std::string threads = std::to_string(options.num_threads);
+  std::ostringstream fe;
+  fe << Quote(options.colmap) << " feature_extractor --database_path " << Quote(db)
+     << " --image_path " << Quote(in.image_dir.string()) << " --image_list_path "
+     << Quote(ws + "/image_list.txt") << " --ImageReader.single_camera 0"
+     << " --SiftExtraction.use_gpu 0 --SiftExtraction.num_threads " << threads
+     << " --SiftExtraction.max_image_size " << options.max_image_size
+     << " --SiftExtraction.peak_threshold " << options.sift_peak_threshold;
+  const bool known_intrinsics = !in.calib.empty() && SameIntrinsics(in.calib);
+  if (known_intrinsics) {
+    const PinholeCamera& c = in.calib[0].camera;
+    char params[256];
+    if (c.HasDistortion()) {
+      std::snprintf(params, sizeof(params), "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g",
+                    c.K(0, 0), c.K(1, 1), c.K(0, 2) + 0.5, c.K(1, 2) + 0.5, c.dist(0), c.dist(1),
+                    c.dist(2), c.dist(3));
+      fe << " --ImageReader.camera_model OPENCV";
+    } else {
+      std::snprintf(params, sizeof(params), "%.10g,%.10g,%.10g,%.10g", c.K(0, 0), c.K(1, 1),
+                    c.K(0, 2) + 0.5, c.K(1, 2) + 0.5);
+      fe << " --ImageReader.camera_model PINHOLE";
+    }
+    fe << " --ImageReader.camera_params " << params;
+  }
+  RunTool(fe.str(), ws + "/feature_extractor.log", "feature_extractor");
+  std::ostringstream em;
+  em << Quote(options.colmap) << " exhaustive_matcher --database_path " << Quote(db)
+     << " --SiftMatching.use_gpu 0 --SiftMatching.num_threads " << threads;
+  RunTool(em.str(), ws + "/exhaustive_matcher.log", "exhaustive_matcher");
+  return known_intrinsics;
+}
+
+const char* const kFixedIntrinsics =
+    " --Mapper.ba_refine_focal_length 0 --Mapper.ba_refine_principal_point 0"
+    " --Mapper.ba_refine_extra_params 0";
+
+// COLMAP's point_triangulator with the calibration's poses.
+ColmapModel TriangulateGivenPoses(const MultiviewInputs& in, const MultiviewCaptureOptions& options,
+                                  const std::string& ws, const std::string& db) {
+  const auto ids = DatabaseIds(db, in.names, ws);
+  ColmapModel known;
+  for (size_t i = 0; i < in.calib.size(); ++i) {
+    const auto [image_id, camera_id] = ids.at(in.names[i]);
+    PinholeCamera intr = in.calib[i].camera;
+    intr.cam_from_world = Eigen::Isometry3d::Identity();
+    known.cameras[camera_id] = intr;
+    ColmapImage im;
+    im.image_id = image_id;
+    im.camera_id = camera_id;
+    im.name = in.names[i];
+    im.cam_from_world = in.calib[i].camera.cam_from_world;
+    known.images.push_back(im);
+  }
+  MakeDirectories(ws + "/known");
+  MakeDirectories(ws + "/triangulated");
+  WriteColmapModelTextFiles(ws + "/known", known);
+  std::ostringstream pt;
+  pt << Quote(options.colmap) << " point_triangulator --database_path " << Quote(db)
+     << " --image_path " << Quote(in.image_dir.string()) << " --input_path " << Quote(ws + "/known")
+     << " --output_path " << Quote(ws + "/triangulated") << kFixedIntrinsics;
+  RunTool(pt.str(), ws + "/point_triangulator.log", "point_triangulator");
+  return ReadColmapModel(ws + "/triangulated");
+}
+
+// COLMAP's mapper (poses recovered); the largest of the models it wrote.
+ColmapModel MapUnknownPoses(const MultiviewInputs& in, const MultiviewCaptureOptions& options,
+                            const std::string& ws, const std::string& db, bool known_intrinsics,
+                            const std::string& dir_in) {
+  MakeDirectories(ws + "/sparse");
+  std::ostringstream mp;
+  mp << Quote(options.colmap) << " mapper --database_path " << Quote(db) << " --image_path "
+     << Quote(in.image_dir.string()) << " --output_path " << Quote(ws + "/sparse")
+     << " --Mapper.num_threads " << options.num_threads << (known_intrinsics ? kFixedIntrinsics : "");
+  RunTool(mp.str(), ws + "/mapper.log", "mapper");
   ColmapModel model;
-  if (options.run_colmap) {
-    TempDir ws;
-    if (options.workspace.empty()) {
-      std::string templ = (fs::temp_directory_path() / "facerig_colmap_XXXXXX").string();
-      if (!mkdtemp(templ.data())) {
-        throw IoError("cannot create a temporary COLMAP workspace, " + templ + "; check TMPDIR");
-      }
-      ws.path = templ;
-      ws.remove = true;
-    } else {
-      ws.path = options.workspace;
-      MakeDirectories(ws.path);
+  size_t best = 0;
+  for (const auto& e : fs::directory_iterator(ws + "/sparse")) {
+    if (!e.is_directory()) continue;
+    ColmapModel m = ReadColmapModel(e.path().string());
+    if (m.images.size() > best) {
+      best = m.images.size();
+      model = std::move(m);
     }
-    const std::string db = ws.path + "/database.db";
-    fs::remove(db);
-    std::string list;
-    for (const auto& n : names) list += n + "\n";
-    WriteTextFileAtomically(ws.path + "/image_list.txt", list);
-    const std::string threads = std::to_string(options.num_threads);
-    std::ostringstream fe;
-    fe << Quote(options.colmap) << " feature_extractor --database_path " << Quote(db)
-       << " --image_path " << Quote(image_dir.string()) << " --image_list_path "
-       << Quote(ws.path + "/image_list.txt") << " --ImageReader.single_camera 0"
-       << " --SiftExtraction.use_gpu 0 --SiftExtraction.num_threads " << threads
-       << " --SiftExtraction.max_image_size " << options.max_image_size
-       << " --SiftExtraction.peak_threshold " << options.sift_peak_threshold;
-    const bool known_intrinsics = !calib.empty() && SameIntrinsics(calib);
-    if (known_intrinsics) {
-      const PinholeCamera& c = calib[0].camera;
-      char params[256];
-      if (c.HasDistortion()) {
-        std::snprintf(params, sizeof(params), "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g",
-                      c.K(0, 0), c.K(1, 1), c.K(0, 2) + 0.5, c.K(1, 2) + 0.5, c.dist(0), c.dist(1),
-                      c.dist(2), c.dist(3));
-        fe << " --ImageReader.camera_model OPENCV";
-      } else {
-        std::snprintf(params, sizeof(params), "%.10g,%.10g,%.10g,%.10g", c.K(0, 0), c.K(1, 1),
-                      c.K(0, 2) + 0.5, c.K(1, 2) + 0.5);
-        fe << " --ImageReader.camera_model PINHOLE";
-      }
-      fe << " --ImageReader.camera_params " << params;
+  }
+  if (model.images.size() < 2) {
+    throw SolverError("COLMAP mapper registered " + std::to_string(model.images.size()) +
+                      " images, " + dir_in + "; use more overlapping, textured images");
+  }
+  return model;
+}
+
+// The sparse model in a workspace (given, or a temporary folder removed afterwards).
+ColmapModel RunColmapSparse(const MultiviewInputs& in, const MultiviewCaptureOptions& options,
+                            const std::string& dir_in) {
+  TempDir ws;
+  if (options.workspace.empty()) {
+    std::string templ = (fs::temp_directory_path() / "facerig_colmap_XXXXXX").string();
+    if (!mkdtemp(templ.data())) {
+      throw IoError("cannot create a temporary COLMAP workspace, " + templ + "; check TMPDIR");
     }
-    RunTool(fe.str(), ws.path + "/feature_extractor.log", "feature_extractor");
-    std::ostringstream em;
-    em << Quote(options.colmap) << " exhaustive_matcher --database_path " << Quote(db)
-       << " --SiftMatching.use_gpu 0 --SiftMatching.num_threads " << threads;
-    RunTool(em.str(), ws.path + "/exhaustive_matcher.log", "exhaustive_matcher");
-    const auto ids = DatabaseIds(db, names, ws.path);
-    const std::string fixed_intrinsics =
-        " --Mapper.ba_refine_focal_length 0 --Mapper.ba_refine_principal_point 0"
-        " --Mapper.ba_refine_extra_params 0";
-    if (options.use_given_poses) {
-      ColmapModel known;
-      for (size_t i = 0; i < calib.size(); ++i) {
-        const auto [image_id, camera_id] = ids.at(names[i]);
-        PinholeCamera intr = calib[i].camera;
-        intr.cam_from_world = Eigen::Isometry3d::Identity();
-        known.cameras[camera_id] = intr;
-        ColmapImage im;
-        im.image_id = image_id;
-        im.camera_id = camera_id;
-        im.name = names[i];
-        im.cam_from_world = calib[i].camera.cam_from_world;
-        known.images.push_back(im);
-      }
-      MakeDirectories(ws.path + "/known");
-      MakeDirectories(ws.path + "/triangulated");
-      WriteColmapModelTextFiles(ws.path + "/known", known);
-      std::ostringstream pt;
-      pt << Quote(options.colmap) << " point_triangulator --database_path " << Quote(db)
-         << " --image_path " << Quote(image_dir.string()) << " --input_path "
-         << Quote(ws.path + "/known") << " --output_path " << Quote(ws.path + "/triangulated")
-         << fixed_intrinsics;
-      RunTool(pt.str(), ws.path + "/point_triangulator.log", "point_triangulator");
-      model = ReadColmapModel(ws.path + "/triangulated");
-    } else {
-      MakeDirectories(ws.path + "/sparse");
-      std::ostringstream mp;
-      mp << Quote(options.colmap) << " mapper --database_path " << Quote(db) << " --image_path "
-         << Quote(image_dir.string()) << " --output_path " << Quote(ws.path + "/sparse")
-         << " --Mapper.num_threads " << threads << (known_intrinsics ? fixed_intrinsics : "");
-      RunTool(mp.str(), ws.path + "/mapper.log", "mapper");
-      // The largest of the models COLMAP wrote (sparse/0, sparse/1, ...).
-      size_t best = 0;
-      for (const auto& e : fs::directory_iterator(ws.path + "/sparse")) {
-        if (!e.is_directory()) continue;
-        ColmapModel m = ReadColmapModel(e.path().string());
-        if (m.images.size() > best) {
-          best = m.images.size();
-          model = std::move(m);
-        }
-      }
-      if (model.images.size() < 2) {
-        throw SolverError("COLMAP mapper registered " + std::to_string(model.images.size()) +
-                          " images, " + dir_in + "; use more overlapping, textured images");
-      }
+    ws.path = templ;
+    ws.remove = true;
+  } else {
+    ws.path = options.workspace;
+    MakeDirectories(ws.path);
+  }
+  const std::string db = ws.path + "/database.db";
+  fs::remove(db);
+  const bool known_intrinsics = ExtractAndMatch(in, options, ws.path, db);
+  return options.use_given_poses ? TriangulateGivenPoses(in, options, ws.path, db)
+                                 : MapUnknownPoses(in, options, ws.path, db, known_intrinsics, dir_in);
+}
+
+// RMS and max distance (mm) between matched camera centres.
+void CentreErrors(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b,
+                  MultiviewResult* result) {
+  if (a.empty()) return;
+  double sum2 = 0, mx = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const double d = (a[i] - b[i]).norm();
+    sum2 += d * d;
+    mx = std::max(mx, d);
+  }
+  result->centre_rms_mm = std::sqrt(sum2 / a.size());
+  result->centre_max_mm = mx;
+}
+
+// With recovered poses: COLMAP's frame aligned to the calibration's by a similarity of the
+// camera centres, and dense stereo on the images COLMAP registered, with its (aligned) poses.
+// With given poses: the recovered centres scored against the calibration's.
+void AdoptColmapModel(MultiviewInputs& in, const MultiviewCaptureOptions& options,
+                      ColmapModel& model, std::vector<NamedCamera>* cams, MultiviewResult* result) {
+  result->num_sparse_points = static_cast<int>(model.points.size());
+  std::map<std::string, NamedCamera> by_name;
+  for (const auto& nc : model.PosedCameras()) by_name[nc.name] = nc;
+  if (!options.use_given_poses) {
+    std::vector<Eigen::Vector3d> src, dst;
+    for (size_t i = 0; i < in.calib.size(); ++i) {
+      auto it = by_name.find(in.names[i]);
+      if (it == by_name.end()) continue;
+      src.push_back(it->second.camera.center());
+      dst.push_back(in.calib[i].camera.center());
     }
-    result.num_sparse_points = static_cast<int>(model.points.size());
-    // COLMAP's cameras by name, in the order of `names`.
-    std::map<std::string, NamedCamera> by_name;
-    for (const auto& nc : model.PosedCameras()) by_name[nc.name] = nc;
-    if (!options.use_given_poses) {
-      std::vector<Eigen::Vector3d> src, dst;
-      for (size_t i = 0; i < calib.size(); ++i) {
-        auto it = by_name.find(names[i]);
-        if (it == by_name.end()) continue;
-        src.push_back(it->second.camera.center());
-        dst.push_back(calib[i].camera.center());
-      }
-      if (src.size() >= 3) result.alignment = AlignSimilarity(src, dst);
-      const Similarity3& s = result.alignment;
-      for (auto& [name, nc] : by_name) {
-        const Eigen::Matrix3d Rc = nc.camera.cam_from_world.linear();
-        const Eigen::Vector3d tc = nc.camera.cam_from_world.translation();
-        nc.camera.cam_from_world.linear() = Rc * s.R.transpose();
-        nc.camera.cam_from_world.translation() = -Rc * s.R.transpose() * s.t + s.scale * tc;
-      }
-      for (auto& p : model.points) p.xyz = s.Apply(p.xyz);
-      if (src.size() >= 3) {
-        double sum2 = 0, mx = 0;
-        for (size_t i = 0; i < src.size(); ++i) {
-          const double d = (s.Apply(src[i]) - dst[i]).norm();
-          sum2 += d * d;
-          mx = std::max(mx, d);
-        }
-        result.centre_rms_mm = std::sqrt(sum2 / src.size());
-        result.centre_max_mm = mx;
-      }
-      // Dense stereo uses COLMAP's (aligned) poses, for the images it registered.
-      std::vector<NamedCamera> registered;
-      std::vector<cv::Mat> registered_images;
-      for (size_t i = 0; i < names.size(); ++i) {
-        auto it = by_name.find(names[i]);
-        if (it == by_name.end()) continue;
-        registered.push_back(it->second);
-        registered_images.push_back(images[i]);
-      }
-      cams = registered;
-      images = registered_images;
-    } else if (!calib.empty()) {
-      double sum2 = 0, mx = 0;
-      int n = 0;
-      for (const auto& c : calib) {
-        auto it = by_name.find(c.name);
-        if (it == by_name.end()) continue;
-        const double d = (it->second.camera.center() - c.camera.center()).norm();
-        sum2 += d * d;
-        mx = std::max(mx, d);
-        ++n;
-      }
-      if (n > 0) {
-        result.centre_rms_mm = std::sqrt(sum2 / n);
-        result.centre_max_mm = mx;
-      }
+    if (src.size() >= 3) result->alignment = AlignSimilarity(src, dst);
+    const Similarity3& s = result->alignment;
+    for (auto& [name, nc] : by_name) {
+      const Eigen::Matrix3d Rc = nc.camera.cam_from_world.linear();
+      const Eigen::Vector3d tc = nc.camera.cam_from_world.translation();
+      nc.camera.cam_from_world.linear() = Rc * s.R.transpose();
+      nc.camera.cam_from_world.translation() = -Rc * s.R.transpose() * s.t + s.scale * tc;
     }
-    for (const auto& c : cams) {
+    for (auto& p : model.points) p.xyz = s.Apply(p.xyz);
+    if (src.size() >= 3) {
+      for (auto& p : src) p = s.Apply(p);
+      CentreErrors(src, dst, result);
+    }
+    std::vector<NamedCamera> registered;
+    std::vector<cv::Mat> registered_images;
+    for (size_t i = 0; i < in.names.size(); ++i) {
+      auto it = by_name.find(in.names[i]);
+      if (it == by_name.end()) continue;
+      registered.push_back(it->second);
+      registered_images.push_back(in.images[i]);
+    }
+    *cams = registered;
+    in.images = registered_images;
+  } else if (!in.calib.empty()) {
+    std::vector<Eigen::Vector3d> got, want;
+    for (const auto& c : in.calib) {
       auto it = by_name.find(c.name);
-      if (it != by_name.end()) result.colmap_cameras.push_back(it->second);
+      if (it == by_name.end()) continue;
+      got.push_back(it->second.camera.center());
+      want.push_back(c.camera.center());
     }
+    CentreErrors(got, want, result);
   }
-  result.cameras = cams;
+  for (const auto& c : *cams) {
+    auto it = by_name.find(c.name);
+    if (it != by_name.end()) result->colmap_cameras.push_back(it->second);
+  }
+}
+
+// Depth range per camera from the sparse points it sees (the options' range without them).
+std::vector<std::pair<double, double>> DepthRanges(const std::vector<NamedCamera>& cams,
+                                                   const ColmapModel& model,
+                                                   const MultiviewCaptureOptions& options) {
   const int n = static_cast<int>(cams.size());
-
-  // Depth range per camera from the sparse points it sees.
-  std::vector<std::pair<double, double>> range(
-      n, {options.stereo.min_depth_mm, options.stereo.max_depth_mm});
-  if (model.points.size() >= 20) {
-    for (int i = 0; i < n; ++i) {
-      std::vector<double> z;
-      for (const auto& p : model.points) {
-        Eigen::Vector2d px;
-        double d;
-        if (cams[i].camera.Project(p.xyz, &px, &d) && px.x() >= 0 && px.y() >= 0 &&
-            px.x() < cams[i].camera.width && px.y() < cams[i].camera.height)
-          z.push_back(d);
-      }
-      if (z.size() < 20) continue;
-      std::sort(z.begin(), z.end());
-      const double lo = z[z.size() / 50], hi = z[z.size() - 1 - z.size() / 50];
-      range[i] = {std::max(1.0, lo - 0.15 * (hi - lo) - 20.0), hi + 0.15 * (hi - lo) + 20.0};
+  std::vector<std::pair<double, double>> range(n, {options.stereo.min_depth_mm, options.stereo.max_depth_mm});
+  if (model.points.size() < 20) return range;
+  for (int i = 0; i < n; ++i) {
+    std::vector<double> z;
+    for (const auto& p : model.points) {
+      Eigen::Vector2d px;
+      double d;
+      if (cams[i].camera.Project(p.xyz, &px, &d) && px.x() >= 0 && px.y() >= 0 &&
+          px.x() < cams[i].camera.width && px.y() < cams[i].camera.height)
+        z.push_back(d);
     }
+    if (z.size() < 20) continue;
+    std::sort(z.begin(), z.end());
+    const double lo = z[z.size() / 50], hi = z[z.size() - 1 - z.size() / 50];
+    range[i] = {std::max(1.0, lo - 0.15 * (hi - lo) - 20.0), hi + 0.15 * (hi - lo) + 20.0};
   }
+  return range;
+}
 
-  // Pairs by the angle between optical axes.
+struct DepthMap {
+  int cam = -1;
+  cv::Mat depth;  // CV_32F in the reference camera, 0 = empty
+  StereoPoints points;
+};
+
+// Dense stereo on each camera's nearest neighbours by the angle between optical axes.
+std::vector<DepthMap> PairDepthMaps(const std::vector<NamedCamera>& cams, const std::vector<cv::Mat>& images,
+                                    const std::vector<std::pair<double, double>>& range,
+                                    const MultiviewCaptureOptions& options) {
+  const int n = static_cast<int>(cams.size());
   std::set<std::pair<int, int>> tried;
-  struct DepthMap {
-    int cam = -1;
-    cv::Mat depth;  // CV_32F in the original camera, 0 = empty
-    StereoPoints points;
-  };
   std::vector<DepthMap> maps;
   const double deg = M_PI / 180.0;
   for (int i = 0; i < n; ++i) {
@@ -420,13 +456,11 @@ MultiviewResult ReconstructMultiview(const std::string& dir_in,
       }
     }
   }
-  result.num_pairs = static_cast<int>(maps.size());
-  if (maps.empty()) {
-    throw InvalidInput(
-        "no camera pair gave a depth map, ReconstructMultiview; check that "
-        "neighbouring cameras overlap and sit side by side");
-  }
-  // Depth of each map in its reference camera (z-buffer of its points).
+  return maps;
+}
+
+// Depth of each map in its reference camera (z-buffer of its points).
+void RasterizeDepth(const std::vector<NamedCamera>& cams, std::vector<DepthMap>& maps) {
   for (DepthMap& dm : maps) {
     const PinholeCamera& c = cams[dm.cam].camera;
     dm.depth = cv::Mat::zeros(c.height, c.width, CV_32F);
@@ -444,10 +478,47 @@ MultiviewResult ReconstructMultiview(const std::string& dir_in,
       }
     }
   }
-  // Cross-view consistency, then voxel averaging.
+}
+
+// The points of map `k` that at least `min_consistent` other maps see at the same depth (or
+// that no other map sees, with keep_unverified), as a mask over its pixels.
+std::vector<char> ConsistentPoints(const std::vector<NamedCamera>& cams, const std::vector<DepthMap>& maps,
+                                   size_t k, const MultiviewCaptureOptions& options) {
+  const cv::Mat& pts = maps[k].points.points;
+  std::vector<char> keep(static_cast<size_t>(pts.rows) * pts.cols, 0);
+  cv::parallel_for_(cv::Range(0, pts.rows), [&](const cv::Range& r) {
+    for (int y = r.start; y < r.end; ++y) {
+      for (int x = 0; x < pts.cols; ++x) {
+        const cv::Vec3d p = pts.at<cv::Vec3d>(y, x);
+        if (!std::isfinite(p[0])) continue;
+        const Eigen::Vector3d X(p[0], p[1], p[2]);
+        int agree = 0, seen = 0;
+        for (size_t m = 0; m < maps.size() && agree < options.min_consistent; ++m) {
+          if (m == k) continue;
+          const PinholeCamera& c = cams[maps[m].cam].camera;
+          Eigen::Vector2d px;
+          double z;
+          if (!c.Project(X, &px, &z)) continue;
+          int u, v;
+          if (!NearestPixel(px, c.width, c.height, &u, &v)) continue;
+          const float d = maps[m].depth.at<float>(v, u);
+          if (d > 0) ++seen;
+          if (d > 0 && std::abs(d - z) <= options.fusion_tolerance_mm + options.fusion_tolerance_rel * z)
+            ++agree;
+        }
+        if (agree >= options.min_consistent || (seen == 0 && options.keep_unverified))
+          keep[static_cast<size_t>(y) * pts.cols + x] = 1;
+      }
+    }
+  });
+  return keep;
+}
+
+// Cross-view consistent points averaged per voxel: positions, colours and viewpoints.
+Mesh FuseDepthMaps(const std::vector<NamedCamera>& cams, const std::vector<DepthMap>& maps,
+                   const MultiviewCaptureOptions& options, std::vector<Eigen::Vector3d>* viewpoints) {
   struct Acc {
-    Eigen::Vector3d p = Eigen::Vector3d::Zero(), c = Eigen::Vector3d::Zero(),
-                    view = Eigen::Vector3d::Zero();
+    Eigen::Vector3d p = Eigen::Vector3d::Zero(), c = Eigen::Vector3d::Zero(), view = Eigen::Vector3d::Zero();
     int n = 0;
   };
   std::unordered_map<long long, Acc> voxels;
@@ -455,33 +526,7 @@ MultiviewResult ReconstructMultiview(const std::string& dir_in,
   for (size_t k = 0; k < maps.size(); ++k) {
     const DepthMap& dm = maps[k];
     const cv::Mat& pts = dm.points.points;
-    std::vector<char> keep(static_cast<size_t>(pts.rows) * pts.cols, 0);
-    cv::parallel_for_(cv::Range(0, pts.rows), [&](const cv::Range& r) {
-      for (int y = r.start; y < r.end; ++y) {
-        for (int x = 0; x < pts.cols; ++x) {
-          const cv::Vec3d p = pts.at<cv::Vec3d>(y, x);
-          if (!std::isfinite(p[0])) continue;
-          const Eigen::Vector3d X(p[0], p[1], p[2]);
-          int agree = 0, seen = 0;
-          for (size_t m = 0; m < maps.size() && agree < options.min_consistent; ++m) {
-            if (m == k) continue;
-            const PinholeCamera& c = cams[maps[m].cam].camera;
-            Eigen::Vector2d px;
-            double z;
-            if (!c.Project(X, &px, &z)) continue;
-            int u, v;
-            if (!NearestPixel(px, c.width, c.height, &u, &v)) continue;
-            const float d = maps[m].depth.at<float>(v, u);
-            if (d > 0) ++seen;
-            if (d > 0 &&
-                std::abs(d - z) <= options.fusion_tolerance_mm + options.fusion_tolerance_rel * z)
-              ++agree;
-          }
-          if (agree >= options.min_consistent || (seen == 0 && options.keep_unverified))
-            keep[static_cast<size_t>(y) * pts.cols + x] = 1;
-        }
-      }
-    });
+    const std::vector<char> keep = ConsistentPoints(cams, maps, k, options);
     for (int y = 0; y < pts.rows; ++y) {
       for (int x = 0; x < pts.cols; ++x) {
         if (!keep[static_cast<size_t>(y) * pts.cols + x]) continue;
@@ -501,18 +546,47 @@ MultiviewResult ReconstructMultiview(const std::string& dir_in,
   Mesh cloud;
   cloud.V.resize(static_cast<Eigen::Index>(voxels.size()), 3);
   cloud.C.resize(cloud.V.rows(), 3);
-  std::vector<Eigen::Vector3d> viewpoints;
-  viewpoints.reserve(voxels.size());
+  viewpoints->reserve(voxels.size());
   Eigen::Index row = 0;
   for (const auto& [key, a] : voxels) {
     cloud.V.row(row) = (a.p / a.n).transpose();
     const Eigen::Vector3d c = a.c / a.n;
     cloud.C.row(row) << static_cast<std::uint8_t>(std::lround(c.x())),
-        static_cast<std::uint8_t>(std::lround(c.y())),
-        static_cast<std::uint8_t>(std::lround(c.z()));
-    viewpoints.push_back(a.view / a.n);
+        static_cast<std::uint8_t>(std::lround(c.y())), static_cast<std::uint8_t>(std::lround(c.z()));
+    viewpoints->push_back(a.view / a.n);
     ++row;
   }
+  return cloud;
+}
+
+}  // namespace
+
+MultiviewResult ReconstructMultiview(const std::string& dir_in,
+                                     const MultiviewCaptureOptions& options) {
+  if (!options.Check()) {
+    throw InvalidInput(
+        "multi-view options are out of range, ReconstructMultiview; see "
+        "MultiviewCaptureOptions for the valid ranges");
+  }
+  MultiviewInputs in = ReadMultiviewInputs(dir_in, options);
+  MultiviewResult result;
+  std::vector<NamedCamera> cams = in.calib;  // cameras used for dense stereo
+  ColmapModel model;
+  if (options.run_colmap) {
+    model = RunColmapSparse(in, options, dir_in);
+    AdoptColmapModel(in, options, model, &cams, &result);
+  }
+  result.cameras = cams;
+  std::vector<DepthMap> maps = PairDepthMaps(cams, in.images, DepthRanges(cams, model, options), options);
+  result.num_pairs = static_cast<int>(maps.size());
+  if (maps.empty()) {
+    throw InvalidInput(
+        "no camera pair gave a depth map, ReconstructMultiview; check that "
+        "neighbouring cameras overlap and sit side by side");
+  }
+  RasterizeDepth(cams, maps);
+  std::vector<Eigen::Vector3d> viewpoints;
+  const Mesh cloud = FuseDepthMaps(cams, maps, options, &viewpoints);
   result.num_fused_points = static_cast<int>(cloud.V.rows());
   result.mesh = MeshPointCloud(cloud, viewpoints, options.mesh);
   return result;
