@@ -430,243 +430,290 @@ class TriangleBuffer {
   long long n_ = 0;
 };
 
-// Parses every element of the body into `mesh`.
+// Parses the body's elements into a mesh, one element at a time: the vertices, the faces (and
+// their texcoord lists), anything else skipped; Finish() checks what only the whole file shows.
 template <typename Source>
-void ParseBody(Source& src, std::vector<Element>& elements, const std::string& path, Mesh& mesh) {
-  long long num_vertices = -1;  // known once the vertex element is read
-  bool have_vertex = false;
-  TriangleBuffer tris(&mesh.F);
-  std::vector<int> tri_uv_start;  // per triangle: first UV of its face or -1 (corner order below)
-  std::vector<std::array<int, 3>> tri_corner;  // per triangle: corner numbers within its face
-  std::vector<double> uvs;                     // 2 per face corner with texcoords
-  bool any_face_uv = false;
-  bool vertex_uv = false;
+class BodyParser {
+ public:
+  BodyParser(Source& src, const std::string& path, Mesh& mesh)
+      : src_(src), path_(path), mesh_(mesh), tris_(&mesh.F) {}
 
-  // Keeps the per-triangle UV bookkeeping as long as the triangle list.
-  auto pad_uv = [&] {
-    tri_uv_start.resize(tris.size(), -1);
-    tri_corner.resize(tris.size(), {0, 1, 2});
-  };
-  std::vector<int> poly;
-  std::vector<double> tc;
-  for (Element& e : elements) {
-    // Reject counts the remaining data cannot hold before allocating anything.
+  void Parse(Element& e) {
+    if (!CheckCount(e)) return;
+    if (e.name == "vertex" && !have_vertex_) {
+      ParseVertices(e);
+    } else if (e.name == "face") {
+      ParseFaces(e);
+    } else {
+      SkipElement(e);  // any other element, or a second vertex element
+    }
+  }
+
+  void Finish();
+
+ private:
+  // Rejects counts the remaining data cannot hold before allocating anything; false for an
+  // element without data.
+  bool CheckCount(const Element& e) {
     std::size_t min_bytes = 0;
     for (const Property& p : e.props) {
       min_bytes += p.is_list ? Source::MinBytes(p.count_type) : Source::MinBytes(p.type);
     }
     if (min_bytes == 0 || e.count == 0) {
       if (e.name == "vertex") {
-        have_vertex = true;
-        num_vertices = 0;
+        have_vertex_ = true;
+        num_vertices_ = 0;
       }
-      continue;
+      return false;
     }
-    if (static_cast<unsigned long long>(e.count) > src.Remaining() / min_bytes) {
+    if (static_cast<unsigned long long>(e.count) > src_.Remaining() / min_bytes) {
       Fail("PLY element '" + e.name + "' declares " + std::to_string(e.count) +
-               " entries but only " + std::to_string(src.Remaining()) + " bytes of data remain",
-           AtLine(path, e.line),
+               " entries but only " + std::to_string(src_.Remaining()) + " bytes of data remain",
+           AtLine(path_, e.line),
            "the file is truncated or its header is wrong; " + std::string(kFixFile));
     }
-    auto truncated = [&](long long i) {
-      Fail("file ends inside PLY element '" + e.name + "' (entry " + std::to_string(i) + " of " +
-               std::to_string(e.count) + ")",
-           src.Here(), "the file is truncated; " + std::string(kFixFile));
-    };
-    auto read_list_count = [&](const Property& p, long long i) -> long long {
-      double c;
-      if (!src.Read(p.count_type, &c)) truncated(i);
-      if (!(c >= 0 && c <= static_cast<double>(src.Remaining() / Source::MinBytes(p.type))) ||
-          static_cast<double>(static_cast<long long>(c)) != c) {
-        Fail("PLY list '" + p.name + "' of " + e.name + " " + std::to_string(i) +
-                 " has an impossible length " + NumStr(c),
-             src.Last());
-      }
-      return static_cast<long long>(c);
-    };
+    return true;
+  }
 
-    if (e.name == "vertex" && !have_vertex) {
-      have_vertex = true;
-      bool has[kV + 1] = {};
-      for (const Property& p : e.props) has[p.role] = true;
-      if (!has[kX] || !has[kY] || !has[kZ]) {
-        Fail("PLY vertex element has no x, y and z properties", AtLine(path, e.line));
-      }
-      const bool normals = has[kNX] && has[kNY] && has[kNZ];
-      const bool colors = has[kRed] && has[kGreen] && has[kBlue];
-      vertex_uv = has[kU] && has[kV];
-      mesh.V.resize(e.count, 3);
-      if (normals) mesh.N.resize(e.count, 3);
-      if (colors) mesh.C.resize(e.count, 3);
-      if (vertex_uv) mesh.UV.resize(e.count, 2);
-      for (long long i = 0; i < e.count; ++i) {
-        double xyz[3] = {0, 0, 0};
-        for (const Property& p : e.props) {
-          if (p.is_list) {
-            const long long n = read_list_count(p, i);
-            if (!src.Skip(p.type, n)) truncated(i);
-            continue;
-          }
-          double v;
-          if (!src.Read(p.type, &v)) truncated(i);
-          switch (p.role) {
-            case kX:
-              xyz[0] = v;
-              break;
-            case kY:
-              xyz[1] = v;
-              break;
-            case kZ:
-              xyz[2] = v;
-              break;
-            case kNX:
-              if (normals) mesh.N(i, 0) = v;
-              break;
-            case kNY:
-              if (normals) mesh.N(i, 1) = v;
-              break;
-            case kNZ:
-              if (normals) mesh.N(i, 2) = v;
-              break;
-            case kRed:
-              if (colors) mesh.C(i, 0) = ColorChannel(p.type, v);
-              break;
-            case kGreen:
-              if (colors) mesh.C(i, 1) = ColorChannel(p.type, v);
-              break;
-            case kBlue:
-              if (colors) mesh.C(i, 2) = ColorChannel(p.type, v);
-              break;
-            case kU:
-              if (vertex_uv) mesh.UV(i, 0) = v;
-              break;
-            case kV:
-              if (vertex_uv) mesh.UV(i, 1) = v;
-              break;
-            default:
-              break;
-          }
-        }
-        if (!std::isfinite(xyz[0]) || !std::isfinite(xyz[1]) || !std::isfinite(xyz[2])) {
-          Fail("vertex " + std::to_string(i) + " has a non-finite coordinate (NaN or Inf)",
-               src.Last());
-        }
-        mesh.V(i, 0) = xyz[0];
-        mesh.V(i, 1) = xyz[1];
-        mesh.V(i, 2) = xyz[2];
-      }
-      num_vertices = e.count;
-      continue;
+  [[noreturn]] void Truncated(const Element& e, long long i) {
+    Fail("file ends inside PLY element '" + e.name + "' (entry " + std::to_string(i) + " of " +
+             std::to_string(e.count) + ")",
+         src_.Here(), "the file is truncated; " + std::string(kFixFile));
+  }
+
+  long long ReadListCount(const Element& e, const Property& p, long long i) {
+    double c;
+    if (!src_.Read(p.count_type, &c)) Truncated(e, i);
+    if (!(c >= 0 && c <= static_cast<double>(src_.Remaining() / Source::MinBytes(p.type))) ||
+        static_cast<double>(static_cast<long long>(c)) != c) {
+      Fail("PLY list '" + p.name + "' of " + e.name + " " + std::to_string(i) +
+               " has an impossible length " + NumStr(c),
+           src_.Last());
     }
+    return static_cast<long long>(c);
+  }
 
-    if (e.name == "face") {
-      bool has_indices = false, has_texcoord = false;
-      for (const Property& p : e.props) {
-        has_indices |= p.role == kIndices;
-        has_texcoord |= p.role == kTexcoord;
-      }
-      // The count was checked against the data size above, so this is bounded by the file.
-      tris.Reserve(tris.size() + e.count);
-      if (has_texcoord) pad_uv();
-      const double index_limit =
-          num_vertices >= 0 ? static_cast<double>(num_vertices) : 2147483647.0;
-      const bool track_uv = has_texcoord || !tri_uv_start.empty();
-      if (!has_indices) {
-        Fail("PLY face element has no vertex_indices list", AtLine(path, e.line));
-      }
-      for (long long i = 0; i < e.count; ++i) {
-        poly.clear();
-        tc.clear();
-        bool face_has_tc = false;
-        for (const Property& p : e.props) {
-          if (!p.is_list) {
-            double v;
-            if (!src.Read(p.type, &v)) truncated(i);
-            continue;
-          }
-          const long long n = read_list_count(p, i);
-          if (p.role == kIndices) {
-            if (n < 3) {
-              Fail("face " + std::to_string(i) + " has " + std::to_string(n) +
-                       " vertices, a face needs at least 3",
-                   src.Last());
-            }
-            for (long long k = 0; k < n; ++k) {
-              double v;
-              if (!src.Read(p.type, &v)) truncated(i);
-              // (No std::floor: it is a library call on baseline x86-64.)
-              if (!(v >= 0 && v < index_limit) ||
-                  static_cast<double>(static_cast<long long>(v)) != v) {
-                Fail("face " + std::to_string(i) + " refers to vertex " + NumStr(v) +
-                         (num_vertices >= 0
-                              ? ", out of range [0, " + std::to_string(num_vertices - 1) + "]"
-                              : std::string(", not a valid index")),
-                     src.Last());
-              }
-              poly.push_back(static_cast<int>(v));
-            }
-          } else if (p.role == kTexcoord) {
-            face_has_tc = n > 0;
-            for (long long k = 0; k < n; ++k) {
-              double v;
-              if (!src.Read(p.type, &v)) truncated(i);
-              tc.push_back(v);
-            }
-          } else {
-            if (!src.Skip(p.type, n)) truncated(i);
-          }
-        }
-        int uv_start = -1;
-        if (face_has_tc) {
-          if (tc.size() != 2 * poly.size()) {
-            Fail("face " + std::to_string(i) + " has " + std::to_string(tc.size()) +
-                     " texcoord values, expected 2 per corner (" + std::to_string(2 * poly.size()) +
-                     ")",
-                 src.Here());
-          }
-          for (double v : tc) {
-            if (!std::isfinite(v)) {
-              Fail("face " + std::to_string(i) + " has a non-finite texcoord", src.Here());
-            }
-          }
-          uv_start = static_cast<int>(uvs.size() / 2);
-          uvs.insert(uvs.end(), tc.begin(), tc.end());
-          any_face_uv = true;
-        }
-        for (std::size_t k = 1; k + 1 < poly.size(); ++k) {
-          tris.Push(poly[0], poly[k], poly[k + 1]);
-          if (track_uv) {
-            tri_uv_start.push_back(uv_start);
-            tri_corner.push_back({0, static_cast<int>(k), static_cast<int>(k + 1)});
-          }
-        }
-      }
-      continue;
-    }
+  // Keeps the per-triangle UV bookkeeping as long as the triangle list.
+  void PadUv() {
+    tri_uv_start_.resize(tris_.size(), -1);
+    tri_corner_.resize(tris_.size(), {0, 1, 2});
+  }
 
-    // Any other element (or a second vertex element): skip.
-    bool all_scalar = true;
-    std::size_t fixed = 0;
+  void ParseVertices(const Element& e);
+  void ParseFaces(const Element& e);
+  // Reads one face's vertex list (and texcoords into tc_); returns whether it had texcoords.
+  bool ReadFace(const Element& e, long long i, double index_limit);
+  void SkipElement(const Element& e);
+
+  Source& src_;
+  const std::string& path_;
+  Mesh& mesh_;
+  long long num_vertices_ = -1;  // known once the vertex element is read
+  bool have_vertex_ = false;
+  TriangleBuffer tris_;
+  std::vector<int> tri_uv_start_;  // per triangle: first UV of its face or -1 (corner order below)
+  std::vector<std::array<int, 3>> tri_corner_;  // per triangle: corner numbers within its face
+  std::vector<double> uvs_;                     // 2 per face corner with texcoords
+  bool any_face_uv_ = false;
+  bool vertex_uv_ = false;
+  std::vector<int> poly_;
+  std::vector<double> tc_;
+};
+
+template <typename Source>
+void BodyParser<Source>::ParseVertices(const Element& e) {
+  Mesh& mesh = mesh_;
+  have_vertex_ = true;
+  bool has[kV + 1] = {};
+  for (const Property& p : e.props) has[p.role] = true;
+  if (!has[kX] || !has[kY] || !has[kZ]) {
+    Fail("PLY vertex element has no x, y and z properties", AtLine(path_, e.line));
+  }
+  const bool normals = has[kNX] && has[kNY] && has[kNZ];
+  const bool colors = has[kRed] && has[kGreen] && has[kBlue];
+  vertex_uv_ = has[kU] && has[kV];
+  const bool vertex_uv = vertex_uv_;
+  mesh.V.resize(e.count, 3);
+  if (normals) mesh.N.resize(e.count, 3);
+  if (colors) mesh.C.resize(e.count, 3);
+  if (vertex_uv) mesh.UV.resize(e.count, 2);
+  for (long long i = 0; i < e.count; ++i) {
+    double xyz[3] = {0, 0, 0};
     for (const Property& p : e.props) {
-      all_scalar &= !p.is_list;
-      fixed += SizeOf(p.type);
+      if (p.is_list) {
+        const long long n = ReadListCount(e, p, i);
+        if (!src_.Skip(p.type, n)) Truncated(e, i);
+        continue;
+      }
+      double v;
+      if (!src_.Read(p.type, &v)) Truncated(e, i);
+      switch (p.role) {
+        case kX:
+          xyz[0] = v;
+          break;
+        case kY:
+          xyz[1] = v;
+          break;
+        case kZ:
+          xyz[2] = v;
+          break;
+        case kNX:
+          if (normals) mesh.N(i, 0) = v;
+          break;
+        case kNY:
+          if (normals) mesh.N(i, 1) = v;
+          break;
+        case kNZ:
+          if (normals) mesh.N(i, 2) = v;
+          break;
+        case kRed:
+          if (colors) mesh.C(i, 0) = ColorChannel(p.type, v);
+          break;
+        case kGreen:
+          if (colors) mesh.C(i, 1) = ColorChannel(p.type, v);
+          break;
+        case kBlue:
+          if (colors) mesh.C(i, 2) = ColorChannel(p.type, v);
+          break;
+        case kU:
+          if (vertex_uv) mesh.UV(i, 0) = v;
+          break;
+        case kV:
+          if (vertex_uv) mesh.UV(i, 1) = v;
+          break;
+        default:
+          break;
+      }
     }
-    if (all_scalar && std::is_same_v<Source, BinarySource>) {
-      // count * fixed <= remaining was checked above.
-      if (!src.Skip(PType::kUInt8, e.count * static_cast<long long>(fixed))) truncated(0);
+    if (!std::isfinite(xyz[0]) || !std::isfinite(xyz[1]) || !std::isfinite(xyz[2])) {
+      Fail("vertex " + std::to_string(i) + " has a non-finite coordinate (NaN or Inf)",
+           src_.Last());
+    }
+    mesh.V(i, 0) = xyz[0];
+    mesh.V(i, 1) = xyz[1];
+    mesh.V(i, 2) = xyz[2];
+  }
+  num_vertices_ = e.count;
+}
+
+template <typename Source>
+bool BodyParser<Source>::ReadFace(const Element& e, long long i, double index_limit) {
+  poly_.clear();
+  tc_.clear();
+  bool face_has_tc = false;
+  for (const Property& p : e.props) {
+    if (!p.is_list) {
+      double v;
+      if (!src_.Read(p.type, &v)) Truncated(e, i);
       continue;
     }
-    for (long long i = 0; i < e.count; ++i) {
-      for (const Property& p : e.props) {
-        long long n = 1;
-        PType t = p.type;
-        if (p.is_list) n = read_list_count(p, i);
-        if (!src.Skip(t, n)) truncated(i);
+    const long long n = ReadListCount(e, p, i);
+    if (p.role == kIndices) {
+      if (n < 3) {
+        Fail("face " + std::to_string(i) + " has " + std::to_string(n) +
+                 " vertices, a face needs at least 3",
+             src_.Last());
+      }
+      for (long long k = 0; k < n; ++k) {
+        double v;
+        if (!src_.Read(p.type, &v)) Truncated(e, i);
+        // (No std::floor: it is a library call on baseline x86-64.)
+        if (!(v >= 0 && v < index_limit) || static_cast<double>(static_cast<long long>(v)) != v) {
+          Fail("face " + std::to_string(i) + " refers to vertex " + NumStr(v) +
+                   (num_vertices_ >= 0
+                        ? ", out of range [0, " + std::to_string(num_vertices_ - 1) + "]"
+                        : std::string(", not a valid index")),
+               src_.Last());
+        }
+        poly_.push_back(static_cast<int>(v));
+      }
+    } else if (p.role == kTexcoord) {
+      face_has_tc = n > 0;
+      for (long long k = 0; k < n; ++k) {
+        double v;
+        if (!src_.Read(p.type, &v)) Truncated(e, i);
+        tc_.push_back(v);
+      }
+    } else {
+      if (!src_.Skip(p.type, n)) Truncated(e, i);
+    }
+  }
+  return face_has_tc;
+}
+
+template <typename Source>
+void BodyParser<Source>::ParseFaces(const Element& e) {
+  bool has_indices = false, has_texcoord = false;
+  for (const Property& p : e.props) {
+    has_indices |= p.role == kIndices;
+    has_texcoord |= p.role == kTexcoord;
+  }
+  // The count was checked against the data size above, so this is bounded by the file.
+  tris_.Reserve(tris_.size() + e.count);
+  if (has_texcoord) PadUv();
+  const double index_limit = num_vertices_ >= 0 ? static_cast<double>(num_vertices_) : 2147483647.0;
+  const bool track_uv = has_texcoord || !tri_uv_start_.empty();
+  if (!has_indices) {
+    Fail("PLY face element has no vertex_indices list", AtLine(path_, e.line));
+  }
+  for (long long i = 0; i < e.count; ++i) {
+    const bool face_has_tc = ReadFace(e, i, index_limit);
+    int uv_start = -1;
+    if (face_has_tc) {
+      if (tc_.size() != 2 * poly_.size()) {
+        Fail("face " + std::to_string(i) + " has " + std::to_string(tc_.size()) +
+                 " texcoord values, expected 2 per corner (" + std::to_string(2 * poly_.size()) + ")",
+             src_.Here());
+      }
+      for (double v : tc_) {
+        if (!std::isfinite(v)) {
+          Fail("face " + std::to_string(i) + " has a non-finite texcoord", src_.Here());
+        }
+      }
+      uv_start = static_cast<int>(uvs_.size() / 2);
+      uvs_.insert(uvs_.end(), tc_.begin(), tc_.end());
+      any_face_uv_ = true;
+    }
+    for (std::size_t k = 1; k + 1 < poly_.size(); ++k) {
+      tris_.Push(poly_[0], poly_[k], poly_[k + 1]);
+      if (track_uv) {
+        tri_uv_start_.push_back(uv_start);
+        tri_corner_.push_back({0, static_cast<int>(k), static_cast<int>(k + 1)});
       }
     }
   }
+}
 
-  if (!have_vertex) Fail("PLY file has no 'vertex' element", AtLine(path, 1));
+template <typename Source>
+void BodyParser<Source>::SkipElement(const Element& e) {
+  bool all_scalar = true;
+  std::size_t fixed = 0;
+  for (const Property& p : e.props) {
+    all_scalar &= !p.is_list;
+    fixed += SizeOf(p.type);
+  }
+  if (all_scalar && std::is_same_v<Source, BinarySource>) {
+    // count * fixed <= remaining was checked above.
+    if (!src_.Skip(PType::kUInt8, e.count * static_cast<long long>(fixed))) Truncated(e, 0);
+    return;
+  }
+  for (long long i = 0; i < e.count; ++i) {
+    for (const Property& p : e.props) {
+      long long n = 1;
+      PType t = p.type;
+      if (p.is_list) n = ReadListCount(e, p, i);
+      if (!src_.Skip(t, n)) Truncated(e, i);
+    }
+  }
+}
+
+template <typename Source>
+void BodyParser<Source>::Finish() {
+  Mesh& mesh = mesh_;
+  const std::string& path = path_;
+  Source& src = src_;
+  const long long num_vertices = num_vertices_;
+  if (!have_vertex_) Fail("PLY file has no 'vertex' element", AtLine(path, 1));
   if constexpr (std::is_same_v<Source, AsciiSource>) {
     const long line = src.TrailingLine();
     if (line > 0) {
@@ -680,7 +727,7 @@ void ParseBody(Source& src, std::vector<Element>& elements, const std::string& p
            "the element counts in the header are wrong; " + std::string(kFixFile));
     }
   }
-  tris.Finish();
+  tris_.Finish();
   const long long nt = mesh.F.rows();
   // Faces read before the vertex element: check their indices now.
   for (long long t = 0; t < nt; ++t) {
@@ -692,28 +739,36 @@ void ParseBody(Source& src, std::vector<Element>& elements, const std::string& p
       }
     }
   }
-  if (any_face_uv) {
-    pad_uv();
+  if (any_face_uv_) {
+    PadUv();
     // Corner UVs from the per-face texcoord lists; faces without get one shared (0, 0).
-    long long num_uv = static_cast<long long>(uvs.size() / 2);
+    long long num_uv = static_cast<long long>(uvs_.size() / 2);
     bool need_dummy = false;
-    for (int s : tri_uv_start) need_dummy |= s < 0;
+    for (int s : tri_uv_start_) need_dummy |= s < 0;
     mesh.UV.resize(num_uv + (need_dummy ? 1 : 0), 2);
     for (long long i = 0; i < num_uv; ++i) {
-      mesh.UV(i, 0) = uvs[2 * i];
-      mesh.UV(i, 1) = uvs[2 * i + 1];
+      mesh.UV(i, 0) = uvs_[2 * i];
+      mesh.UV(i, 1) = uvs_[2 * i + 1];
     }
     if (need_dummy) mesh.UV.row(num_uv).setZero();
     mesh.FUV.resize(nt, 3);
     for (long long t = 0; t < nt; ++t) {
       for (int k = 0; k < 3; ++k) {
         mesh.FUV(t, k) =
-            tri_uv_start[t] < 0 ? static_cast<int>(num_uv) : tri_uv_start[t] + tri_corner[t][k];
+            tri_uv_start_[t] < 0 ? static_cast<int>(num_uv) : tri_uv_start_[t] + tri_corner_[t][k];
       }
     }
-  } else if (vertex_uv) {
+  } else if (vertex_uv_) {
     mesh.FUV = mesh.F;
   }
+}
+
+// Parses every element of the body into `mesh`.
+template <typename Source>
+void ParseBody(Source& src, std::vector<Element>& elements, const std::string& path, Mesh& mesh) {
+  BodyParser<Source> parser(src, path, mesh);
+  for (Element& e : elements) parser.Parse(e);
+  parser.Finish();
 }
 
 void PutLE(std::string& out, const void* p, std::size_t n) {
