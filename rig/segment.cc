@@ -147,65 +147,57 @@ OpeningSides ComputeOpeningSides(const Mesh& mesh, const SurfaceGraph& graph,
   return out;
 }
 
-Segmentation SegmentMesh(const Mesh& mesh, const Features& features,
-                         const SegmentOptions& options) {
-  if (!options.Check()) {
-    throw InvalidInput("invalid segmentation options, segment; check min_angle_deg, opening_radius >= 0, opening_corner_ratio >= 1, max_corner_detour 0 or >= 1");
-  }
-  const int nv = mesh.num_vertices();
-  if (!options.region.empty() && static_cast<int>(options.region.size()) != nv) {
-    throw InvalidInput("region has " + std::to_string(options.region.size()) + " flags for " +
-                       std::to_string(nv) + " vertices, segment; pass one flag per vertex");
-  }
-  ValidateFeatures(features, mesh, "segment");
-  const std::vector<int> fv = features.vertices();
-  const SegmentationMesh sm = BuildSegmentationMesh(mesh, fv, options.region, options.mesh);
-  Segmentation out;
-  out.triangles = sm.triangles;
-  out.neighbors = sm.neighbors;
-  out.vertex_cell = sm.vertex_cell;
-  out.quality = sm.quality;
-  // Corners are the mesh positions of the feature vertices (features.json may be stale).
-  RowMatrixX3d pos(fv.size(), 3);
-  for (size_t i = 0; i < fv.size(); ++i) pos.row(i) = mesh.V.row(fv[i]);
-  const std::vector<SegmentPlanes> planes = ComputeSegmentPlanes(pos, out.triangles, out.neighbors);
-  const PlaneSegmentation geo =
-      SegmentByPlanes(mesh, pos, out.triangles, planes, sm.vertex_cell, options.region);
-  PathSegmentation topo;
-  const SurfaceGraph graph = BuildSurfaceGraph(mesh);
-  if (options.method != SegmentMethod::kGeometric) {
-    topo = SegmentByPaths(mesh, graph, fv, out.triangles, options.region);
-    out.leaked_segments = topo.leaked_segments;
-    out.missing_paths = topo.missing_paths;
-  } else {
-    topo.vertex_segment.assign(nv, -1);
-  }
-  // Openings kept apart: a segment may not hold a vertex on one side of an opening (a lip, an
-  // eyelid) if one of its corners is on the other side and, over the surface, more than
-  // max_corner_detour times as far as in space (it is reached only round the opening's end).
-  const bool sides_test = options.method == SegmentMethod::kCombined && options.keep_openings_apart;
-  const OpeningSides sides =
-      sides_test ? ComputeOpeningSides(mesh, graph, options.region, options.opening_radius,
-                                       options.opening_corner_ratio)
-                 : OpeningSides();
-  LazyFeatureGeodesics corner_geodesics(graph, options.region, fv);
-  const double tau = options.max_corner_detour;
-  auto same_side = [&](int v, int s) {
-    if (!sides_test) return true;
+namespace {
+
+// Whether segment `s` may hold vertex `v`: no corner of `s` lies across an opening from `v`
+// and, over the surface, more than max_corner_detour times as far as in space (reached only
+// round the opening's end). Always true when the test is off.
+class SameSideTest {
+ public:
+  SameSideTest(const Mesh& mesh, const SurfaceGraph& graph, const std::vector<int>& fv,
+               const RowMatrixX3i& triangles, const SegmentOptions& options)
+      : mesh_(mesh), fv_(fv), triangles_(triangles),
+        on_(options.method == SegmentMethod::kCombined && options.keep_openings_apart),
+        tau_(options.max_corner_detour),
+        sides_(on_ ? ComputeOpeningSides(mesh, graph, options.region, options.opening_radius,
+                                         options.opening_corner_ratio)
+                   : OpeningSides()),
+        corner_geodesics_(graph, options.region, fv) {}
+
+  bool on() const { return on_; }
+
+  bool operator()(int v, int s) {
+    if (!on_) return true;
     for (int k = 0; k < 3; ++k) {
-      const int x = fv[out.triangles(s, k)];
+      const int x = fv_[triangles_(s, k)];
       if (x == v) continue;
-      if (!(sides.opening[v] >= 0 && sides.opening[x] == sides.opening[v] &&
-            sides.side[x] != sides.side[v]))
+      if (!(sides_.opening[v] >= 0 && sides_.opening[x] == sides_.opening[v] &&
+            sides_.side[x] != sides_.side[v]))
         continue;
-      if (tau > 0.0) {  // the other side, and only reached round the opening's end
-        const double limit = tau * (mesh.V.row(v) - mesh.V.row(x)).norm();
-        if (corner_geodesics.Within(out.triangles(s, k), v, limit) <= limit) continue;
+      if (tau_ > 0.0) {  // the other side, and only reached round the opening's end
+        const double limit = tau_ * (mesh_.V.row(v) - mesh_.V.row(x)).norm();
+        if (corner_geodesics_.Within(triangles_(s, k), v, limit) <= limit) continue;
       }
       return false;
     }
     return true;
-  };
+  }
+
+ private:
+  const Mesh& mesh_;
+  const std::vector<int>& fv_;
+  const RowMatrixX3i& triangles_;
+  bool on_;
+  double tau_;
+  OpeningSides sides_;
+  LazyFeatureGeodesics corner_geodesics_;
+};
+
+// Each vertex's segment from the geometric (pyramid) and topological (path) segmentations,
+// by the method's rule; -1 where neither may hold it.
+void ChooseSegments(const SegmentOptions& options, const PlaneSegmentation& geo,
+                    const PathSegmentation& topo, SameSideTest& same_side, Segmentation& out) {
+  const int nv = static_cast<int>(geo.vertex_segment.size());
   out.vertex_segment.assign(nv, -1);
   for (int v = 0; v < nv; ++v) {
     if (!options.region.empty() && !options.region[v]) continue;
@@ -260,95 +252,143 @@ Segmentation SegmentMesh(const Mesh& mesh, const Features& features,
     }
     out.vertex_segment[v] = s;
   }
-  // Vertices left without a segment (strips outside the border paths) take the segment of the
-  // geodesically nearest assigned vertex: growth runs over the surface, so it never crosses an
-  // opening.
+}
+
+// Vertices left without a segment (strips outside the border paths) take the segment of the
+// geodesically nearest assigned vertex: growth runs over the surface, so it never crosses an
+// opening. Returns which vertices were grown.
+std::vector<bool> GrowOutside(const SurfaceGraph& graph, const SegmentOptions& options, Segmentation& out) {
+  const int nv = static_cast<int>(out.vertex_segment.size());
   std::vector<bool> grown(nv, false);
-  if (options.assign_outside) {
-    std::vector<int> sources;
-    for (int v = 0; v < nv; ++v)
-      if (out.vertex_segment[v] >= 0) sources.push_back(v);
-    if (!sources.empty()) {
-      std::vector<double> dist(nv, std::numeric_limits<double>::infinity());
-      std::vector<int> label(nv, -1);
-      UpdateGeodesicDistances(graph, sources, options.region, dist, &label, 0);
-      for (int v = 0; v < nv; ++v) {
-        if (out.vertex_segment[v] >= 0 || label[v] < 0) continue;
-        if (!options.region.empty() && !options.region[v]) continue;
-        out.vertex_segment[v] = out.vertex_segment[sources[label[v]]];
-        grown[v] = true;
-        ++out.assigned_outside;
+  std::vector<int> sources;
+  for (int v = 0; v < nv; ++v)
+    if (out.vertex_segment[v] >= 0) sources.push_back(v);
+  if (sources.empty()) return grown;
+  std::vector<double> dist(nv, std::numeric_limits<double>::infinity());
+  std::vector<int> label(nv, -1);
+  UpdateGeodesicDistances(graph, sources, options.region, dist, &label, 0);
+  for (int v = 0; v < nv; ++v) {
+    if (out.vertex_segment[v] >= 0 || label[v] < 0) continue;
+    if (!options.region.empty() && !options.region[v]) continue;
+    out.vertex_segment[v] = out.vertex_segment[sources[label[v]]];
+    grown[v] = true;
+    ++out.assigned_outside;
+  }
+  return grown;
+}
+
+// Growth round a mouth corner can carry a segment of one lip into the other: such grown
+// vertices are grown again, this time (Dijkstra over mesh edges from every assigned vertex)
+// taking a segment only where it passes the same-side test.
+void RegrowAcrossOpenings(const SurfaceGraph& graph, const SegmentOptions& options,
+                          const std::vector<bool>& grown, SameSideTest& same_side, Segmentation& out) {
+  const int nv = static_cast<int>(out.vertex_segment.size());
+  std::vector<bool> regrow(nv, false);
+  int count = 0;
+  for (int v = 0; v < nv; ++v)
+    if (out.vertex_segment[v] >= 0 && grown[v] && !same_side(v, out.vertex_segment[v])) {
+      regrow[v] = true;
+      out.vertex_segment[v] = -1;
+      ++count;
+    }
+  out.across_opening += count;
+  if (count > 0) {
+    std::vector<double> dist(nv, kInf);
+    std::vector<int> label(nv, -1);
+    using Item = std::pair<double, int>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
+    for (int v = 0; v < nv; ++v) {
+      if (out.vertex_segment[v] < 0) continue;
+      dist[v] = 0.0;
+      label[v] = out.vertex_segment[v];
+      heap.emplace(0.0, v);
+    }
+    // Last segment each vertex rejected (the same segment arrives from several neighbours).
+    std::vector<int> rejected(nv, -1);
+    while (!heap.empty()) {
+      const auto [d, u] = heap.top();
+      heap.pop();
+      if (d > dist[u]) continue;
+      for (int k = graph.adj_offset[u]; k < graph.adj_offset[u + 1]; ++k) {
+        const int w = graph.adj[k];
+        if (!regrow[w]) continue;
+        const double nd = d + graph.adj_length[k];
+        if (!(nd < dist[w] - 1e-12)) continue;
+        if (label[w] != label[u]) {
+          if (rejected[w] == label[u]) continue;
+          if (!same_side(w, label[u])) {
+            rejected[w] = label[u];
+            continue;
+          }
+          label[w] = label[u];
+        }
+        dist[w] = nd;
+        heap.emplace(nd, w);
       }
+    }
+    // What the restricted growth cannot reach keeps the nearest assigned vertex's segment.
+    std::vector<int> sources;
+    for (int v = 0; v < nv; ++v) {
+      if (!regrow[v]) continue;
+      if (label[v] >= 0) {
+        out.vertex_segment[v] = label[v];
+      } else {
+        ++out.grown_unrestricted;
+      }
+    }
+    if (out.grown_unrestricted > 0) {
+      for (int v = 0; v < nv; ++v)
+        if (out.vertex_segment[v] >= 0) sources.push_back(v);
+      std::vector<double> gd(nv, kInf);
+      std::vector<int> gl(nv, -1);
+      UpdateGeodesicDistances(graph, sources, options.region, gd, &gl, 0);
+      for (int v = 0; v < nv; ++v)
+        if (regrow[v] && out.vertex_segment[v] < 0 && gl[v] >= 0)
+          out.vertex_segment[v] = out.vertex_segment[sources[gl[v]]];
     }
   }
-  if (options.assign_outside && sides_test) {
-    // Growth round a mouth corner can carry a segment of one lip into the other: such grown
-    // vertices are grown again, this time (Dijkstra over mesh edges from every assigned
-    // vertex) taking a segment only where it passes the same test.
-    std::vector<bool> regrow(nv, false);
-    int count = 0;
-    for (int v = 0; v < nv; ++v)
-      if (out.vertex_segment[v] >= 0 && grown[v] && !same_side(v, out.vertex_segment[v])) {
-        regrow[v] = true;
-        out.vertex_segment[v] = -1;
-        ++count;
-      }
-    out.across_opening += count;
-    if (count > 0) {
-      std::vector<double> dist(nv, kInf);
-      std::vector<int> label(nv, -1);
-      using Item = std::pair<double, int>;
-      std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
-      for (int v = 0; v < nv; ++v) {
-        if (out.vertex_segment[v] < 0) continue;
-        dist[v] = 0.0;
-        label[v] = out.vertex_segment[v];
-        heap.emplace(0.0, v);
-      }
-      // Last segment each vertex rejected (the same segment arrives from several neighbours).
-      std::vector<int> rejected(nv, -1);
-      while (!heap.empty()) {
-        const auto [d, u] = heap.top();
-        heap.pop();
-        if (d > dist[u]) continue;
-        for (int k = graph.adj_offset[u]; k < graph.adj_offset[u + 1]; ++k) {
-          const int w = graph.adj[k];
-          if (!regrow[w]) continue;
-          const double nd = d + graph.adj_length[k];
-          if (!(nd < dist[w] - 1e-12)) continue;
-          if (label[w] != label[u]) {
-            if (rejected[w] == label[u]) continue;
-            if (!same_side(w, label[u])) {
-              rejected[w] = label[u];
-              continue;
-            }
-            label[w] = label[u];
-          }
-          dist[w] = nd;
-          heap.emplace(nd, w);
-        }
-      }
-      // What the restricted growth cannot reach keeps the nearest assigned vertex's segment.
-      std::vector<int> sources;
-      for (int v = 0; v < nv; ++v) {
-        if (!regrow[v]) continue;
-        if (label[v] >= 0) {
-          out.vertex_segment[v] = label[v];
-        } else {
-          ++out.grown_unrestricted;
-        }
-      }
-      if (out.grown_unrestricted > 0) {
-        for (int v = 0; v < nv; ++v)
-          if (out.vertex_segment[v] >= 0) sources.push_back(v);
-        std::vector<double> gd(nv, kInf);
-        std::vector<int> gl(nv, -1);
-        UpdateGeodesicDistances(graph, sources, options.region, gd, &gl, 0);
-        for (int v = 0; v < nv; ++v)
-          if (regrow[v] && out.vertex_segment[v] < 0 && gl[v] >= 0)
-            out.vertex_segment[v] = out.vertex_segment[sources[gl[v]]];
-      }
-    }
+}
+
+}  // namespace
+
+Segmentation SegmentMesh(const Mesh& mesh, const Features& features,
+                         const SegmentOptions& options) {
+  if (!options.Check()) {
+    throw InvalidInput("invalid segmentation options, segment; check min_angle_deg, opening_radius >= 0, opening_corner_ratio >= 1, max_corner_detour 0 or >= 1");
+  }
+  const int nv = mesh.num_vertices();
+  if (!options.region.empty() && static_cast<int>(options.region.size()) != nv) {
+    throw InvalidInput("region has " + std::to_string(options.region.size()) + " flags for " +
+                       std::to_string(nv) + " vertices, segment; pass one flag per vertex");
+  }
+  ValidateFeatures(features, mesh, "segment");
+  const std::vector<int> fv = features.vertices();
+  const SegmentationMesh sm = BuildSegmentationMesh(mesh, fv, options.region, options.mesh);
+  Segmentation out;
+  out.triangles = sm.triangles;
+  out.neighbors = sm.neighbors;
+  out.vertex_cell = sm.vertex_cell;
+  out.quality = sm.quality;
+  // Corners are the mesh positions of the feature vertices (features.json may be stale).
+  RowMatrixX3d pos(fv.size(), 3);
+  for (size_t i = 0; i < fv.size(); ++i) pos.row(i) = mesh.V.row(fv[i]);
+  const std::vector<SegmentPlanes> planes = ComputeSegmentPlanes(pos, out.triangles, out.neighbors);
+  const PlaneSegmentation geo =
+      SegmentByPlanes(mesh, pos, out.triangles, planes, sm.vertex_cell, options.region);
+  PathSegmentation topo;
+  const SurfaceGraph graph = BuildSurfaceGraph(mesh);
+  if (options.method != SegmentMethod::kGeometric) {
+    topo = SegmentByPaths(mesh, graph, fv, out.triangles, options.region);
+    out.leaked_segments = topo.leaked_segments;
+    out.missing_paths = topo.missing_paths;
+  } else {
+    topo.vertex_segment.assign(nv, -1);
+  }
+  SameSideTest same_side(mesh, graph, fv, out.triangles, options);
+  ChooseSegments(options, geo, topo, same_side, out);
+  if (options.assign_outside) {
+    const std::vector<bool> grown = GrowOutside(graph, options, out);
+    if (same_side.on()) RegrowAcrossOpenings(graph, options, grown, same_side, out);
   }
   // Features belong to a segment they are a corner of (their weights are exact anyway).
   std::vector<int> count(out.triangles.rows(), 0);
