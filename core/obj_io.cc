@@ -106,7 +106,12 @@ bool ParseCorner(std::string_view tok, Corner* c) {
 
 }  // namespace
 
-Mesh ReadObj(std::string_view data, const std::string& path, const ReadMeshOptions& options) {
+namespace {
+
+// What the lines of an OBJ file declare, gathered in one pass (indices 0-based, checked at the
+// end against the final counts).
+struct ObjParser {
+  std::string path;
   std::vector<double> pos, colors, uvs;
   long long colored_lines = 0;
   std::vector<int> tris, tri_uvs;
@@ -119,129 +124,123 @@ Mesh ReadObj(std::string_view data, const std::string& path, const ReadMeshOptio
   std::vector<Corner> corners;
   std::vector<int> cv, ct;
 
-  LineReader lines(data.data(), data.data() + data.size());
-  std::string_view line;
-  while (lines.Next(&line)) {
-    Tokens tok(line);
-    std::string_view key;
-    if (!tok.Next(&key) || key.front() == '#') continue;
-    const long ln = lines.line();
-    if (key == "v") {
-      double x[7];
-      int n = 0;
-      std::string_view t;
-      while (n < 7 && tok.Next(&t)) {
-        if (t.front() == '#') break;
-        if (!ParseDouble(t, &x[n])) {
-          Fail("'" + std::string(t.substr(0, 40)) + "' is not a number in a v line",
-               AtLine(path, ln));
-        }
-        ++n;
-      }
-      if (n < 3) Fail("v line needs 3 coordinates", AtLine(path, ln));
-      if (!std::isfinite(x[0]) || !std::isfinite(x[1]) || !std::isfinite(x[2])) {
-        Fail("vertex " + std::to_string(pos.size() / 3) +
-                 " has a non-finite coordinate (NaN or Inf)",
-             AtLine(path, ln));
-      }
-      pos.insert(pos.end(), x, x + 3);
-      if (n >= 6) {
-        colors.insert(colors.end(), x + 3, x + 6);
-        ++colored_lines;
-      } else {
-        colors.insert(colors.end(), {0.0, 0.0, 0.0});
-      }
-    } else if (key == "vt") {
-      double u[2] = {0.0, 0.0};
-      int n = 0;
-      std::string_view t;
-      while (n < 2 && tok.Next(&t)) {
-        if (!ParseDouble(t, &u[n])) {
-          Fail("'" + std::string(t.substr(0, 40)) + "' is not a number in a vt line",
-               AtLine(path, ln));
-        }
-        ++n;
-      }
-      if (n < 1) Fail("vt line needs a texture coordinate", AtLine(path, ln));
-      if (!std::isfinite(u[0]) || !std::isfinite(u[1])) {
-        Fail("texture coordinate is not finite", AtLine(path, ln));
-      }
-      uvs.insert(uvs.end(), u, u + 2);
-    } else if (key == "f" || key == "fo") {
-      corners.clear();
-      std::string_view t;
-      while (tok.Next(&t)) {
-        if (t.front() == '#') break;
-        Corner c;
-        if (!ParseCorner(t, &c)) {
-          Fail("bad face corner '" + std::string(t.substr(0, 40)) + "'", AtLine(path, ln));
-        }
-        corners.push_back(c);
-      }
-      if (corners.size() < 3) {
-        Fail("face has " + std::to_string(corners.size()) + " vertices, a face needs at least 3",
-             AtLine(path, ln));
-      }
-      const bool face_uv = corners[0].has_vt;
-      cv.clear();
-      ct.clear();
-      const long long nv_now = static_cast<long long>(pos.size() / 3);
-      const long long nt_now = static_cast<long long>(uvs.size() / 2);
-      for (const Corner& c : corners) {
-        if (c.has_vt != face_uv) {
-          Fail("face mixes corners with and without texture coordinates", AtLine(path, ln));
-        }
-        long long v = c.v;
-        if (v == 0) Fail("face vertex index 0 (OBJ indices start at 1)", AtLine(path, ln));
-        v = v > 0 ? v - 1 : nv_now + v;
-        if (v < 0 || v > 2147483646LL) {
-          Fail("face vertex index " + std::to_string(c.v) + " is out of range (" +
-                   std::to_string(nv_now) + " vertices so far)",
-               AtLine(path, ln));
-        }
-        if (v > max_v) {
-          max_v = v;
-          max_v_line = ln;
-        }
-        cv.push_back(static_cast<int>(v));
-        if (face_uv) {
-          long long vt = c.vt;
-          if (vt == 0) Fail("face texture index 0 (OBJ indices start at 1)", AtLine(path, ln));
-          vt = vt > 0 ? vt - 1 : nt_now + vt;
-          if (vt < 0 || vt > 2147483646LL) {
-            Fail("face texture index " + std::to_string(c.vt) + " is out of range (" +
-                     std::to_string(nt_now) + " vt so far)",
-                 AtLine(path, ln));
-          }
-          if (vt > max_vt) {
-            max_vt = vt;
-            max_vt_line = ln;
-          }
-          ct.push_back(static_cast<int>(vt));
-        }
-      }
-      (face_uv ? any_uv : any_no_uv) = true;
-      for (std::size_t k = 1; k + 1 < cv.size(); ++k) {
-        tris.insert(tris.end(), {cv[0], cv[k], cv[k + 1]});
-        tri_has_uv.push_back(face_uv);
-        if (face_uv)
-          tri_uvs.insert(tri_uvs.end(), {ct[0], ct[k], ct[k + 1]});
-        else
-          tri_uvs.insert(tri_uvs.end(), {-1, -1, -1});
-      }
-    } else if (key == "mtllib") {
-      // Each library is read once, and at most kMaxMaterialLibraries of them.
-      const std::string rest(tok.Rest());
-      if (!rest.empty() && mtllibs.size() < kMaxMaterialLibraries &&
-          mtllib_seen.insert(rest).second)
-        mtllibs.push_back(rest);
-    } else if (key == "usemtl") {
-      std::string name(tok.Rest());
-      if (used_seen.insert(name).second) used_materials.push_back(std::move(name));
-    }
-    // vn, g, o, s, l, p, curves and anything else: ignored.
-  }
+  void Vertex(Tokens& tok, long ln);
+  void Texcoord(Tokens& tok, long ln);
+  void Face(Tokens& tok, long ln);
+  Mesh Build() const;
+  void LoadTexture(Mesh& mesh) const;
+};
 
+void ObjParser::Vertex(Tokens& tok, long ln) {
+  double x[7];
+  int n = 0;
+  std::string_view t;
+  while (n < 7 && tok.Next(&t)) {
+    if (t.front() == '#') break;
+    if (!ParseDouble(t, &x[n])) {
+      Fail("'" + std::string(t.substr(0, 40)) + "' is not a number in a v line",
+           AtLine(path, ln));
+    }
+    ++n;
+  }
+  if (n < 3) Fail("v line needs 3 coordinates", AtLine(path, ln));
+  if (!std::isfinite(x[0]) || !std::isfinite(x[1]) || !std::isfinite(x[2])) {
+    Fail("vertex " + std::to_string(pos.size() / 3) +
+             " has a non-finite coordinate (NaN or Inf)",
+         AtLine(path, ln));
+  }
+  pos.insert(pos.end(), x, x + 3);
+  if (n >= 6) {
+    colors.insert(colors.end(), x + 3, x + 6);
+    ++colored_lines;
+  } else {
+    colors.insert(colors.end(), {0.0, 0.0, 0.0});
+  }
+}
+
+void ObjParser::Texcoord(Tokens& tok, long ln) {
+  double u[2] = {0.0, 0.0};
+  int n = 0;
+  std::string_view t;
+  while (n < 2 && tok.Next(&t)) {
+    if (!ParseDouble(t, &u[n])) {
+      Fail("'" + std::string(t.substr(0, 40)) + "' is not a number in a vt line",
+           AtLine(path, ln));
+    }
+    ++n;
+  }
+  if (n < 1) Fail("vt line needs a texture coordinate", AtLine(path, ln));
+  if (!std::isfinite(u[0]) || !std::isfinite(u[1])) {
+    Fail("texture coordinate is not finite", AtLine(path, ln));
+  }
+  uvs.insert(uvs.end(), u, u + 2);
+}
+
+void ObjParser::Face(Tokens& tok, long ln) {
+  corners.clear();
+  std::string_view t;
+  while (tok.Next(&t)) {
+    if (t.front() == '#') break;
+    Corner c;
+    if (!ParseCorner(t, &c)) {
+      Fail("bad face corner '" + std::string(t.substr(0, 40)) + "'", AtLine(path, ln));
+    }
+    corners.push_back(c);
+  }
+  if (corners.size() < 3) {
+    Fail("face has " + std::to_string(corners.size()) + " vertices, a face needs at least 3",
+         AtLine(path, ln));
+  }
+  const bool face_uv = corners[0].has_vt;
+  cv.clear();
+  ct.clear();
+  const long long nv_now = static_cast<long long>(pos.size() / 3);
+  const long long nt_now = static_cast<long long>(uvs.size() / 2);
+  for (const Corner& c : corners) {
+    if (c.has_vt != face_uv) {
+      Fail("face mixes corners with and without texture coordinates", AtLine(path, ln));
+    }
+    long long v = c.v;
+    if (v == 0) Fail("face vertex index 0 (OBJ indices start at 1)", AtLine(path, ln));
+    v = v > 0 ? v - 1 : nv_now + v;
+    if (v < 0 || v > 2147483646LL) {
+      Fail("face vertex index " + std::to_string(c.v) + " is out of range (" +
+               std::to_string(nv_now) + " vertices so far)",
+           AtLine(path, ln));
+    }
+    if (v > max_v) {
+      max_v = v;
+      max_v_line = ln;
+    }
+    cv.push_back(static_cast<int>(v));
+    if (face_uv) {
+      long long vt = c.vt;
+      if (vt == 0) Fail("face texture index 0 (OBJ indices start at 1)", AtLine(path, ln));
+      vt = vt > 0 ? vt - 1 : nt_now + vt;
+      if (vt < 0 || vt > 2147483646LL) {
+        Fail("face texture index " + std::to_string(c.vt) + " is out of range (" +
+                 std::to_string(nt_now) + " vt so far)",
+             AtLine(path, ln));
+      }
+      if (vt > max_vt) {
+        max_vt = vt;
+        max_vt_line = ln;
+      }
+      ct.push_back(static_cast<int>(vt));
+    }
+  }
+  (face_uv ? any_uv : any_no_uv) = true;
+  for (std::size_t k = 1; k + 1 < cv.size(); ++k) {
+    tris.insert(tris.end(), {cv[0], cv[k], cv[k + 1]});
+    tri_has_uv.push_back(face_uv);
+    if (face_uv)
+      tri_uvs.insert(tri_uvs.end(), {ct[0], ct[k], ct[k + 1]});
+    else
+      tri_uvs.insert(tri_uvs.end(), {-1, -1, -1});
+  }
+}
+
+Mesh ObjParser::Build() const {
   const long long nv = static_cast<long long>(pos.size() / 3);
   if (nv == 0) Fail("OBJ file has no vertices (no v lines)", path, "give a file with a mesh");
   if (max_v >= nv) {
@@ -255,11 +254,10 @@ Mesh ReadObj(std::string_view data, const std::string& path, const ReadMeshOptio
              std::to_string(nuv) + " vt lines",
          AtLine(path, max_vt_line));
   }
-
   Mesh mesh;
-  mesh.V = Eigen::Map<RowMatrixX3d>(pos.data(), nv, 3);
+  mesh.V = Eigen::Map<const RowMatrixX3d>(pos.data(), nv, 3);
   const long long nt = static_cast<long long>(tris.size() / 3);
-  mesh.F = Eigen::Map<RowMatrixX3i>(tris.data(), nt, 3);
+  mesh.F = Eigen::Map<const RowMatrixX3i>(tris.data(), nt, 3);
   if (colored_lines == nv) {
     mesh.C.resize(nv, 3);
     for (long long i = 0; i < 3 * nv; ++i) mesh.C.data()[i] = UnitToByte(colors[i]);
@@ -267,53 +265,90 @@ Mesh ReadObj(std::string_view data, const std::string& path, const ReadMeshOptio
   if (any_uv) {
     const bool dummy = any_no_uv;
     mesh.UV.resize(nuv + (dummy ? 1 : 0), 2);
-    if (nuv > 0) mesh.UV.topRows(nuv) = Eigen::Map<RowMatrixX2d>(uvs.data(), nuv, 2);
+    if (nuv > 0) mesh.UV.topRows(nuv) = Eigen::Map<const RowMatrixX2d>(uvs.data(), nuv, 2);
     if (dummy) mesh.UV.row(nuv).setZero();
     mesh.FUV.resize(nt, 3);
     for (long long i = 0; i < 3 * nt; ++i) {
       mesh.FUV.data()[i] = tri_uvs[i] < 0 ? static_cast<int>(nuv) : tri_uvs[i];
     }
   }
+  return mesh;
+}
 
-  if (options.load_texture && any_uv && !mtllibs.empty()) {
-    std::map<std::string, std::string> textures;
-    std::vector<std::string> order;
-    const std::string dir = DirName(path);
-    for (const std::string& lib : mtllibs) {
-      const std::string full = FileNamedIn(dir, lib);
-      std::error_code ec;
-      if (std::filesystem::is_regular_file(full, ec)) {
-        ParseMtl(full, &textures, &order);
-      } else {
-        // "mtllib a.mtl b.mtl": several names on one line.
-        Tokens names(lib);
-        std::string_view n;
-        while (names.Next(&n)) {
-          const std::string one = FileNamedIn(dir, std::string(n));
-          if (std::filesystem::is_regular_file(one, ec)) ParseMtl(one, &textures, &order);
-        }
-      }
-    }
-    std::string chosen;
-    const std::vector<std::string>& candidates = used_materials.empty() ? order : used_materials;
-    for (const std::string& m : candidates) {
-      auto it = textures.find(m);
-      if (it != textures.end() && !it->second.empty()) {
-        chosen = it->second;
-        break;
-      }
-    }
-    if (!chosen.empty()) {
-      const std::string tex = FileNamedIn(dir, chosen);
-      cv::Mat image;
-      std::error_code ec;
-      if (std::filesystem::is_regular_file(tex, ec)) image = cv::imread(tex, cv::IMREAD_COLOR);
-      if (!image.empty()) {
-        mesh.texture = image;
-        mesh.texture_path = tex;
+// The texture of the first used material that has one (else the first library's), read only
+// from inside the OBJ's folder.
+void ObjParser::LoadTexture(Mesh& mesh) const {
+  std::map<std::string, std::string> textures;
+  std::vector<std::string> order;
+  const std::string dir = DirName(path);
+  for (const std::string& lib : mtllibs) {
+    const std::string full = FileNamedIn(dir, lib);
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(full, ec)) {
+      ParseMtl(full, &textures, &order);
+    } else {
+      // "mtllib a.mtl b.mtl": several names on one line.
+      Tokens names(lib);
+      std::string_view n;
+      while (names.Next(&n)) {
+        const std::string one = FileNamedIn(dir, std::string(n));
+        if (std::filesystem::is_regular_file(one, ec)) ParseMtl(one, &textures, &order);
       }
     }
   }
+  std::string chosen;
+  const std::vector<std::string>& candidates = used_materials.empty() ? order : used_materials;
+  for (const std::string& m : candidates) {
+    auto it = textures.find(m);
+    if (it != textures.end() && !it->second.empty()) {
+      chosen = it->second;
+      break;
+    }
+  }
+  if (!chosen.empty()) {
+    const std::string tex = FileNamedIn(dir, chosen);
+    cv::Mat image;
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(tex, ec)) image = cv::imread(tex, cv::IMREAD_COLOR);
+    if (!image.empty()) {
+      mesh.texture = image;
+      mesh.texture_path = tex;
+    }
+  }
+}
+
+}  // namespace
+
+Mesh ReadObj(std::string_view data, const std::string& path, const ReadMeshOptions& options) {
+  ObjParser obj;
+  obj.path = path;
+  LineReader lines(data.data(), data.data() + data.size());
+  std::string_view line;
+  while (lines.Next(&line)) {
+    Tokens tok(line);
+    std::string_view key;
+    if (!tok.Next(&key) || key.front() == '#') continue;
+    const long ln = lines.line();
+    if (key == "v") {
+      obj.Vertex(tok, ln);
+    } else if (key == "vt") {
+      obj.Texcoord(tok, ln);
+    } else if (key == "f" || key == "fo") {
+      obj.Face(tok, ln);
+    } else if (key == "mtllib") {
+      // Each library is read once, and at most kMaxMaterialLibraries of them.
+      const std::string rest(tok.Rest());
+      if (!rest.empty() && obj.mtllibs.size() < kMaxMaterialLibraries &&
+          obj.mtllib_seen.insert(rest).second)
+        obj.mtllibs.push_back(rest);
+    } else if (key == "usemtl") {
+      std::string name(tok.Rest());
+      if (obj.used_seen.insert(name).second) obj.used_materials.push_back(std::move(name));
+    }
+    // vn, g, o, s, l, p, curves and anything else: ignored.
+  }
+  Mesh mesh = obj.Build();
+  if (options.load_texture && obj.any_uv && !obj.mtllibs.empty()) obj.LoadTexture(mesh);
   return mesh;
 }
 
