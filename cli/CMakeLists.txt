@@ -3,6 +3,7 @@ set(FACERIG_CLI_DEPS facerig::core facerig::fixtures facerig::capture facerig::l
 facerig_add_library(NAME cli
   SOURCES
     cli_common.cc
+    train_shapes.cc
     cmd_info.cc
     cmd_synth.cc
     cmd_capture.cc

@@ -72,6 +72,8 @@ nlohmann::json RigInfo(const std::string& path) {
   const InfluenceStats is = ComputeInfluenceStats(rig.weights);
   j["influences"] = {{"mean", is.mean}, {"max", is.max}};
   j["report"] = nlohmann::json::parse(rig.report_json, nullptr, false);
+  // Training on a range of motion (fit --train): shapes, held-out error, strength.
+  if (j["report"].is_object() && j["report"].contains("train")) j["train"] = j["report"]["train"];
   return j;
 }
 

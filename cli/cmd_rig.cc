@@ -6,6 +6,7 @@
 
 #include "cli/cli_common.h"
 #include "cli/commands.h"
+#include "cli/train_shapes.h"
 #include "core/atomic_file.h"
 #include "core/errors.h"
 #include "core/mesh_io.h"
@@ -103,7 +104,7 @@ int RunFit(int argc, char** argv) {
                "interpolant (docs/method/rig.md; its negative weights need retarget --as morphs); "
                "the others are baselines",
                "facerig fit"};
-  std::string in, features_path, segments_path, out;
+  std::string in, features_path, segments_path, out, train;
   FitOptions options;
   app.add_option("--in", in, "Mesh (mm)")->required();
   app.add_option("--features", features_path, "features.json of this mesh")->required();
@@ -118,6 +119,11 @@ int RunFit(int argc, char** argv) {
                  "most 8 influences, docs/method.md); 0 = off")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  app.add_option("--train", train,
+                 "Folder of the actor's expressions in this mesh's topology (track --dense "
+                 "output, or a blendshape set): refit each vertex's weights on its support to "
+                 "reproduce them, regularised toward the geometric weights, the strength by "
+                 "cross-validation (docs/method/rig.md)");
   AddVerbosityFlags(app);
   return RunCommand("fit", app, argc, argv, [&] {
     const Mesh mesh = ReadMesh(in);
@@ -129,7 +135,8 @@ int RunFit(int argc, char** argv) {
       seg = ReadSegmentation(segments_path, features);
       seg_ptr = &seg;
     }
-    const Rig rig = FitRig(mesh, features, seg_ptr, options);
+    Rig rig = FitRig(mesh, features, seg_ptr, options);
+    if (!train.empty()) TrainRigOnFolder(train, "--train", &rig);
     WriteRig(out, rig);
     LogInfo("fit: " + rig.method + " rig, " + std::to_string(rig.num_vertices()) + " vertices, " +
             std::to_string(rig.num_features()) + " features, " +
@@ -210,19 +217,37 @@ int RunReconstruct(int argc, char** argv) {
 
 int RunEval(int argc, char** argv) {
   CLI::App app{"Compare a rig's reconstruction of ground-truth meshes with those meshes: RMS / "
-               "mean / p95 / max (mm) over the expressive region, feature vertices excluded",
+               "mean / p95 / max (mm) over the expressive region, feature vertices excluded; "
+               "with --train, the cross-validation of training the rig on a folder of shapes",
                "facerig eval"};
-  std::string rig_path, heatmap;
+  std::string rig_path, heatmap, train;
   std::vector<std::string> truth;
   double heat_max = 2.0;
   app.add_option("--rig", rig_path, "The .rig file")->required();
-  app.add_option("--truth", truth, "Folder or list of true meshes (rig topology)")->required();
+  auto* truth_opt =
+      app.add_option("--truth", truth, "Folder or list of true meshes (rig topology)");
+  app.add_option("--train", train,
+                 "Folder of training shapes (rig topology): print the K-fold cross-validation "
+                 "of fit --train, trained vs untrained on held-out shapes, per fold and pooled")
+      ->excludes(truth_opt);
   app.add_option("--heatmap", heatmap, "Write a PNG heatmap of the worst frame");
   app.add_option("--heatmap-max", heat_max, "Error (mm) shown red in the heatmap")
       ->capture_default_str();
   AddVerbosityFlags(app);
   return RunCommand("eval", app, argc, argv, [&] {
+    if (truth.empty() && train.empty())
+      throw InvalidInput("nothing to evaluate, eval; give --truth meshes or --train shapes");
     const Rig rig = ReadRig(rig_path);
+    if (!train.empty()) {
+      const nlohmann::json rep = nlohmann::json::parse(rig.report_json, nullptr, false);
+      if (rep.is_object() && rep.contains("train"))
+        LogInfo("eval: this rig was trained already; its weights saw its training shapes, so "
+                "cross-validate the untrained rig");
+      std::vector<std::string> names;
+      const auto shapes = ReadTrainingShapes(rig, train, "--train", &names);
+      std::cout << TrainReportJson(TrainRig(rig, shapes, names)).dump(2) << "\n";
+      return;
+    }
     std::vector<Mesh> meshes;
     const Motion m = LoadMeshMotion(rig, truth, &meshes);
     const EvalReport report = EvaluateRig(rig, meshes, m.names);

@@ -22,6 +22,7 @@
 #include "capture/surface_distance.h"
 #include "cli/cli_common.h"
 #include "cli/commands.h"
+#include "cli/train_shapes.h"
 #include "cli/viewer_report.h"
 #include "core/atomic_file.h"
 #include "core/errors.h"
@@ -552,7 +553,8 @@ json RunPipeline(const PipelineConfig& config, const PipelineRunOptions& run) {
   t0 = Clock::now();
   FitOptions fo;
   if (!S.fit_method.empty()) fo.method = S.fit_method;
-  const Rig rig = FitRig(actor.mesh, features, &seg, fo);
+  Rig rig = FitRig(actor.mesh, features, &seg, fo);
+  if (!S.fit_train.empty()) TrainRigOnFolder(S.fit_train, "stages.fit.train", &rig);
   WriteRig(Path(adir, "actor.rig"), rig);
   stages.Done("actor: fit", t0,
               {{"out", Path(adir, "actor.rig")},

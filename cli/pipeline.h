@@ -82,6 +82,8 @@ struct PipelineStages {
   std::string segment_method = "combined";
   // fit (actor and target); empty = the fit command's default (bezier2)
   std::string fit_method;
+  // fit (actor): folder of training shapes in the actor rig's topology; empty = untrained
+  std::string fit_train;
   // retarget + export
   std::string transfer = "local";
   std::string as = "skin";

@@ -297,9 +297,10 @@ void ParseStages(const Ctx& c, const json& v, PipelineStages& s) {
   }
   if (v.contains("fit")) {
     const json& o = v["fit"];
-    c.Keys(o, "stages.fit", {"method"});
+    c.Keys(o, "stages.fit", {"method", "train"});
     // The method's name is checked against FitMethods() by the runner before the first stage.
     if (o.contains("method")) s.fit_method = c.String(o["method"], "stages.fit.method");
+    if (o.contains("train")) s.fit_train = c.Folder(o["train"], "stages.fit.train");
   }
   if (v.contains("retarget")) {
     const json& o = v["retarget"];

@@ -10,6 +10,8 @@ facerig_add_library(NAME rig
     baselines.cc
     sparse_biharmonic.cc
     fit_rig.cc
+    pair_folds.cc
+    train_rig.cc
     rig.cc
     reconstruct.cc
     evaluate.cc

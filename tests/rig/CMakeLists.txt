@@ -4,6 +4,8 @@ facerig_add_test(NAME rig
     test_fit.cc
     test_rig_io.cc
     test_ict.cc
+    test_train.cc
+    test_ict_train.cc
   DEPS
     facerig::rig)
 
