@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 
 #include "cli/commands.h"
 #include "core/errors.h"
@@ -22,15 +23,20 @@ double BoxDiagonal(const RowMatrixX3d& V) {
 std::vector<RowMatrixX3d> ReadTrainingShapes(const Rig& rig, const std::string& dir,
                                              const std::string& option,
                                              std::vector<std::string>* names) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) {
+    throw InvalidInput("training folder " + dir + " does not exist, " + option +
+                       "; give the folder of the actor's expression meshes");
+  }
   const std::vector<std::string> files = ExpandMeshList({dir});
   if (files.size() < 2) {
-    throw InvalidInput(std::to_string(files.size()) + " training mesh in " + dir + ", " + option +
+    throw InvalidInput("one training mesh in " + dir + ", " + option +
                        "; give at least 2 expressions of the actor");
   }
   const double rest = BoxDiagonal(rig.rest.V);
   std::vector<RowMatrixX3d> shapes;
   names->clear();
-  Progress progress("reading training shapes", static_cast<long long>(files.size()));
+  // No progress bar here: a bad shape's error must stay the only line on stderr.
   for (size_t i = 0; i < files.size(); ++i) {
     const Mesh m = ReadMesh(files[i]);
     if (m.num_vertices() != rig.num_vertices()) {
@@ -52,7 +58,6 @@ std::vector<RowMatrixX3d> ReadTrainingShapes(const Rig& rig, const std::string& 
     }
     shapes.push_back(m.V);
     names->push_back(FrameName(files[i]));
-    progress.Update(static_cast<long long>(i + 1));
   }
   return shapes;
 }

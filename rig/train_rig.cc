@@ -33,20 +33,43 @@ using SupportBy3 = Eigen::Matrix<double, Eigen::Dynamic, 3, 0, kMax, 3>;
 
 // argmin |A^(1/2) w|^2 - 2 b^T w + lambda |w - w0|^2 subject to sum(w) = 1, lambda = strength *
 // trace(A) / k: (A + lambda I) w + mu 1 = b + lambda w0, 1^T w = 1. w0 when A carries no motion.
+// With `nonnegative`, the most negative weight is dropped (set to 0) and the rest re-solved
+// until none is negative (an active-set descent; at most k solves).
 SupportVector ConstrainedRidge(const SupportMatrix& A, const SupportVector& b,
-                               const SupportVector& w0, double strength) {
+                               const SupportVector& w0, double strength, bool nonnegative) {
   const int k = static_cast<int>(A.rows());
   const double tr = A.trace();
   if (!(tr > 0.0) || !std::isfinite(tr)) return w0;
   const double lambda = strength * tr / k;
-  SupportMatrix M = A;
-  M.diagonal().array() += lambda;
-  const Eigen::LLT<SupportMatrix> llt(M);
-  if (llt.info() != Eigen::Success) return w0;
-  const SupportVector a = llt.solve(b + lambda * w0);
-  const SupportVector o = llt.solve(SupportVector::Ones(k));
-  const SupportVector w = a - ((a.sum() - 1.0) / o.sum()) * o;
-  return w.allFinite() ? w : w0;
+  std::vector<int> on(k);
+  for (int i = 0; i < k; ++i) on[i] = i;
+  SupportVector w = SupportVector::Zero(k);
+  while (!on.empty()) {
+    const int m = static_cast<int>(on.size());
+    SupportMatrix M(m, m);
+    SupportVector r(m);
+    for (int i = 0; i < m; ++i) {
+      for (int j = 0; j < m; ++j) M(i, j) = A(on[i], on[j]);
+      M(i, i) += lambda;
+      r[i] = b[on[i]] + lambda * w0[on[i]];
+    }
+    const Eigen::LLT<SupportMatrix> llt(M);
+    if (llt.info() != Eigen::Success) return w0;
+    const SupportVector a = llt.solve(r);
+    const SupportVector o = llt.solve(SupportVector::Ones(m));
+    const SupportVector x = a - ((a.sum() - 1.0) / o.sum()) * o;
+    if (!x.allFinite()) return w0;
+    int worst = 0;
+    for (int i = 1; i < m; ++i)
+      if (x[i] < x[worst]) worst = i;
+    if (!nonnegative || x[worst] >= 0.0) {
+      w.setZero();
+      for (int i = 0; i < m; ++i) w[on[i]] = x[i];
+      return w;
+    }
+    on.erase(on.begin() + worst);
+  }
+  return w0;
 }
 
 // One vertex's training data: its support, geometric weights, and per shape the support
@@ -86,7 +109,7 @@ double Residual(const VertexData& d, size_t s, const SupportVector& w) {
 // row strengths.size() = untrained. `final_strength` > 0: *final = the fit on every shape.
 Eigen::MatrixXd VertexCv(const VertexData& d, const std::vector<int>& fold, int folds,
                          const std::vector<double>& strengths, double final_strength,
-                         SupportVector* final) {
+                         bool nonnegative, SupportVector* final) {
   const int n = static_cast<int>(d.y.size()), ns = static_cast<int>(strengths.size());
   const int k = static_cast<int>(d.idx.size());
   Eigen::MatrixXd err(ns + 1, n);
@@ -107,11 +130,12 @@ Eigen::MatrixXd VertexCv(const VertexData& d, const std::vector<int>& fold, int 
   for (int f = 0; f < folds; ++f) At += A[f], bt += b[f];
   for (int a = 0; a < ns; ++a)
     for (int f = 0; f < folds; ++f) {
-      const SupportVector w = ConstrainedRidge(At - A[f], bt - b[f], d.w0, strengths[a]);
+      const SupportVector w =
+          ConstrainedRidge(At - A[f], bt - b[f], d.w0, strengths[a], nonnegative);
       for (int s = 0; s < n; ++s)
         if (fold[s] == f) err(a, s) = Residual(d, s, w);
     }
-  if (final) *final = ConstrainedRidge(At, bt, d.w0, final_strength);
+  if (final) *final = ConstrainedRidge(At, bt, d.w0, final_strength, nonnegative);
   return err;
 }
 
@@ -160,6 +184,8 @@ TrainResult TrainRig(const Rig& rig, const std::vector<RowMatrixX3d>& shapes,
     for (int f = 0; f < rig.num_features(); ++f)
       fdisp[s].row(f) = shapes[s].row(rig.feature_vertices[f]) - frest.row(f);
   }
+  const bool nonneg = options.keep_nonnegative && rig.weights.nonZeros() > 0 &&
+                      rig.weights.coeffs().minCoeff() >= 0.0;
   // Pass 1: the held-out mean error at every strength.
   const int ns = static_cast<int>(options.strengths.size());
   Eigen::VectorXd sum = Eigen::VectorXd::Zero(ns + 1);
@@ -169,12 +195,14 @@ TrainResult TrainRig(const Rig& rig, const std::vector<RowMatrixX3d>& shapes,
     if (v % 256 == 0) progress.Update(v);
     if (!mask[v]) continue;
     const Eigen::MatrixXd e =
-        VertexCv(Gather(rig, v, fdisp, shapes), fold, folds, options.strengths, 0.0, nullptr);
+        VertexCv(Gather(rig, v, fdisp, shapes), fold, folds, options.strengths, 0.0, nonneg,
+                 nullptr);
     sum += e.rowwise().sum();
     count += n;
   }
   TrainResult r;
   r.shapes = n;
+  r.nonnegative = nonneg;
   int best = ns - 1;
   for (int a = ns - 1; a >= 0; --a)
     if (sum[a] < sum[best]) best = a;
@@ -188,7 +216,7 @@ TrainResult TrainRig(const Rig& rig, const std::vector<RowMatrixX3d>& shapes,
     if (v % 256 == 0) progress.Update(nv + v);
     const VertexData d = Gather(rig, v, fdisp, shapes);
     SupportVector w;
-    const Eigen::MatrixXd e = VertexCv(d, fold, folds, {r.strength}, r.strength, &w);
+    const Eigen::MatrixXd e = VertexCv(d, fold, folds, {r.strength}, r.strength, nonneg, &w);
     for (int s = 0; s < n; ++s) et[s][v] = e(0, s), eu[s][v] = e(1, s);
     for (size_t i = 0; i < d.idx.size(); ++i) {
       if (w[i] != 0.0) t.emplace_back(v, d.idx[i], w[i]);
@@ -219,7 +247,8 @@ nlohmann::json TrainSummaryJson(const TrainResult& r) {
           {"cv_p95_mm", r.cv_trained.p95_mm},
           {"untrained_cv_mean_mm", r.cv_untrained.mean_mm},
           {"untrained_cv_p95_mm", r.cv_untrained.p95_mm},
-          {"negative_weights", r.negative_weights}};
+          {"negative_weights", r.negative_weights},
+          {"nonnegative", r.nonnegative}};
 }
 
 namespace {
@@ -234,6 +263,7 @@ nlohmann::json TrainReportJson(const TrainResult& r) {
   nlohmann::json j;
   j["shapes"] = r.shapes;
   j["strength"] = r.strength;
+  j["nonnegative"] = r.nonnegative;
   for (size_t f = 0; f < r.folds.size(); ++f)
     j["folds"].push_back({{"fold", f},
                           {"shapes", r.folds[f].shapes},

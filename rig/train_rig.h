@@ -28,6 +28,9 @@ struct TrainOptions {
   /// half-decades.
   std::vector<double> strengths = DefaultStrengths();
   static std::vector<double> DefaultStrengths();
+  /// When every weight of the rig is >= 0 (it exports as a glTF skin), keep the trained ones
+  /// >= 0 too (an active-set descent on the same objective, see ConstrainedRidge).
+  bool keep_nonnegative = true;
   bool Check() const;
 };
 
@@ -48,6 +51,8 @@ struct TrainResult {
   /// Held-out mean error (mm) at each strength tried.
   std::vector<std::pair<double, double>> curve;
   int negative_weights = 0;
+  /// Whether the weights were kept >= 0 (TrainOptions::keep_nonnegative and a non-negative rig).
+  bool nonnegative = false;
 };
 
 /// Cross-validates and trains. `shapes` are #V by 3 positions (mm) in the rig's topology,
@@ -59,7 +64,7 @@ TrainResult TrainRig(const Rig& rig, const std::vector<RowMatrixX3d>& shapes,
                      const std::vector<bool>& region = {});
 
 /// The rig's "train" report: {"shapes","folds","strength","cv_mean_mm","cv_p95_mm",
-/// "untrained_cv_mean_mm","untrained_cv_p95_mm","negative_weights"}.
+/// "untrained_cv_mean_mm","untrained_cv_p95_mm","negative_weights","nonnegative"}.
 nlohmann::json TrainSummaryJson(const TrainResult& result);
 /// The cross-validation in full (`facerig eval --train`): per fold and pooled, trained and
 /// untrained, and the strength curve.

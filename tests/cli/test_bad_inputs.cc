@@ -12,6 +12,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -268,6 +269,39 @@ const fs::path& Fixture() {
       fs::copy_file(tmp / "km_wide.ply", tmp / "take_km" / "f0000.ply");
       fs::create_directories(tmp / "take_plane");
       fs::copy_file(tmp / "plane.obj", tmp / "take_plane" / "f0000.obj");
+      // Training shapes for `fit --train` / `eval --train`.
+      {
+        auto folder = [&](const std::string& name, const std::vector<fs::path>& files) {
+          fs::create_directories(tmp / name);
+          for (size_t i = 0; i < files.size(); ++i)
+            fs::copy_file(files[i], tmp / name / ("s" + std::to_string(i) + files[i].extension().string()));
+        };
+        const fs::path jaw = tmp / "synth" / "expressions" / "jaw_open.ply";
+        facerig::Mesh m = facerig::ReadMesh(jaw.string());
+        {  // the writers refuse NaN: an OBJ by hand, vertex 5 with a NaN coordinate
+          std::ofstream obj(tmp / "jaw_nan.obj");
+          for (int v = 0; v < m.num_vertices(); ++v)
+            obj << "v " << m.V(v, 0) << " " << (v == 5 ? "nan" : std::to_string(m.V(v, 1))) << " "
+                << m.V(v, 2) << "\n";
+          for (int f = 0; f < m.num_faces(); ++f)
+            obj << "f " << m.F(f, 0) + 1 << " " << m.F(f, 1) + 1 << " " << m.F(f, 2) + 1 << "\n";
+        }
+        m.V *= 10.0;  // centimetre shapes read as millimetres would be ten times too large
+        facerig::WriteMesh((tmp / "jaw_x10.ply").string(), m);
+        folder("train_one", {jaw});
+        folder("train_other_topology", {jaw, tmp / "frames_other_topology" / "f0.obj"});
+        folder("train_nan", {jaw, tmp / "jaw_nan.obj"});
+        folder("train_other_units", {jaw, tmp / "jaw_x10.ply"});
+        folder("train_ok", {jaw, tmp / "face.ply"});
+        fs::remove(tmp / "jaw_nan.obj");
+        fs::remove(tmp / "jaw_x10.ply");
+        const nlohmann::json run = {
+            {"format", "facerig.pipeline"},
+            {"version", 1},
+            {"actor", {{"mesh", "synth/neutral.ply"}, {"landmarks", "synth/landmarks_gt.json"}}},
+            {"stages", {{"fit", {{"train", "no_such_rom"}}}}}};
+        Write(tmp / "run_train_missing.json", run.dump());
+      }
       fs::create_directories(tmp / "folder.ply");
       Write(tmp / "complete", stamp);
       fs::remove_all(ready);
@@ -335,6 +369,15 @@ const std::vector<Case>& Catalogue() {
       {"TruncatedRig", "reconstruct", "--rig {F}/truncated.rig --motion {F}/synth/expressions --out {O}", "out", "truncated.rig"},
       {"MotionFramesOfAnotherTopology", "reconstruct", "--rig {F}/face.rig --motion {F}/frames_other_topology --out {O}", "out", "vertices"},
       {"MotionWithWrongFeatureCount", "reconstruct", "--rig {F}/face.rig --motion {F}/motion_wrong_count.json --out {O}", "out", "features"},
+      {"TrainOnOneShape", "fit", "--in {F}/face.ply --features {F}/features.json --train {F}/train_one --out {O}", "out.rig", "at least 2"},
+      {"TrainShapesOfAnotherTopology", "fit", "--in {F}/face.ply --features {F}/features.json --train {F}/train_other_topology --out {O}", "out.rig", "vertices"},
+      {"TrainShapeWithNan", "fit", "--in {F}/face.ply --features {F}/features.json --train {F}/train_nan --out {O}", "out.rig", "non-finite"},
+      {"TrainShapesInOtherUnits", "fit", "--in {F}/face.ply --features {F}/features.json --train {F}/train_other_units --out {O}", "out.rig", "size of the rig's mesh"},
+      {"TrainDenseMethod", "fit", "--in {F}/face.ply --features {F}/features.json --method biharmonic --train {F}/train_ok --out {O}", "out.rig", "at most 8"},
+      {"TrainFolderMissing", "fit", "--in {F}/face.ply --features {F}/features.json --train {F}/no_such_folder --out {O}", "out.rig", "no_such_folder"},
+      {"RunTrainFolderMissing", "run", "--config {F}/run_train_missing.json --out {O}", "out", "stages.fit.train"},
+      {"EvalTrainOnOneShape", "eval", "--rig {F}/face.rig --train {F}/train_one --heatmap {O}", "heat.png", "at least 2"},
+      {"EvalTrainOtherTopology", "eval", "--rig {F}/face.rig --train {F}/train_other_topology --heatmap {O}", "heat.png", "vertices"},
       {"EvalTruthOfAnotherTopology", "eval", "--rig {F}/face.rig --truth {F}/frames_other_topology --heatmap {O}", "heat.png", "vertices"},
       // Names inside files that would choose a path (absolute, "..", separator, NUL, empty).
       {"MotionFrameAbsoluteReconstruct", "reconstruct", "--rig {F}/face.rig --motion {F}/motion_name_absolute.json --out {O}", "out", "holds a path separator"},

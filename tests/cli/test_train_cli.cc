@@ -9,6 +9,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "cli/commands.h"
 #include "rig/rig.h"
 
 namespace fs = std::filesystem;
@@ -40,11 +41,11 @@ TEST(TrainCli, DenseTrackedTakeTrainsTheRig) {
     return rc == 0;
   };
   const std::string take = d + "/takes/t";
-  ASSERT_TRUE(run("synth --out " + d + " --take t --frames 6 --resolution 4000 --texture-size 64 "
+  ASSERT_TRUE(run("synth --out " + d + " --take t --frames 6 --resolution 2500 --texture-size 64 "
                   "--captures none --no-obj"));
   ASSERT_TRUE(run("landmarks --in " + take + "/neutral.ply --out " + d + "/lm.json --no-dlib"));
   ASSERT_TRUE(run("sample --in " + take + "/neutral.ply --landmarks " + d + "/lm.json --out " + d +
-                  "/features.json --count 80"));
+                  "/features.json --count 60"));
   ASSERT_TRUE(run("fit --in " + take + "/neutral.ply --features " + d + "/features.json --out " +
                   d + "/face.rig"));
   ASSERT_TRUE(run("track --rig " + d + "/face.rig --take " + take + "/meshes --out " + d +
@@ -55,14 +56,12 @@ TEST(TrainCli, DenseTrackedTakeTrainsTheRig) {
   const facerig::Rig trained = facerig::ReadRig(d + "/trained.rig");
   EXPECT_EQ(trained.method, base.method);
   EXPECT_EQ(trained.num_vertices(), base.num_vertices());
-  ASSERT_TRUE(run("info " + d + "/trained.rig"));
-  const json info = json::parse(Slurp(log));
+  const json info = json::parse(facerig::InfoJson(d + "/trained.rig"));
   ASSERT_TRUE(info.contains("train")) << info.dump();
   EXPECT_EQ(info["train"]["shapes"], 6);
   EXPECT_GT(info["train"]["strength"].get<double>(), 0.0);
   EXPECT_GE(info["train"]["cv_mean_mm"].get<double>(), 0.0);
-  ASSERT_TRUE(run("info " + d + "/face.rig"));
-  EXPECT_FALSE(json::parse(Slurp(log)).contains("train"));
+  EXPECT_FALSE(json::parse(facerig::InfoJson(d + "/face.rig")).contains("train"));
   ASSERT_TRUE(run("eval --rig " + d + "/face.rig --train " + d + "/dense"));
   const json cv = json::parse(Slurp(log));
   EXPECT_EQ(cv["shapes"], 6);

@@ -113,6 +113,24 @@ TEST(TrainRig, LowersTheHeldOutErrorAndKeepsTheConstraints) {
   EXPECT_DOUBLE_EQ(j["train"]["cv_mean_mm"].get<double>(), r.cv_trained.mean_mm);
 }
 
+TEST(TrainRig, NonNegativeRigsStayNonNegative) {
+  Synthetic s = MakeSynthetic(4);
+  FitOptions o;
+  o.method = "barycentric";
+  const Rig bary = FitRig(s.rig.rest, testing::SampledFeatures(s.rig.rest, 30), nullptr, o);
+  ASSERT_GE(bary.weights.coeffs().minCoeff(), 0.0);
+  const TrainResult kept = TrainRig(bary, s.shapes, s.names);
+  EXPECT_TRUE(kept.nonnegative);
+  EXPECT_EQ(kept.negative_weights, 0);
+  EXPECT_GE(kept.weights.coeffs().minCoeff(), 0.0);
+  EXPECT_LE(kept.cv_trained.mean_mm, kept.cv_untrained.mean_mm);
+  TrainOptions free;
+  free.keep_nonnegative = false;
+  const TrainResult signed_weights = TrainRig(bary, s.shapes, s.names, free);
+  EXPECT_FALSE(signed_weights.nonnegative);
+  EXPECT_LE(signed_weights.cv_trained.mean_mm, kept.cv_trained.mean_mm * 1.05);
+}
+
 TEST(TrainRig, RefusesBadShapes) {
   Synthetic s = MakeSynthetic(2);
   EXPECT_THROW(TrainRig(s.rig, {s.shapes[0]}, {s.names[0]}), InvalidInput);
