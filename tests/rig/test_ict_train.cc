@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <algorithm>
+#include <chrono>
 #include <set>
 
 #include "rig/evaluate.h"
@@ -62,18 +63,34 @@ TEST(Ict, TrainedCrossValidation) {
     const Fitted base = FitIct(method, f, seg);
     TrainOptions to;
     to.keep_nonnegative = variant.find("signed") == std::string::npos;
+    const auto t0 = std::chrono::steady_clock::now();
     const TrainResult r = TrainRig(base.rig, Positions(d.expressions), d.names, to, region);
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::printf(
         "%-18s untrained mean %.4f p95 %.3f max %.2f | trained (CV) mean %.4f p95 %.3f "
-        "max %.2f mm | strength %g, negative weights %d | vs biharmonic mean %.3fx p95 %.3fx\n",
+        "max %.2f mm | strength %g, negative weights %d | vs biharmonic mean %.3fx p95 %.3fx | "
+        "%.2f s\n",
         variant.c_str(), r.cv_untrained.mean_mm, r.cv_untrained.p95_mm, r.cv_untrained.max_mm,
         r.cv_trained.mean_mm, r.cv_trained.p95_mm, r.cv_trained.max_mm, r.strength,
         r.negative_weights, r.cv_trained.mean_mm / bih.untrained.mean_mm,
-        r.cv_trained.p95_mm / bih.untrained.p95_mm);
-    for (size_t k = 0; k < r.folds.size(); ++k)
-      std::printf("  fold %zu (%zu shapes) trained mean %.4f p95 %.3f, untrained %.4f / %.3f\n", k,
-                  r.folds[k].shapes.size(), r.folds[k].trained.mean_mm, r.folds[k].trained.p95_mm,
-                  r.folds[k].untrained.mean_mm, r.folds[k].untrained.p95_mm);
+        r.cv_trained.p95_mm / bih.untrained.p95_mm, seconds);
+    std::printf("  geometric weights below zero: %d of %d\n",
+                static_cast<int>((base.rig.weights.coeffs().array() < 0.0).count()),
+                static_cast<int>(base.rig.weights.nonZeros()));
+    for (size_t k = 0; k < r.folds.size(); ++k) {
+      std::vector<Mesh> held;
+      for (const std::string& n : r.folds[k].shapes) {
+        const auto at = std::find(d.names.begin(), d.names.end(), n) - d.names.begin();
+        held.push_back(d.expressions[at]);
+      }
+      const ErrorStats b = EvaluateRig(bih.rig, held, r.folds[k].shapes, region).summary;
+      std::printf(
+          "  fold %zu (%zu shapes) trained mean %.4f p95 %.3f, untrained %.4f / %.3f, "
+          "biharmonic %.4f / %.3f\n",
+          k, r.folds[k].shapes.size(), r.folds[k].trained.mean_mm, r.folds[k].trained.p95_mm,
+          r.folds[k].untrained.mean_mm, r.folds[k].untrained.p95_mm, b.mean_mm, b.p95_mm);
+    }
     for (const auto& [s, e] : r.curve) std::printf("  strength %-8g cv mean %.4f\n", s, e);
     EXPECT_EQ(r.folds.size(), 5u);
     EXPECT_NEAR(r.cv_untrained.mean_mm, base.untrained.mean_mm, 1e-9);
