@@ -7,7 +7,8 @@
 //   n bytes  JSON header: {"format":"facerig.rig","version":1,"units":"mm","method":...,
 //            "mesh":{"vertices","faces","sha256" (MeshChecksum of the rest mesh),"uvs","colors"},
 //            "features":{"count","ids":[...],"vertices":[...]},"segments":S,
-//            "weights":{"rows","cols","nnz"},"report":{...},
+//            "weights":{"rows","cols","nnz"},"report":{...} (free-form; a rig trained on shapes
+//            carries "report":{"train":{...}}, see rig/train_rig.h),
 //            "arrays":[{"name","dtype":"f64|i32|u8","rows","cols","offset","bytes"},...],
 //            "blob":{"bytes","sha256"}}
 //   blob     the arrays back to back: V f64 #Vx3 (mm), F i32 #Fx3, [UV f64 #Tx2, FUV i32 #Fx3],

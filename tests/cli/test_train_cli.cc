@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.h"
+#include "cli/pipeline.h"
 #include "rig/rig.h"
 
 namespace fs = std::filesystem;
@@ -69,6 +70,14 @@ TEST(TrainCli, DenseTrackedTakeTrainsTheRig) {
   EXPECT_DOUBLE_EQ(cv["summary"]["trained"]["mean_mm"].get<double>(),
                    info["train"]["cv_mean_mm"].get<double>());
   EXPECT_GT(cv["summary"]["untrained"]["p95_mm"].get<double>(), 0.0);
+  // The pipeline file's key: "stages": {"fit": {"train": DIR}}, relative to the file.
+  const json pipeline = {
+      {"format", "facerig.pipeline"},
+      {"version", 1},
+      {"actor", {{"mesh", "takes/t/neutral.ply"}, {"landmarks", "lm.json"}}},
+      {"stages", {{"fit", {{"method", "sparse-biharmonic"}, {"train", "dense"}}}}}};
+  const facerig::PipelineConfig config = facerig::ParsePipelineConfig(pipeline.dump(), "p.json", d);
+  EXPECT_EQ(fs::path(config.stages.fit_train), fs::path(d) / "dense");
 }
 
 }  // namespace
