@@ -51,8 +51,42 @@ std::string SideFreeName(const std::string& name) {
   return out;
 }
 
+namespace {
+
+// Whether every name is one prefix followed by digits (f0000, f0001, ...: frames of a take).
+bool NumberedFrames(const std::vector<std::string>& names) {
+  std::string prefix;
+  for (size_t i = 0; i < names.size(); ++i) {
+    const std::string& n = names[i];
+    size_t end = n.size();
+    while (end > 0 && std::isdigit(static_cast<unsigned char>(n[end - 1]))) --end;
+    if (end == n.size()) return false;
+    if (i == 0) prefix = n.substr(0, end);
+    else if (n.substr(0, end) != prefix) return false;
+  }
+  return !names.empty();
+}
+
+}  // namespace
+
 std::vector<int> PairedFolds(const std::vector<std::string>& names, int folds, int* used) {
   const int n = static_cast<int>(names.size());
+  if (NumberedFrames(names)) {
+    // Neighbouring frames are near copies: contiguous runs, so a held-out frame's neighbours
+    // are held out with it.
+    std::vector<int> order(n);
+    for (int i = 0; i < n; ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+      return names[a].size() != names[b].size() ? names[a].size() < names[b].size()
+                                                : names[a] < names[b];
+    });
+    const int k = std::max(1, std::min(folds, n));
+    std::vector<int> fold(n);
+    for (int r = 0; r < n; ++r)
+      fold[order[r]] = static_cast<int>(static_cast<long long>(r) * k / n);
+    if (used) *used = k;
+    return fold;
+  }
   std::map<std::string, std::vector<int>> groups;
   for (int i = 0; i < n; ++i) groups[SideFreeName(names[i])].push_back(i);
   std::vector<std::vector<int>> order;

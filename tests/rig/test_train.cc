@@ -52,6 +52,20 @@ TEST(PairFolds, PairsShareAFoldAndFoldsAreBalanced) {
   EXPECT_NE(single[0], single[1]);
 }
 
+TEST(PairFolds, FramesOfATakeFoldInContiguousRuns) {
+  std::vector<std::string> names;
+  for (int i = 11; i >= 0; --i) names.push_back("frame" + std::to_string(i));  // unpadded
+  int used = 0;
+  const std::vector<int> fold = PairedFolds(names, 5, &used);
+  EXPECT_EQ(used, 5);
+  // frame0..frame11 in runs: 0,0,0 1,1 2,2,2 3,3 4,4 (r * 5 / 12).
+  const int expected[12] = {0, 0, 0, 1, 1, 2, 2, 2, 3, 3, 4, 4};
+  for (int i = 0; i < 12; ++i) EXPECT_EQ(fold[11 - i], expected[i]) << "frame" << i;
+  // Not one prefix: the group rule.
+  PairedFolds({"f0001", "g0002", "f0003"}, 5, &used);
+  EXPECT_EQ(used, 3);
+}
+
 // A height field whose expressions move each vertex by a smooth function of its features
 // that the geometric weights do not reproduce: training must lower the held-out error, keep
 // rows summing to one and the support, and leave the features pinned.
