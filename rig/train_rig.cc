@@ -283,6 +283,12 @@ void ApplyTraining(const TrainResult& result, Rig* rig) {
   nlohmann::json report = nlohmann::json::parse(rig->report_json, nullptr, false);
   if (!report.is_object()) report = nlohmann::json::object();
   report["train"] = TrainSummaryJson(result);
+  const InfluenceStats is = ComputeInfluenceStats(rig->weights);  // of the trained weights
+  report["influences"] = {{"mean", is.mean},
+                          {"max", is.max},
+                          {"empty_rows", is.empty_rows},
+                          {"max_row_sum_error", is.max_row_sum_error},
+                          {"min_weight", is.min_weight}};
   rig->report_json = report.dump();
 }
 

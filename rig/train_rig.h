@@ -24,8 +24,8 @@ struct TrainOptions {
   static constexpr int kMaxInfluences = 8;
   /// Cross-validation folds (capped at the number of shape groups), >= 2.
   int folds = kDefaultFolds;
-  /// Strengths tried (dimensionless, see above), each > 0; the default: 1e-4 .. 1e2 in
-  /// half-decades.
+  /// Strengths tried (dimensionless, see above), each > 0, ascending (ties go to the larger);
+  /// the default: 1e-4 .. 1e2 in half-decades.
   std::vector<double> strengths = DefaultStrengths();
   static std::vector<double> DefaultStrengths();
   /// When every weight of the rig is >= 0 (it exports as a glTF skin), keep the trained ones
@@ -70,7 +70,8 @@ nlohmann::json TrainSummaryJson(const TrainResult& result);
 /// untrained, and the strength curve.
 nlohmann::json TrainReportJson(const TrainResult& result);
 
-/// Replaces the rig's weights by the trained ones and adds "train" to its report.
+/// Replaces the rig's weights by the trained ones, adds "train" to its report and updates the
+/// report's "influences" to the trained weights.
 void ApplyTraining(const TrainResult& result, Rig* rig);
 
 }  // namespace facerig

@@ -125,6 +125,7 @@ TEST(TrainRig, LowersTheHeldOutErrorAndKeepsTheConstraints) {
   const nlohmann::json j = nlohmann::json::parse(trained.report_json);
   EXPECT_EQ(j["train"]["shapes"], 12);
   EXPECT_DOUBLE_EQ(j["train"]["cv_mean_mm"].get<double>(), r.cv_trained.mean_mm);
+  EXPECT_DOUBLE_EQ(j["influences"]["min_weight"].get<double>(), is.min_weight);
 }
 
 TEST(TrainRig, NonNegativeRigsStayNonNegative) {
