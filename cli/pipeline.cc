@@ -12,6 +12,7 @@
 #include "cli/commands.h"
 #include "cli/pipeline_faces.h"
 #include "cli/stage_common.h"
+#include "cli/train_shapes.h"
 #include "cli/viewer_report.h"
 #include "core/atomic_file.h"
 #include "core/errors.h"
@@ -261,9 +262,13 @@ ActorResult RunActorStages(RunContext& ctx) {
 
   t0 = Clock::now();
   Rig rig = FitRig(face.mesh, features, &seg, PipelineFitOptions(S));
+  if (!S.fit_train.empty()) TrainRigOnFolder(S.fit_train, "stages.fit.train", &rig);
   const std::string rig_path = JoinPath(ctx.actor_dir, "actor.rig");
   WriteRig(rig_path, rig);
-  ctx.log.Done("actor: fit", t0, RigDetails(rig, rig_path));
+  json fit_details = RigDetails(rig, rig_path);
+  const json fit_report = json::parse(rig.report_json, nullptr, false);
+  if (fit_report.is_object() && fit_report.contains("train")) fit_details["train"] = fit_report["train"];
+  ctx.log.Done("actor: fit", t0, fit_details);
   return {std::move(face), std::move(lm), std::move(features), std::move(seg), std::move(rig)};
 }
 

@@ -86,6 +86,8 @@ struct PipelineStages {
   SegmentMethod segment_method = SegmentMethod::kCombined;
   // fit (actor and target); empty = the fit command's default (bezier2)
   std::string fit_method;
+  // fit (actor): folder of training shapes in the actor rig's topology; empty = untrained
+  std::string fit_train;
   // retarget + export
   TransferMode transfer = TransferMode::kLocal;
   GltfAnimation as = GltfAnimation::kSkin;
