@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/adjacency.h"
 #include "core/mesh.h"
 
 namespace facerig {
@@ -20,21 +21,6 @@ inline std::uint64_t EdgeKey(int a, int b) {
   return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) |
          static_cast<std::uint32_t>(b);
 }
-
-/// Compressed adjacency: items of element i are items[offsets[i] .. offsets[i+1]).
-struct Adjacency {
-  std::vector<int> offsets;
-  std::vector<int> items;
-  int size(int i) const { return offsets[i + 1] - offsets[i]; }
-  const int* begin(int i) const { return items.data() + offsets[i]; }
-  const int* end(int i) const { return items.data() + offsets[i + 1]; }
-};
-
-/// #V lists of incident faces.
-Adjacency VertexFaces(const Mesh& mesh);
-
-/// #V lists of neighbouring vertices (sorted, unique) over the faces.
-Adjacency VertexNeighbors(const Mesh& mesh);
 
 /// Removes the faces flagged true (flags: #F) with their FUV rows; vertices stay in place.
 /// Returns the number removed.

@@ -5,6 +5,7 @@ facerig_add_library(NAME core
     progress.cc
     mesh.cc
     topology.cc
+    adjacency.cc
     openmesh_adapter.cc
     atomic_file.cc
     safe_path.cc

@@ -9,6 +9,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "core/adjacency.h"
 #include "core/errors.h"
 #include "register/surface_locator.h"
 
@@ -119,14 +120,6 @@ struct Placement {
   std::string reason;
 };
 
-// Vertex normals and incident-face lists of the actor (for the warped normal and the side probe).
-std::vector<std::vector<int>> VertexFaces(const Mesh& m) {
-  std::vector<std::vector<int>> vf(m.num_vertices());
-  for (int f = 0; f < m.num_faces(); ++f)
-    for (int k = 0; k < 3; ++k) vf[m.F(f, k)].push_back(f);
-  return vf;
-}
-
 // RMS of |dst - T src| for the 4x4 transform T.
 double TransformRms(const Eigen::Matrix3Xd& S, const Eigen::Matrix3Xd& D, const Eigen::Matrix4d& T) {
   const Eigen::Matrix3Xd r = (T.topLeftCorner<3, 3>() * S).colwise() + T.topRightCorner<3, 1>() - D;
@@ -172,12 +165,13 @@ int NearestVertex(const Mesh& m, const Eigen::Vector3d& p) {
 }
 
 // Centroid of faces `faces` of `m` with the vertices at positions V.
-Eigen::Vector3d RegisteredCentroid(const Mesh& m, const std::vector<int>& faces,
+Eigen::Vector3d RegisteredCentroid(const Mesh& m, const Adjacency& vertex_faces, int v,
                                    const RowMatrixX3d& V) {
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
-  for (int f : faces)
-    c += (V.row(m.F(f, 0)) + V.row(m.F(f, 1)) + V.row(m.F(f, 2))).transpose() / 3.0;
-  return faces.empty() ? c : Eigen::Vector3d(c / static_cast<double>(faces.size()));
+  for (const int* f = vertex_faces.begin(v); f != vertex_faces.end(v); ++f)
+    c += (V.row(m.F(*f, 0)) + V.row(m.F(*f, 1)) + V.row(m.F(*f, 2))).transpose() / 3.0;
+  const int n = vertex_faces.size(v);
+  return n == 0 ? c : Eigen::Vector3d(c / static_cast<double>(n));
 }
 
 // Registers the warped actor onto the target, reads each feature off the registered surface
@@ -245,7 +239,7 @@ void DensePlacements(const Mesh& actor, const Features& actor_features, const Me
 // Snaps each accepted placement to the nearest free vertex of its triangle (a probe on the
 // feature's side of a closed seam first) and fills the target features and statistics.
 void SnapToVertices(const Mesh& actor, const Features& actor_features, const Mesh& target,
-                    const SurfaceLocator& locator, const std::vector<std::vector<int>>& actor_vf,
+                    const SurfaceLocator& locator, const Adjacency& actor_vf,
                     std::vector<Placement>& place, const CorrespondOptions& options,
                     Correspondence* out) {
   std::vector<int> owner(target.num_vertices(), -1);
@@ -263,19 +257,13 @@ void SnapToVertices(const Mesh& actor, const Features& actor_features, const Mes
     // Side probe: the warped centroid of the actor's incident faces picks the side of a
     // seam of co-located vertices.
     std::vector<int> candidates;
-    if (!actor_vf[f.vertex].empty()) {
-      Eigen::Vector3d c = Eigen::Vector3d::Zero();
-      for (int af : actor_vf[f.vertex])
-        c += (actor.V.row(actor.F(af, 0)) + actor.V.row(actor.F(af, 1)) +
-              actor.V.row(actor.F(af, 2)))
-                 .transpose() /
-             3.0;
-      c /= static_cast<double>(actor_vf[f.vertex].size());
+    if (actor_vf.size(f.vertex) > 0) {
+      const Eigen::Vector3d c = RegisteredCentroid(actor, actor_vf, f.vertex, actor.V);
       const Eigen::Vector3d x = actor.V.row(f.vertex);
       // Halfway to the centroid keeps the probe near the feature.
       const Eigen::Vector3d probe_point =
           options.dense ? Eigen::Vector3d(0.5 * (out->registration.V.row(f.vertex).transpose() +
-                                                 RegisteredCentroid(actor, actor_vf[f.vertex],
+                                                 RegisteredCentroid(actor, actor_vf, f.vertex,
                                                                     out->registration.V)))
                         : out->Map(0.5 * (x + c));
       const SurfaceLocator::Hit probe = locator.Closest(probe_point, options.max_distance);
@@ -391,7 +379,7 @@ Correspondence Correspond(const Mesh& actor, const Features& actor_features,
 
   const SurfaceLocator locator(target);
   const RowMatrixX3d anormals = ComputeVertexNormals(actor);
-  const auto actor_vf = VertexFaces(actor);
+  const Adjacency actor_vf = VertexFaces(actor);
   const int nf = actor_features.size();
   const double cos_limit = std::cos(options.max_normal_angle_deg * M_PI / 180.0);
 
