@@ -115,4 +115,17 @@ double UnitsToMillimetres(const std::string& units) {
   throw InvalidInput("unknown units '" + units + "', --units; use mm, cm, dm or m");
 }
 
+void AddGltfMeshOption(CLI::App& app, std::string& name) {
+  app.add_option("--mesh", name,
+                 "glTF input: the node or mesh that is the face (default: the largest mesh)");
+}
+
+ReadMeshOptions CliReadOptions(const std::string& gltf_mesh, const CLI::App& app) {
+  ReadMeshOptions ro;
+  ro.gltf_mesh = gltf_mesh;
+  const CLI::Option* units = app.get_option_no_throw("--units");
+  if (units && units->count() > 0) ro.gltf_mm_per_unit = 1.0;
+  return ro;
+}
+
 }  // namespace facerig

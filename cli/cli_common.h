@@ -6,6 +6,8 @@
 #include <functional>
 #include <string>
 
+#include "core/mesh_io.h"
+
 namespace facerig {
 
 struct Mesh;
@@ -37,5 +39,13 @@ void CheckFaceSize(const Mesh& mesh, double mm_per_unit, const std::string& path
 
 /// Parses --units (mm|cm|m|dm) to the factor that converts to millimetres.
 double UnitsToMillimetres(const std::string& units);
+
+/// Adds --mesh NAME to `app`: which node or mesh of a glTF input is the face.
+void AddGltfMeshOption(CLI::App& app, std::string& name);
+
+/// Read options for a mesh named on the command line: a glTF file's `gltf_mesh`, and its metres
+/// read as millimetres unless the command's --units was given (then the file's numbers are
+/// read as they are, for --units to scale like any other format's).
+ReadMeshOptions CliReadOptions(const std::string& gltf_mesh, const CLI::App& app);
 
 }  // namespace facerig

@@ -96,7 +96,7 @@ int RunClean(int argc, char** argv) {
   AddVerbosityFlags(app);
   return RunCommand("clean", app, argc, argv, [&] {
     if (!options.Check()) throw InvalidInput("invalid clean options; see 'facerig clean --help'");
-    ReadMeshOptions ro;
+    ReadMeshOptions ro = CliReadOptions("", app);
     ro.scale = UnitsToMillimetres(units);
     Mesh mesh = ReadMesh(in, ro);
     CheckFaceSize(mesh, 1.0, in);

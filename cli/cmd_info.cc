@@ -6,6 +6,7 @@
 #include "cli/commands.h"
 #include "core/atomic_file.h"
 #include "core/errors.h"
+#include "core/gltf_io.h"
 #include "core/mesh_io.h"
 #include "core/topology.h"
 #include "rig/rig.h"
@@ -24,6 +25,14 @@ nlohmann::json MeshInfo(const std::string& path) {
   j["has_uvs"] = mesh.has_uvs();
   j["has_texture"] = mesh.has_texture();
   j["sha256"] = MeshChecksum(mesh);
+  if (IsGltfPath(path)) {  // which mesh was read, and the others --mesh can name
+    const GltfScene scene = ReadGltfScene(path);
+    j["gltf"] = {{"node", scene.face.node_name},
+                 {"mesh", scene.face.mesh_name},
+                 {"primitives", scene.face.primitives.size()},
+                 {"morph_targets", scene.face.existing_targets},
+                 {"meshes", scene.candidates}};
+  }
   return j;
 }
 
@@ -92,7 +101,7 @@ int RunInfo(int argc, char** argv) {
                "components, boundary loops, non-manifold elements, colour/UV present)",
                "facerig info"};
   std::string file;
-  app.add_option("file", file, "Mesh (PLY/OBJ/STL/OFF), facerig JSON file or .rig")->required();
+  app.add_option("file", file, "Mesh (PLY/OBJ/STL/OFF/glTF), facerig JSON file or .rig")->required();
   AddVerbosityFlags(app);
   return RunCommand("info", app, argc, argv, [&] { std::cout << InfoJson(file) << "\n"; });
 }

@@ -30,10 +30,11 @@ int RunLandmarks(int argc, char** argv) {
   CLI::App app{"Find the fiducial landmarks automatically from curvature, colour, anthropometry "
                "and dlib's 68-point detector on rendered views",
                "facerig landmarks"};
-  std::string in, out, preview, units = "auto";
+  std::string in, out, preview, units = "auto", gltf_mesh;
   DetectLandmarksOptions options;
   bool no_dlib = false, no_colour = false;
   app.add_option("--in", in, "Input mesh (colour or texture used where present)")->required();
+  AddGltfMeshOption(app, gltf_mesh);
   app.add_option("--out", out, "Output landmarks.json")->required();
   app.add_option("--units", units, "Units of the mesh: mm|cm|dm|m|auto")->capture_default_str();
   app.add_option("--preview", preview, "Write a PNG with every landmark marked and labelled");
@@ -45,7 +46,7 @@ int RunLandmarks(int argc, char** argv) {
     options.use_dlib = !no_dlib;
     options.output_dlib68 = !no_dlib;
     options.use_colour = !no_colour;
-    const Mesh mesh = ReadMesh(in);
+    const Mesh mesh = ReadMesh(in, CliReadOptions(gltf_mesh, app));
     CheckFaceSize(mesh, options.mm_per_unit, in);
     DetectLandmarksReport report;
     const std::vector<Landmark> landmarks = DetectLandmarks(mesh, options, &report);
@@ -67,8 +68,9 @@ int RunSample(int argc, char** argv) {
   SampleFeaturesOptions options;
   ExpressiveRegionOptions region_options;
   bool whole = false;
-  std::string preview;
-  app.add_option("--in", in, "Input mesh (mm)")->required();
+  std::string preview, gltf_mesh;
+  app.add_option("--in", in, "Input mesh (mm; glTF in metres)")->required();
+  AddGltfMeshOption(app, gltf_mesh);
   app.add_option("--landmarks", landmarks_path, "landmarks.json of this mesh")->required();
   app.add_option("--out", out, "Output features.json")->required();
   app.add_option("--count", options.count, "Number of features (0 = use --spacing)")
@@ -82,7 +84,7 @@ int RunSample(int argc, char** argv) {
   AddVerbosityFlags(app);
   return RunCommand("sample", app, argc, argv, [&] {
     if (options.spacing_mm > 0 && app.count("--count") == 0) options.count = 0;
-    const Mesh mesh = ReadMesh(in);
+    const Mesh mesh = ReadMesh(in, CliReadOptions(gltf_mesh, app));
     CheckFaceSize(mesh, 1.0, in);
     const LandmarkSet set = ReadLandmarks(landmarks_path);
     ValidateLandmarks(set, mesh, landmarks_path);

@@ -6,6 +6,7 @@
 #include "cli/commands.h"
 #include "core/atomic_file.h"
 #include "core/errors.h"
+#include "core/gltf_io.h"
 #include "core/mesh_io.h"
 #include "core/progress.h"
 #include "core/safe_path.h"
@@ -15,6 +16,7 @@
 #include "retarget/correspond.h"
 #include "retarget/correspond_preview.h"
 #include "retarget/export_gltf.h"
+#include "retarget/gltf_onto.h"
 #include "retarget/transfer_motion.h"
 #include "rig/rig.h"
 
@@ -52,11 +54,12 @@ int RunCorrespond(int argc, char** argv) {
                "surface onto the target, features read off the registered surface)",
                "facerig correspond"};
   std::string source, source_features, source_lm, target, target_lm, out, report, preview,
-      units = "mm";
+      units = "mm", gltf_mesh;
   app.add_option("--source", source, "Actor mesh (mm)")->required();
   app.add_option("--source-features", source_features, "Actor features.json")->required();
   app.add_option("--source-landmarks", source_lm, "Actor landmarks.json (detected if absent)");
-  app.add_option("--target", target, "Target mesh (mm)")->required();
+  app.add_option("--target", target, "Target mesh (mm; glTF in metres)")->required();
+  AddGltfMeshOption(app, gltf_mesh);
   app.add_option("--target-landmarks", target_lm, "Target landmarks.json (detected if absent)");
   app.add_option("--out", out, "Output target features.json (same feature ids)")->required();
   app.add_option("--report", report, "Write the correspondence summary as JSON");
@@ -73,7 +76,7 @@ int RunCorrespond(int argc, char** argv) {
     Features features = ReadFeatures(source_features);
     ValidateFeatures(features, actor, source_features);
     const double mm_per_unit = UnitsToMillimetres(units);
-    const Mesh tgt = ReadMesh(target);
+    const Mesh tgt = ReadMesh(target, CliReadOptions(gltf_mesh, app));
     CheckFaceSize(tgt, mm_per_unit, target);
     const LandmarkSet alm = LandmarksFor(actor, source_lm, "actor");
     const LandmarkSet tlm = LandmarksFor(tgt, target_lm, "target", mm_per_unit);
@@ -99,7 +102,9 @@ int RunRetarget(int argc, char** argv) {
                                                                          format = "ply";
   std::vector<std::string> motion_inputs;
   GltfExportOptions gltf;
-  bool blendshapes = false;
+  GltfOntoOptions onto_options;
+  std::string onto, gltf_mesh;
+  bool blendshapes = false, no_head_pose = false;
   app.add_option("--source-rig", source_rig_path, "Actor .rig")->required();
   app.add_option("--target-rig", target_rig_path, "Target .rig (fitted on corresponded features)")
       ->required();
@@ -126,6 +131,16 @@ int RunRetarget(int argc, char** argv) {
   app.add_flag("--blendshapes", blendshapes,
                "Write each motion frame as a named morph target (a blendshape rig), no animation");
   app.add_option("--fps", gltf.fps, "Frames per second")->capture_default_str();
+  app.add_option("--onto", onto,
+                 "The character's own .glb/.gltf (the target rig fitted on its face mesh): "
+                 "--out is that file with the animation added as morph targets, all else kept");
+  AddGltfMeshOption(app, gltf_mesh);
+  app.add_option("--name", gltf.name, "Name of the animation (and of the exported mesh node)")
+      ->capture_default_str();
+  app.add_option("--head-joint", onto_options.head_joint,
+                 "--onto: the node that takes the motion's head pose (default: a skin joint "
+                 "named *head*, else the face mesh's node)");
+  app.add_flag("--no-head-pose", no_head_pose, "--onto: leave the head pose out");
   app.add_option("--format", format, "Mesh sequence format: ply | obj")
       ->check(CLI::IsMember({"ply", "obj"}))
       ->capture_default_str();
@@ -134,6 +149,15 @@ int RunRetarget(int argc, char** argv) {
     const Rig source = ReadRig(source_rig_path);
     const Rig target = ReadRig(target_rig_path);
     const Features source_features = RigFeatures(source);
+    if (!onto.empty()) {  // before any work: the rig must be fitted on the character's face
+      const Mesh face = ReadMesh(onto, CliReadOptions(gltf_mesh, app));
+      if (!IsGltfPath(onto)) throw InvalidInput("--onto " + onto + " is not a .glb/.gltf; give the character's glTF");
+      if (face.num_vertices() != target.rest.num_vertices())
+        throw InvalidInput("the target rig has " + std::to_string(target.rest.num_vertices()) +
+                           " vertices, the face mesh of " + onto + " " +
+                           std::to_string(face.num_vertices()) +
+                           "; fit the target rig on the character's face (facerig fit --in " + onto + ")");
+    }
 
     FeatureMotion motion;
     if (motion_inputs.size() == 1 && fs::path(motion_inputs[0]).extension() == ".json") {
@@ -164,7 +188,20 @@ int RunRetarget(int argc, char** argv) {
     const FeatureTransfer ft = BuildFeatureTransfer(c, source.rest, source_features, target, to);
     const RetargetResult result = RetargetMotion(ft, motion, source_features);
 
-    if (to_dir) {
+    if (!onto.empty()) {
+      std::vector<RowMatrixX3d> frames;
+      const RigEvaluator eval(target);
+      for (const auto& d : result.feature_displacements) frames.push_back(eval.Apply(d));
+      onto_options.fps = gltf.fps;
+      onto_options.name = gltf.name;
+      onto_options.head_pose = !no_head_pose;
+      const GltfOntoStats stats =
+          WriteAnimationOnto(onto, CliReadOptions(gltf_mesh, app), out, target.rest.V, frames,
+                             result.frame_names, motion.head_poses, onto_options);
+      LogInfo("retarget: " + std::to_string(stats.new_targets) + " morph targets on '" +
+              stats.face_node + "' (" + std::to_string(stats.primitives) + " primitives)" +
+              (stats.head_node.empty() ? std::string() : ", head pose on '" + stats.head_node + "'"));
+    } else if (to_dir) {
       ExportMeshSequence(out, target, result.feature_displacements, result.frame_names, format);
     } else if (blendshapes) {
       std::vector<RowMatrixX3d> shapes;

@@ -64,9 +64,10 @@ int RunSegment(int argc, char** argv) {
   CLI::App app{"Build the segmentation mesh over the features and assign every vertex to a "
                "segment (A* paths + BFS, slerp-plane pyramids, combined)",
                "facerig segment"};
-  std::string in, features_path, out, method = "combined", preview;
+  std::string in, features_path, out, method = "combined", preview, gltf_mesh;
   SegmentOptions options;
-  app.add_option("--in", in, "Mesh (mm)")->required();
+  app.add_option("--in", in, "Mesh (mm; glTF in metres)")->required();
+  AddGltfMeshOption(app, gltf_mesh);
   app.add_option("--features", features_path, "features.json of this mesh")->required();
   app.add_option("--out", out, "Output segments.json")->required();
   app.add_option("--method", method, "combined | geometric | topological")
@@ -78,7 +79,7 @@ int RunSegment(int argc, char** argv) {
     options.method = method == "geometric"     ? SegmentMethod::kGeometric
                      : method == "topological" ? SegmentMethod::kTopological
                                                : SegmentMethod::kCombined;
-    const Mesh mesh = ReadMesh(in);
+    const Mesh mesh = ReadMesh(in, CliReadOptions(gltf_mesh, app));
     CheckFaceSize(mesh, 1.0, in);
     const Features features = ReadFeaturesFor(features_path, mesh);
     const Segmentation seg = SegmentMesh(mesh, features, options);
@@ -103,9 +104,10 @@ int RunFit(int argc, char** argv) {
                "interpolant (docs/method/rig.md; its negative weights need retarget --as morphs); "
                "the others are baselines",
                "facerig fit"};
-  std::string in, features_path, segments_path, out;
+  std::string in, features_path, segments_path, out, gltf_mesh;
   FitOptions options;
-  app.add_option("--in", in, "Mesh (mm)")->required();
+  app.add_option("--in", in, "Mesh (mm; glTF in metres)")->required();
+  AddGltfMeshOption(app, gltf_mesh);
   app.add_option("--features", features_path, "features.json of this mesh")->required();
   app.add_option("--segments", segments_path, "segments.json (computed when not given)");
   app.add_option("--out", out, "Output .rig")->required();
@@ -120,7 +122,7 @@ int RunFit(int argc, char** argv) {
       ->capture_default_str();
   AddVerbosityFlags(app);
   return RunCommand("fit", app, argc, argv, [&] {
-    const Mesh mesh = ReadMesh(in);
+    const Mesh mesh = ReadMesh(in, CliReadOptions(gltf_mesh, app));
     CheckFaceSize(mesh, 1.0, in);
     const Features features = ReadFeaturesFor(features_path, mesh);
     Segmentation seg;

@@ -9,13 +9,14 @@
 
 #include "core/atomic_file.h"
 #include "core/errors.h"
+#include "core/gltf_io.h"
 #include "core/io_detail.h"
 
 namespace facerig {
 
 namespace {
 
-constexpr const char* kSupported = "supported formats: .ply, .obj, .stl, .off";
+constexpr const char* kSupported = "supported formats: .ply, .obj, .stl, .off, .glb, .gltf (read only)";
 
 std::string LowerExtension(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
@@ -37,7 +38,10 @@ MeshFormat ResolveFormat(const std::string& path, MeshFormat format, const char*
 
 }  // namespace
 
-bool ReadMeshOptions::Check() const { return std::isfinite(scale) && scale > 0.0 && max_bytes > 0; }
+bool ReadMeshOptions::Check() const {
+  return std::isfinite(scale) && scale > 0.0 && max_bytes > 0 && std::isfinite(gltf_mm_per_unit) &&
+         gltf_mm_per_unit > 0.0;
+}
 
 MeshFormat FormatFromPath(const std::string& path) {
   const std::string ext = LowerExtension(path);
@@ -45,6 +49,7 @@ MeshFormat FormatFromPath(const std::string& path) {
   if (ext == ".obj") return MeshFormat::kObj;
   if (ext == ".stl") return MeshFormat::kStl;
   if (ext == ".off") return MeshFormat::kOff;
+  if (ext == ".glb" || ext == ".gltf") return MeshFormat::kGltf;
   return MeshFormat::kAuto;
 }
 
@@ -54,6 +59,7 @@ Mesh ReadMesh(const std::string& path, const ReadMeshOptions& options, MeshForma
                        " (scale must be finite and > 0, max_bytes > 0); fix the options");
   }
   format = ResolveFormat(path, format, "read");
+  if (format == MeshFormat::kGltf) return ReadGltfScene(path, options).mesh;
   const io_detail::FileBytes file(path, options.max_bytes);
   const std::string_view data = file.view();
   Mesh mesh;
@@ -70,6 +76,7 @@ Mesh ReadMesh(const std::string& path, const ReadMeshOptions& options, MeshForma
     case MeshFormat::kOff:
       mesh = io_detail::ReadOff(data, path, options);
       break;
+    case MeshFormat::kGltf:
     case MeshFormat::kAuto:
       break;
   }
@@ -99,6 +106,9 @@ void WriteMesh(const std::string& path, const Mesh& mesh, const WriteMeshOptions
     case MeshFormat::kOff:
       io_detail::WriteOff(path, mesh, options);
       break;
+    case MeshFormat::kGltf:
+      throw InvalidInput("cannot write mesh " + path + " as glTF (facerig reads glTF meshes; "
+                         "facerig retarget writes glTF animations); write .ply, .obj, .stl or .off");
     case MeshFormat::kAuto:
       break;
   }

@@ -1,6 +1,7 @@
 // Mesh file readers and writers: PLY (ASCII, binary little/big endian; vertex colour,
 // normals, per-face texcoords), OBJ (+MTL + texture; quads and n-gons fan-triangulated;
-// UV seams kept on corners), STL (ASCII and binary), OFF.
+// UV seams kept on corners), STL (ASCII and binary), OFF; glTF 2.0 (.glb/.gltf, read only:
+// the face mesh of a character, core/gltf_io.h).
 //
 // Readers keep vertex count and order exactly as in the file. Every malformed input
 // (truncated file, bad header, NaN/Inf, index out of range, zero vertices, unknown
@@ -14,7 +15,7 @@
 
 namespace facerig {
 
-enum class MeshFormat { kAuto, kPly, kObj, kStl, kOff };
+enum class MeshFormat { kAuto, kPly, kObj, kStl, kOff, kGltf };
 
 struct ReadMeshOptions {
   /// Load the OBJ's MTL texture image (map_Kd) when present.
@@ -23,6 +24,10 @@ struct ReadMeshOptions {
   double scale = 1.0;
   /// Refuse files larger than this many bytes (guards against loading a 2 GB file blindly).
   long long max_bytes = 1LL << 30;
+  /// glTF: the node or mesh to read ("" = the largest mesh instance, core/gltf_io.h).
+  std::string gltf_mesh;
+  /// glTF: millimetres per file unit (1000: glTF is in metres), applied before `scale`.
+  double gltf_mm_per_unit = 1000.0;
   bool Check() const;
 };
 
@@ -45,7 +50,8 @@ struct WriteMeshOptions {
 void WriteMesh(const std::string& path, const Mesh& mesh, const WriteMeshOptions& options = {},
                MeshFormat format = MeshFormat::kAuto);
 
-/// Format from a path's extension (.ply/.obj/.stl/.off, case-insensitive); kAuto if unknown.
+/// Format from a path's extension (.ply/.obj/.stl/.off/.glb/.gltf, case-insensitive); kAuto if
+/// unknown.
 MeshFormat FormatFromPath(const std::string& path);
 
 }  // namespace facerig

@@ -25,7 +25,7 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   add_library(facerig_fuzz_readers STATIC
     ${root}/core/errors.cc ${root}/core/sha256.cc ${root}/core/atomic_file.cc ${root}/core/safe_path.cc
     ${root}/core/mesh.cc ${root}/core/topology.cc ${root}/core/mesh_io.cc
-    ${root}/core/ply_io.cc ${root}/core/obj_io.cc ${root}/core/stl_off_io.cc
+    ${root}/core/ply_io.cc ${root}/core/obj_io.cc ${root}/core/stl_off_io.cc ${root}/core/gltf_io.cc
     ${root}/core/camera.cc ${root}/core/progress.cc
     ${root}/landmarks/landmarks_io.cc ${root}/landmarks/features_io.cc
     ${root}/rig/segments_io.cc ${root}/rig/rig.cc ${root}/rig/weight_matrix.cc
@@ -33,9 +33,11 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
     ${root}/retarget/motion_io.cc
     ${root}/capture/colmap_io.cc
     ${root}/cli/pipeline_config.cc)
+  target_compile_definitions(facerig_fuzz_readers PUBLIC
+    TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE)
   target_link_libraries(facerig_fuzz_readers PUBLIC Eigen3::Eigen ${OpenCV_LIBS}
     nlohmann_json::nlohmann_json OpenSSL::Crypto Threads::Threads)
-  set(FACERIG_FUZZ_TARGETS ply obj stl off json rig calibration colmap_text colmap_binary pipeline)
+  set(FACERIG_FUZZ_TARGETS ply obj stl off gltf json rig calibration colmap_text colmap_binary pipeline)
   foreach(t ${FACERIG_FUZZ_TARGETS})
     add_executable(fuzz_${t} fuzz_${t}.cc)
     target_link_libraries(fuzz_${t} PRIVATE facerig_fuzz_readers)

@@ -16,6 +16,7 @@
 #include "landmarks/features_io.h"
 #include "landmarks/landmarks_io.h"
 #include "landmarks/sample_features.h"
+#include "retarget/export_gltf.h"
 #include "retarget/motion_io.h"
 #include "rig/fit_rig.h"
 #include "rig/rig.h"
@@ -96,6 +97,12 @@ int main(int argc, char** argv) {
          "endloop\nendfacet\nendsolid t\n");
     WriteMesh(Scratch("a.off"), mesh);
     Seed("off", "face.off", Read(Scratch("a.off")));
+    {  // glTF as facerig writes it: the face with one morph target
+      GltfExportOptions gltf;
+      gltf.texture = false;
+      ExportBlendshapesGltf(Scratch("a.glb"), mesh, {mesh.V}, {"rest"}, gltf);
+      Seed("gltf", "face.glb", Read(Scratch("a.glb")));
+    }
     Seed("off", "quad.off", "OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n");
     {
       Mesh plain = mesh;

@@ -1,9 +1,5 @@
-# tinygltf (Debian libtinygltf-dev) is used header-only: its implementation is compiled in
-# export_gltf.cc, so the shared libtinygltf is not linked.
-find_file(FACERIG_TINY_GLTF_H tiny_gltf.h)
-if(NOT FACERIG_TINY_GLTF_H)
-  message(FATAL_ERROR "tiny_gltf.h not found: install libtinygltf-dev")
-endif()
+# tinygltf: header-only, its implementation and definitions come with facerig::core
+# (core/gltf_io.cc).
 facerig_add_library(NAME retarget
   SOURCES
     correspond.cc
@@ -11,7 +7,6 @@ facerig_add_library(NAME retarget
     transfer_motion.cc
     motion_io.cc
     export_gltf.cc
+    gltf_onto.cc
   DEPS
     facerig::rig facerig::landmarks facerig::register facerig::core nlohmann_json::nlohmann_json)
-target_compile_definitions(facerig_retarget PUBLIC
-  TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE)

@@ -1,8 +1,5 @@
-// The one translation unit with the tinygltf implementation. Images are PNG bytes encoded
-// with OpenCV, so tinygltf's stb image code is left out: TINYGLTF_NO_STB_IMAGE(_WRITE) and
-// TINYGLTF_NO_EXTERNAL_IMAGE are PUBLIC definitions of facerig_retarget (retarget/CMakeLists),
-// so that every includer of tiny_gltf.h sees the same declarations.
-#define TINYGLTF_IMPLEMENTATION
+// glTF export through tinygltf (its implementation is compiled in core/gltf_io.cc). Images are
+// PNG bytes encoded with OpenCV.
 #include "retarget/export_gltf.h"
 
 #include <tiny_gltf.h>

@@ -73,6 +73,35 @@ std::string PlaneObj() {
   return s;
 }
 
+// A one-triangle glTF: its JSON and binary buffer (3 float positions, 3 ushort indices).
+nlohmann::json TriangleGltf(std::string* bin) {
+  const float v[9] = {0, 0, 0, 0.1f, 0, 0, 0, 0.1f, 0};
+  const uint16_t i[4] = {0, 1, 2, 0};
+  bin->assign(reinterpret_cast<const char*>(v), sizeof v);
+  bin->append(reinterpret_cast<const char*>(i), sizeof i);
+  return {{"asset", {{"version", "2.0"}}},
+          {"scene", 0},
+          {"scenes", {{{"nodes", {0}}}}},
+          {"nodes", {{{"name", "tri"}, {"mesh", 0}}}},
+          {"meshes", {{{"name", "tri"}, {"primitives", {{{"attributes", {{"POSITION", 0}}}, {"indices", 1}}}}}}},
+          {"buffers", {{{"byteLength", bin->size()}}}},
+          {"bufferViews", {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}},
+                           {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", 6}}}},
+          {"accessors", {{{"bufferView", 0}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"},
+                          {"min", {0, 0, 0}}, {"max", {0.1, 0.1, 0}}},
+                         {{"bufferView", 1}, {"componentType", 5123}, {"count", 3}, {"type", "SCALAR"}}}}};
+}
+
+// GLB container: header, JSON chunk, BIN chunk.
+std::string Glb(const nlohmann::json& j, std::string bin) {
+  std::string js = j.dump();
+  while (js.size() % 4) js.push_back(' ');
+  while (bin.size() % 4) bin.push_back('\0');
+  auto u32 = [](uint32_t x) { return std::string(reinterpret_cast<const char*>(&x), 4); };
+  return "glTF" + u32(2) + u32(12 + 8 + js.size() + 8 + bin.size()) + u32(js.size()) + "JSON" + js +
+         u32(bin.size()) + std::string("BIN\0", 4) + bin;
+}
+
 // Stereo capture folder with images of the given sizes and, optionally, no K2 matrix.
 void WriteStereoFolder(const fs::path& dir, cv::Size left, cv::Size right, bool with_k2) {
   fs::create_directories(dir);
@@ -234,6 +263,24 @@ const fs::path& Fixture() {
             "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
             "end_header\n0 0 0\n10 0 inf\n0 10 0\n3 0 1 2\n");
       Write(tmp / "index_out_of_range.obj", "v 0 0 0\nv 10 0 0\nv 0 10 0\nf 1 2 9\n");
+      {  // glTF: a valid triangle, then one fault each
+        std::string bin;
+        nlohmann::json g = TriangleGltf(&bin);
+        Write(tmp / "tri.glb", Glb(g, bin));
+        const std::string glb = Glb(g, bin);
+        Write(tmp / "gltf_truncated.glb", glb.substr(0, glb.size() - 12));
+        nlohmann::json bad = g;
+        bad["accessors"][0]["count"] = 30;
+        Write(tmp / "gltf_bad_accessor.glb", Glb(bad, bin));
+        std::string bad_bin = bin;
+        bad_bin[36 + 4] = 7;  // index 2 -> 7
+        Write(tmp / "gltf_index_out_of_range.glb", Glb(g, bad_bin));
+        fs::create_directories(tmp / "gltf_escape");
+        Write(tmp / "escape.bin", bin);
+        bad = g;
+        bad["buffers"][0]["uri"] = "../escape.bin";
+        Write(tmp / "gltf_escape" / "character.gltf", bad.dump());
+      }
       Write(tmp / "empty.ply", "ply\nformat ascii 1.0\nelement vertex 0\nend_header\n");
       Write(tmp / "no_faces.ply",
             "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
@@ -312,6 +359,13 @@ const std::vector<Case>& Catalogue() {
       {"NanVertex", "clean", "--in {F}/nan.obj --out {O}", "out.ply", "non-finite"},
       {"InfVertex", "landmarks", "--in {F}/inf.ply --out {O}", "out.json", "non-finite"},
       {"FaceIndexOutOfRange", "clean", "--in {F}/index_out_of_range.obj --out {O}", "out.ply", "index_out_of_range.obj:4"},
+      {"GltfTruncatedGlb", "clean", "--in {F}/gltf_truncated.glb --out {O}", "out.ply", "gltf_truncated.glb"},
+      {"GltfAccessorPastItsView", "clean", "--in {F}/gltf_bad_accessor.glb --out {O}", "out.ply", "reads past the end"},
+      {"GltfIndexOutOfRange", "landmarks", "--in {F}/gltf_index_out_of_range.glb --out {O}", "out.json", "index 7 is out of range"},
+      {"GltfBufferEscapesFolder", "clean", "--in {F}/gltf_escape/character.gltf --out {O}", "out.ply", "outside the glTF's folder"},
+      {"GltfNoSuchMesh", "fit", "--in {F}/tri.glb --mesh head --features {F}/features.json --out {O}", "out.rig", "no node or mesh is named 'head'"},
+      {"GltfWriteAsMesh", "clean", "--in {F}/face.ply --out {O}", "out.glb", "cannot write mesh"},
+      {"OntoRigNotFittedOnCharacter", "retarget", "--source-rig {F}/face.rig --target-rig {F}/face.rig --motion {F}/synth/expressions --onto {F}/tri.glb --out {O}", "out.glb", "the target rig has"},
       {"EmptyMesh", "clean", "--in {F}/empty.ply --out {O}", "out.ply", "empty.ply"},
       {"AllNonManifoldFins", "clean", "--in {F}/fins.obj --out {O}", "out.ply", "non-manifold"},
       {"NoFacesClean", "clean", "--in {F}/no_faces.ply --out {O}", "out.ply", "no faces"},

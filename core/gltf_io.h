@@ -1,0 +1,78 @@
+// glTF 2.0 reader (.glb binary or .gltf JSON, through tinygltf): the face mesh of a character.
+//
+// Which mesh: `ReadMeshOptions::gltf_mesh` names a node or a mesh; without a name, the mesh
+// instance (a node with a mesh, in the default scene) with the most vertices, ties broken by
+// node name then node index. Its triangle primitives are joined in primitive order, each
+// primitive's vertices in accessor order (a primitive that shares its POSITION accessor with
+// an earlier one reuses those vertices), so vertex i of the mesh is a fixed vertex of one
+// primitive: the write-back (retarget --onto) relies on this.
+//
+// Frame and units: positions are the node's world transform (its ancestors' and its own
+// matrix or TRS) applied to POSITION, times `gltf_mm_per_unit` (1000: glTF is in metres).
+// A skinned mesh is read as its node places it (the bind pose, as exporters write skins).
+// UVs (TEXCOORD_0, v flipped to the v-up convention of Mesh) when every primitive has them;
+// the base-colour texture of the first primitive whose material has one: a bufferView or data
+// URI image, or an external file looked up with FileNamedIn (the file's folder).
+//
+// External buffers must lie inside the .gltf's folder (PathInside); every accessor, view and
+// index is bounds-checked before it is read. Errors: InvalidInput naming the file.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "core/mesh.h"
+#include "core/mesh_io.h"
+
+namespace facerig {
+
+/// Where a primitive's vertices are in the joined mesh.
+struct GltfPrimitiveRange {
+  int primitive = 0;      ///< index in the glTF mesh's primitives
+  int first_vertex = 0;   ///< row of its vertex 0 in Mesh::V
+  int num_vertices = 0;   ///< its POSITION count
+  bool shared = false;    ///< reuses the vertices of an earlier primitive (same POSITION)
+};
+
+/// The mesh instance read as the face.
+struct GltfFaceMesh {
+  int node = -1;
+  int mesh = -1;
+  std::string node_name, mesh_name;
+  std::vector<GltfPrimitiveRange> primitives;
+  /// The node's world matrix (glTF units): mesh row = world * POSITION * mm_per_unit.
+  Eigen::Matrix4d world = Eigen::Matrix4d::Identity();
+  /// Millimetres per glTF unit used (ReadMeshOptions::gltf_mm_per_unit times scale).
+  double mm_per_unit = 1000.0;
+  /// Morph targets the mesh has already (same count on every primitive).
+  int existing_targets = 0;
+};
+
+/// A character read from glTF: its face mesh and the scene facts the write-back needs.
+struct GltfScene {
+  Mesh mesh;
+  GltfFaceMesh face;
+  /// "node 'name' mesh 'name' (N vertices)" for every mesh instance, scene order.
+  std::vector<std::string> candidates;
+  /// Per node: world matrix (identity for nodes outside the scene), parent (-1: a root of the
+  /// scene, -2: not in the scene), name.
+  std::vector<Eigen::Matrix4d, Eigen::aligned_allocator<Eigen::Matrix4d>> node_world;
+  std::vector<int> node_parent;
+  std::vector<std::string> node_names;
+  /// Nodes that are joints of some skin (each once, in skin order).
+  std::vector<int> skin_joints;
+};
+
+/// True for a .glb or .gltf path (case-insensitive).
+bool IsGltfPath(const std::string& path);
+
+/// Reads the face mesh and scene of a glTF file (ReadMesh calls this for .glb/.gltf).
+GltfScene ReadGltfScene(const std::string& path, const ReadMeshOptions& options = {});
+
+/// Bounds on what a glTF file may ask for (docs/hardening.md).
+inline constexpr long long kGltfMaxVertices = 1LL << 24;
+inline constexpr long long kGltfMaxTriangles = 1LL << 25;
+inline constexpr int kGltfMaxPrimitives = 4096;
+
+}  // namespace facerig
