@@ -3,6 +3,7 @@ facerig_add_test(NAME retarget
     test_correspond.cc
     test_motion_io.cc
     test_export_gltf.cc
+    test_gltf_onto.cc
     test_retarget_synth.cc
     test_ict_retarget.cc
     test_ict_correspond.cc
@@ -10,10 +11,12 @@ facerig_add_test(NAME retarget
   DEPS
     facerig::retarget facerig::fixtures)
 # The glTF-Validator is installed on first use into the build folder (npm, needs the network);
-# the validator test skips with a message when node/npm or the network is unavailable.
+# the validator test skips with a message when node/npm or the network is unavailable. The
+# obj2gltf test uses viewer/node_modules (scripts/install-deps) and skips without it.
 target_compile_definitions(test_retarget PRIVATE
   FACERIG_NPM_DIR="${CMAKE_BINARY_DIR}/npm"
-  FACERIG_GLTF_VALIDATOR_JS="${CMAKE_CURRENT_SOURCE_DIR}/validate_gltf.js")
+  FACERIG_GLTF_VALIDATOR_JS="${CMAKE_CURRENT_SOURCE_DIR}/validate_gltf.js"
+  FACERIG_VIEWER_NODE_MODULES="${PROJECT_SOURCE_DIR}/viewer/node_modules")
 
 # The ICT-FaceKit identity -> identity retargeting table (scripts/ict-retarget-table runs it;
 # not a ctest test: test_retarget's IctRetarget.* runs a few shapes).
