@@ -470,4 +470,13 @@ GltfScene ReadGltfScene(const std::string& path, const ReadMeshOptions& options)
   return s;
 }
 
+std::vector<double> ReadGltfScalars(const std::string& path, const ReadMeshOptions& options,
+                                    int index) {
+  const tinygltf::Model m = LoadModel(path, options.max_bytes);
+  return ReadAccessor(m, index, TINYGLTF_TYPE_SCALAR,
+                      {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
+                       TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT},
+                      kGltfMaxVertices, "animation output", path);
+}
+
 }  // namespace facerig

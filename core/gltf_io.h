@@ -70,6 +70,11 @@ bool IsGltfPath(const std::string& path);
 /// Reads the face mesh and scene of a glTF file (ReadMesh calls this for .glb/.gltf).
 GltfScene ReadGltfScene(const std::string& path, const ReadMeshOptions& options = {});
 
+/// Scalar accessor `index` of a glTF file as numbers (FLOAT, or normalized UNSIGNED_BYTE/SHORT),
+/// bounds-checked like the mesh's: the write-back extends existing morph-weight animations.
+std::vector<double> ReadGltfScalars(const std::string& path, const ReadMeshOptions& options,
+                                    int index);
+
 /// Bounds on what a glTF file may ask for (docs/hardening.md).
 inline constexpr long long kGltfMaxVertices = 1LL << 24;
 inline constexpr long long kGltfMaxTriangles = 1LL << 25;

@@ -305,6 +305,38 @@ int AddTargets(Appender& app, json& mesh, const GltfScene& s, const RowMatrixX3d
   return most_moved;
 }
 
+// Existing animations of the face mesh's morph weights: each sampler's output gets a new
+// accessor with zeros for the added targets (the old accessor stays, unused).
+void ExtendWeightAnimations(Appender& app, json& j, const GltfScene& s, const std::string& path,
+                            const ReadMeshOptions& read, int total) {
+  if (!j.contains("animations")) return;
+  const int old_t = s.face.existing_targets;
+  for (auto& a : j["animations"]) {
+    std::vector<int> done;
+    for (const auto& ch : a.value("channels", json::array())) {
+      const json t = ch.value("target", json::object());
+      const int node = t.value("node", -1), sampler = ch.value("sampler", -1);
+      if (t.value("path", "") != "weights" || node < 0 || node >= static_cast<int>(j["nodes"].size()) ||
+          j["nodes"][node].value("mesh", -1) != s.face.mesh || sampler < 0 ||
+          sampler >= static_cast<int>(a["samplers"].size()) ||
+          std::find(done.begin(), done.end(), sampler) != done.end())
+        continue;
+      done.push_back(sampler);
+      json& smp = a["samplers"][sampler];
+      const std::vector<double> old = ReadGltfScalars(path, read, smp.value("output", -1));
+      if (old_t == 0 || old.size() % old_t)
+        Fail("animation '" + PrintableName(a.value("name", "")) +
+                 "' has a weights output that does not match the face mesh's targets", path,
+             "fix or remove that animation");
+      std::vector<float> grown;
+      for (size_t g = 0; g < old.size() / old_t; ++g)
+        for (int i = 0; i < total; ++i)
+          grown.push_back(i < old_t ? static_cast<float>(old[g * old_t + i]) : 0.0f);
+      smp["output"] = app.Floats(grown, "SCALAR", 1);
+    }
+  }
+}
+
 void WriteContainer(const std::string& out, const Container& c) {
   const std::string text = c.j.dump();
   WriteFileAtomically(out, [&](std::ostream& os) {
@@ -372,17 +404,6 @@ GltfOntoStats WriteAnimationOnto(const std::string& character, const ReadMeshOpt
   Container c = ParseContainer(character, read.max_bytes);
   CheckOutputPlace(c, character, out);
   json& j = c.j;
-  if (j.contains("animations"))
-    for (const auto& a : j["animations"])
-      for (const auto& ch : a.value("channels", json::array())) {
-        const json t = ch.value("target", json::object());
-        const int node = t.value("node", -1);
-        if (t.value("path", "") == "weights" && node >= 0 && node < static_cast<int>(j["nodes"].size()) &&
-            j["nodes"][node].value("mesh", -1) == s.face.mesh)
-          Fail("animation '" + PrintableName(a.value("name", "")) +
-                   "' animates the face mesh's morph weights", character,
-               "remove that animation or pick another mesh with --mesh");
-      }
   Appender app(&c);
   GltfOntoStats stats;
   stats.frames = stats.new_targets = static_cast<int>(frames.size());
@@ -392,6 +413,7 @@ GltfOntoStats WriteAnimationOnto(const std::string& character, const ReadMeshOpt
                                     options.epsilon_mm);
 
   const int total = s.face.existing_targets + static_cast<int>(frames.size());
+  ExtendWeightAnimations(app, j, s, character, read, total);
   const std::vector<double> defaults = j["meshes"][s.face.mesh]["weights"].get<std::vector<double>>();
   std::vector<float> t, w;
   for (size_t k = 0; k < frames.size(); ++k) {

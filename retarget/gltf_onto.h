@@ -14,7 +14,9 @@
 // onto the face mesh's node).
 //
 // Kept: the JSON of every other node, mesh, material, texture, image, skin, accessor, bufferView
-// and animation, and every existing byte of every buffer. New binary data is appended after the
+// and animation, and every existing byte of every buffer. An existing animation of the face
+// mesh's weights gets, per sampler, a new output accessor with zero weights for the added
+// targets (glTF needs one weight per target; its old accessor stays in the file, unused). New binary data is appended after the
 // GLB's BIN chunk (or, when the file has no GLB-stored buffer or is a .gltf, put in a new buffer
 // with a base64 data URI). The head node's `matrix`, when it has one, becomes the same
 // translation/rotation/scale (glTF forbids animating a node with a matrix).
@@ -57,8 +59,7 @@ struct GltfOntoStats {
 /// animation `frames` (absolute face positions per frame, mm, as ReadGltfScene(character, read)
 /// reads the face) against `rest` (the same, at rest: the target rig's rest mesh). `head_poses`
 /// empty or one per frame. Atomic. Throws InvalidInput when the rig's rest mesh is not the
-/// character's face mesh, on a mismatch of counts, or when an existing animation animates the
-/// face mesh's weights; IoError on a write failure.
+/// character's face mesh or on a mismatch of counts; IoError on a write failure.
 GltfOntoStats WriteAnimationOnto(const std::string& character, const ReadMeshOptions& read,
                                  const std::string& out, const RowMatrixX3d& rest,
                                  const std::vector<RowMatrixX3d>& frames,

@@ -192,6 +192,12 @@ Character BuildCharacter(const std::string& path) {
   ch.target_node = 1;
   ch.target_path = "rotation";
   idle.channels.push_back(ch);
+  s.output = b.Acc(std::vector<float>{0, 1}, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_SCALAR, 1);
+  idle.samplers.push_back(s);  // and smiles with its own morph target
+  ch.sampler = 1;
+  ch.target_node = 3;
+  ch.target_path = "weights";
+  idle.channels.push_back(ch);
   b.m.animations.push_back(idle);
   tinygltf::Scene scene;
   scene.nodes = {0, 3};
@@ -289,7 +295,11 @@ TEST(GltfOnto, CharacterKeepsEverythingElseAndTheFaceMoves) {
   for (size_t i = 0; i < j0["accessors"].size(); ++i) EXPECT_EQ(j0["accessors"][i], j1["accessors"][i]);
   for (const char* key : {"materials", "textures", "images", "skins", "scenes"}) EXPECT_EQ(j0[key], j1[key]) << key;
   EXPECT_EQ(j0["meshes"][1], j1["meshes"][1]);  // the eyes
-  EXPECT_EQ(j0["animations"][0], j1["animations"][0]);
+  // Its own animation: the same, but for its weights' output, now one weight per target.
+  EXPECT_EQ(j0["animations"][0]["channels"], j1["animations"][0]["channels"]);
+  EXPECT_EQ(j0["animations"][0]["samplers"][0], j1["animations"][0]["samplers"][0]);
+  const int grown = j1["animations"][0]["samplers"][1]["output"];
+  EXPECT_GE(grown, static_cast<int>(j0["accessors"].size()));
   for (int n : {0, 1, 3, 4, 5}) EXPECT_EQ(j0["nodes"][n], j1["nodes"][n]) << n;
   const nlohmann::json& head = j1["meshes"][0];
   EXPECT_EQ(head["weights"], nlohmann::json({0.25, 0.0, 0.0, 0.0}));
@@ -321,6 +331,7 @@ TEST(GltfOnto, CharacterKeepsEverythingElseAndTheFaceMoves) {
   EXPECT_NEAR(2.0 * std::asin(q[8 + 1]) * 180.0 / M_PI, 10.0, 1e-3);
   const auto w = Read<float>(m, a.samplers[0].output, 1);
   EXPECT_EQ(w, std::vector<float>({0.25f, 1, 0, 0, 0.25f, 0, 1, 0, 0.25f, 0, 0, 1}));
+  EXPECT_EQ(Read<float>(m, grown, 1), std::vector<float>({0, 0, 0, 0, 1, 0, 0, 0}));
   // The Khronos validator: no errors in the input or the output.
   for (const std::string& f : {c.path, out}) {
     int rc = -1;
