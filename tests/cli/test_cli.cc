@@ -249,6 +249,16 @@ TEST(Cli, RetargetsOntoAnotherIdentity) {
   r = RunFacerig(rt + d + "/anim.glb");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_GT(fs::file_size(dir / "anim.glb"), 10000u);
+  // That glTF as a character of its own: B's face read from it (metres -> mm, same vertices as
+  // b.rig), the motion written back onto it as two morph targets, its skin kept.
+  r = RunFacerig(rt + d + "/onto.glb --onto " + d + "/anim.glb --name take");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunFacerig("info " + d + "/onto.glb");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["gltf"]["morph_targets"], 2);
+  r = RunFacerig(rt + d + "/onto_bad.glb --onto " + d + "/anim.glb --mesh nothing");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--mesh names one of: node 'facerig'"), std::string::npos) << r.err;
   r = RunFacerig(rt + d + "/seq/");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   ASSERT_TRUE(fs::exists(dir / "seq" / "jaw_open.ply"));
