@@ -37,6 +37,7 @@
 #include "landmarks/sample_features.h"
 #include "retarget/correspond.h"
 #include "retarget/export_gltf.h"
+#include "retarget/gltf_onto.h"
 #include "retarget/motion_io.h"
 #include "retarget/transfer_motion.h"
 #include "rig/evaluate.h"
@@ -120,6 +121,40 @@ struct Cleaned {
   std::vector<bool> mapped;       // old_from_new >= 0
 };
 
+// The retargeted frames written back into a copy of the character's glTF (target.onto).
+void WriteOnto(const PipelineTarget& T, const PipelineStages& S, const Rig& rig,
+               const RetargetResult& retargeted, const std::vector<MotionHeadPose>& poses,
+               const std::string& out, Stages& stages) {
+  const auto t0 = Clock::now();
+  const RigEvaluator eval(rig);
+  std::vector<RowMatrixX3d> frames;
+  for (const auto& d : retargeted.feature_displacements) frames.push_back(eval.Apply(d));
+  ReadMeshOptions ro;  // as ReadInput read it
+  if (T.units != "mm") ro.gltf_mm_per_unit = 1.0, ro.scale = UnitsToMillimetres(T.units);
+  GltfOntoOptions o;
+  o.fps = S.fps;
+  const fs::path mesh(T.mesh);
+  const std::string file = Path(out, mesh.stem().string() + "_animated" + mesh.extension().string());
+  const GltfOntoStats st =
+      WriteAnimationOnto(T.mesh, ro, file, rig.rest.V, frames, retargeted.frame_names, poses, o);
+  stages.Done("retarget onto the character", t0,
+              {{"out", file}, {"morph_targets", st.new_targets}, {"primitives", st.primitives},
+               {"face_node", st.face_node}, {"head_node", st.head_node}});
+}
+
+// A character's face as read, for the write-back: its vertices must stay the file's.
+Cleaned AsRead(Mesh input) {
+  Cleaned c;
+  c.input = std::move(input);
+  c.mesh = c.input;
+  c.report.vertices_before = c.report.vertices_after = c.mesh.num_vertices();
+  c.report.faces_before = c.report.faces_after = c.mesh.num_faces();
+  c.old_from_new.resize(c.mesh.num_vertices());
+  for (int v = 0; v < c.mesh.num_vertices(); ++v) c.old_from_new[v] = v;
+  c.mapped.assign(c.mesh.num_vertices(), true);
+  return c;
+}
+
 Cleaned Clean(Mesh input, const PipelineStages& s) {
   Cleaned c;
   c.input = std::move(input);
@@ -180,10 +215,13 @@ RowMatrixX3d ToCleanTopology(const Cleaned& c, const RowMatrixX3d& frame) {
 }
 
 // Reads a mesh in `units`; given landmarks are checked against the mesh as read (as
-// `facerig landmarks` wrote them).
+// `facerig landmarks` wrote them). A glTF is read in mm from its metres unless `units` names
+// other units for its numbers.
 Mesh ReadInput(const std::string& path, const std::string& units, const std::string& landmarks,
                LandmarkSet* given) {
-  Mesh mesh = ReadMesh(path);
+  ReadMeshOptions ro;
+  if (units != "mm") ro.gltf_mm_per_unit = 1.0;
+  Mesh mesh = ReadMesh(path, ro);
   if (!landmarks.empty()) {
     *given = ReadLandmarks(landmarks);
     ValidateLandmarks(*given, mesh, landmarks);
@@ -262,6 +300,7 @@ std::string FrameFile(const std::string& dir, const std::string& name, const std
 Mesh ReadScaled(const std::string& path, const std::string& units) {
   ReadMeshOptions ro;
   ro.scale = UnitsToMillimetres(units);
+  if (units != "mm") ro.gltf_mm_per_unit = 1.0;  // as ReadInput
   ro.load_texture = false;
   return ReadMesh(path, ro);
 }
@@ -628,7 +667,8 @@ json RunPipeline(const PipelineConfig& config, const PipelineRunOptions& run) {
   if (T.present) {
     t0 = Clock::now();
     LandmarkSet target_given;
-    const Cleaned target = Clean(ReadInput(T.mesh, T.units, T.landmarks, &target_given), S);
+    Mesh target_read = ReadInput(T.mesh, T.units, T.landmarks, &target_given);
+    const Cleaned target = T.onto ? AsRead(std::move(target_read)) : Clean(std::move(target_read), S);
     WriteMesh(Path(tdir, "clean.ply"), target.mesh);
     stages.Done("target: clean", t0,
                 {{"out", Path(tdir, "clean.ply")},
@@ -733,6 +773,7 @@ json RunPipeline(const PipelineConfig& config, const PipelineRunOptions& run) {
                                                 (shown_truth.num_vertices() ? ", truth" : "")});
       }
       stages.Done("retarget + export", t0, d);
+      if (T.onto) WriteOnto(T, S, *target_rig, retargeted, motion.head_poses, out, stages);
     }
   }
 

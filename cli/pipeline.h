@@ -56,6 +56,9 @@ struct PipelineTarget {
   std::string mesh;
   std::string units = "mm";
   std::string landmarks, landmarks_truth;
+  /// The mesh is a character's glTF: its face mesh is rigged as read (not cleaned) and the
+  /// animation is also written back into a copy of the file, `<stem>_animated.glb|gltf`.
+  bool onto = false;
   /// Ground truth of the retargeted frames: kMeshes = a folder of target-topology meshes
   /// named like the motion frames; kShapes = `<shape>.ply` of the target's topology, with
   /// the actor's blendshape weights applied (the same linear rule).

@@ -9,6 +9,7 @@
 
 #include "cli/pipeline.h"
 #include "core/errors.h"
+#include "core/gltf_io.h"
 #include "core/safe_path.h"
 
 namespace facerig {
@@ -229,11 +230,14 @@ void ParseActor(const Ctx& c, const json& v, PipelineActor& a) {
 }
 
 void ParseTarget(const Ctx& c, const json& v, const PipelineActor& actor, PipelineTarget& t) {
-  c.Keys(v, "target", {"mesh", "units", "landmarks", "landmarks_truth", "truth"});
+  c.Keys(v, "target", {"mesh", "units", "landmarks", "landmarks_truth", "truth", "onto"});
   t.present = true;
   if (!v.contains("mesh")) c.Bad("target", "has no \"mesh\"", "give the target's mesh");
   t.mesh = c.File(v["mesh"], "target.mesh");
   if (v.contains("units")) t.units = c.OneOf(v["units"], "target.units", kUnits);
+  if (v.contains("onto")) t.onto = c.Bool(v["onto"], "target.onto");
+  if (t.onto && !IsGltfPath(t.mesh))
+    c.Bad("target.onto", "needs a .glb or .gltf \"target.mesh\"", "give the character's glTF or drop \"onto\"");
   if (v.contains("landmarks")) t.landmarks = c.File(v["landmarks"], "target.landmarks");
   if (v.contains("landmarks_truth")) t.landmarks_truth = c.File(v["landmarks_truth"], "target.landmarks_truth");
   if (!v.contains("truth")) return;

@@ -186,6 +186,18 @@ TEST(Run, MeshFolderMotionWithTruthFolder) {
   const json eval = json::parse(Slurp(dir / "out" / "actor" / "eval.json"));
   ASSERT_EQ(eval["frames"].size(), 2u);
   EXPECT_EQ(eval["frames"][0]["name"], "jaw_open");
+  // The exported target as a glTF character of its own, retargeted onto and given back.
+  fs::copy_file(dir / "out" / "animation.glb", dir / "character.glb");
+  j["out"] = "onto";
+  j["target"] = {{"mesh", "character.glb"}, {"onto", true}};
+  WriteJson(dir / "onto.json", j);
+  const Result o = Facerig(dir, "run --quiet --config " + (dir / "onto.json").string());
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  const json onto_report = json::parse(Slurp(dir / "onto" / "report.json"));
+  const json* onto = Stage(onto_report, "retarget onto the character");
+  ASSERT_NE(onto, nullptr);
+  EXPECT_EQ((*onto)["morph_targets"], 2);
+  EXPECT_TRUE(fs::exists(dir / "onto" / "character_animated.glb"));
 }
 
 // Bad pipeline files: exit 1, one line naming the problem, no report.json.
