@@ -97,11 +97,26 @@ int main(int argc, char** argv) {
          "endloop\nendfacet\nendsolid t\n");
     WriteMesh(Scratch("a.off"), mesh);
     Seed("off", "face.off", Read(Scratch("a.off")));
-    {  // glTF as facerig writes it: the face with one morph target
+    {  // glTF as facerig writes it: a patch of the face (64 triangles) with one morph target
+      std::vector<bool> keep(mesh.num_faces(), false);
+      for (int f = 0; f < 64 && f < mesh.num_faces(); ++f) keep[f] = true;
+      const Mesh patch = SubMesh(mesh, keep);
       GltfExportOptions gltf;
       gltf.texture = false;
-      ExportBlendshapesGltf(Scratch("a.glb"), mesh, {mesh.V}, {"rest"}, gltf);
-      Seed("gltf", "face.glb", Read(Scratch("a.glb")));
+      gltf.colors = false;
+      ExportBlendshapesGltf(Scratch("a.glb"), patch, {patch.V}, {"rest"}, gltf);
+      Seed("gltf", "patch.glb", Read(Scratch("a.glb")));
+      Seed("gltf", "triangle.gltf",
+           R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],)"
+           R"("nodes":[{"name":"n","mesh":0,"translation":[0,1,0],"children":[1]},{"name":"c"}],)"
+           R"("meshes":[{"name":"m","primitives":[{"attributes":{"POSITION":0},"indices":1}]}],)"
+           R"("buffers":[{"byteLength":44,"uri":"data:application/octet-stream;base64,)"
+           R"(AAAAAAAAAAAAAAAAzczMPQAAAAAAAAAAAAAAAM3MzD0AAAAAAAABAAIAAAA="}],)"
+           R"("bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36},)"
+           R"({"buffer":0,"byteOffset":36,"byteLength":6}],)"
+           R"("accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3",)"
+           R"("min":[0,0,0],"max":[0.1,0.1,0]},)"
+           R"({"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}]})");
     }
     Seed("off", "quad.off", "OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n");
     {
