@@ -43,7 +43,8 @@ bool Inside(const std::string& file, const FileGuard& g) {
 bool GuardedExists(const std::string& file, void* user) {
   auto* g = static_cast<FileGuard*>(user);
   if (!Inside(file, *g)) {
-    if (g->refused.empty()) g->refused = file;
+    // tinygltf tries the glTF's folder, then "./": only the first says where the name points.
+    if (g->refused.empty() && file.rfind(g->dir, 0) == 0) g->refused = file;
     return false;
   }
   std::error_code ec;

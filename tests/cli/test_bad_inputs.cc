@@ -286,6 +286,8 @@ const fs::path& Fixture() {
         bad = g;
         bad["buffers"][0]["uri"] = "../escape.bin";
         Write(tmp / "gltf_escape" / "character.gltf", bad.dump());
+        bad["buffers"][0]["uri"] = "missing.bin";
+        Write(tmp / "gltf_escape" / "missing_buffer.gltf", bad.dump());
       }
       Write(tmp / "empty.ply", "ply\nformat ascii 1.0\nelement vertex 0\nend_header\n");
       Write(tmp / "no_faces.ply",
@@ -369,6 +371,7 @@ const std::vector<Case>& Catalogue() {
       {"GltfAccessorPastItsView", "clean", "--in {F}/gltf_bad_accessor.glb --out {O}", "out.ply", "reads past the end"},
       {"GltfIndexOutOfRange", "landmarks", "--in {F}/gltf_index_out_of_range.glb --out {O}", "out.json", "index 7 is out of range"},
       {"GltfBufferEscapesFolder", "clean", "--in {F}/gltf_escape/character.gltf --out {O}", "out.ply", "outside the glTF's folder"},
+      {"GltfMissingBuffer", "clean", "--in {F}/gltf_escape/missing_buffer.gltf --out {O}", "out.ply", "File not found : missing.bin"},
       {"GltfNoSuchMesh", "fit", "--in {F}/tri.glb --mesh head --features {F}/features.json --out {O}", "out.rig", "no node or mesh is named 'head'"},
       {"GltfWriteAsMesh", "clean", "--in {F}/face.ply --out {O}", "out.glb", "cannot write mesh"},
       {"OntoNeedsGltfRun", "run", "--config {F}/run_onto_ply.json --out {O}", "out", "needs a .glb or .gltf"},
