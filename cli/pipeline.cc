@@ -25,6 +25,7 @@
 #include "landmarks/sample_features.h"
 #include "retarget/correspond.h"
 #include "retarget/export_gltf.h"
+#include "retarget/gltf_onto.h"
 #include "retarget/motion_io.h"
 #include "retarget/transfer_motion.h"
 #include "rig/evaluate.h"
@@ -335,6 +336,19 @@ void EvaluateActor(RunContext& ctx, const RunPlan& plan, const ActorResult& acto
                 {"summary", eval_json["summary"]}});
 }
 
+// A character's face as read, for the write-back: its vertices must stay the file's.
+CleanedFace AsRead(Mesh input) {
+  CleanedFace c;
+  c.input = std::move(input);
+  c.mesh = c.input;
+  c.report.vertices_before = c.report.vertices_after = c.mesh.num_vertices();
+  c.report.faces_before = c.report.faces_after = c.mesh.num_faces();
+  c.old_from_new.resize(c.mesh.num_vertices());
+  for (int v = 0; v < c.mesh.num_vertices(); ++v) c.old_from_new[v] = v;
+  c.mapped.assign(c.mesh.num_vertices(), true);
+  return c;
+}
+
 // target: clean -> landmarks -> correspond -> fit.
 TargetResult RunTargetStages(RunContext& ctx, const ActorResult& actor) {
   const PipelineTarget& T = ctx.config.target;
@@ -342,7 +356,8 @@ TargetResult RunTargetStages(RunContext& ctx, const ActorResult& actor) {
   auto t0 = Clock::now();
   LandmarkSet given;
   TargetResult r;
-  r.face = CleanFace(ReadFaceInput(T.mesh, T.units, T.landmarks, &given), S);
+  Mesh read = ReadFaceInput(T.mesh, T.units, T.landmarks, &given);
+  r.face = T.onto ? AsRead(std::move(read)) : CleanFace(std::move(read), S);
   const std::string clean = JoinPath(ctx.target_dir, "clean.ply");
   WriteMesh(clean, r.face.mesh);
   ctx.log.Done("target: clean", t0, CleanStageDetails(r.face.report, r.face.mesh, clean));
@@ -416,6 +431,28 @@ RetargetOutcome ScoreRetargeted(const PipelineConfig& config, const RunPlan& pla
   return out;
 }
 
+// The retargeted frames written back into a copy of the character's glTF (target.onto).
+void WriteOnto(RunContext& ctx, const Rig& rig, const RetargetResult& retargeted,
+               const std::vector<MotionHeadPose>& poses) {
+  const PipelineTarget& T = ctx.config.target;
+  const auto t0 = Clock::now();
+  const RigEvaluator eval(rig);
+  std::vector<RowMatrixX3d> frames;
+  for (const auto& d : retargeted.feature_displacements) frames.push_back(eval.Apply(d));
+  ReadMeshOptions ro;  // as ReadFaceInput read it
+  if (T.units != "mm") ro.gltf_mm_per_unit = 1.0, ro.scale = UnitsToMillimetres(T.units);
+  GltfOntoOptions o;
+  o.fps = ctx.config.stages.fps;
+  const fs::path mesh(T.mesh);
+  const std::string file =
+      JoinPath(ctx.config.out, mesh.stem().string() + "_animated" + mesh.extension().string());
+  const GltfOntoStats st =
+      WriteAnimationOnto(T.mesh, ro, file, rig.rest.V, frames, retargeted.frame_names, poses, o);
+  ctx.log.Done("retarget onto the character", t0,
+               {{"out", file}, {"morph_targets", st.new_targets}, {"primitives", st.primitives},
+                {"face_node", st.face_node}, {"head_node", st.head_node}});
+}
+
 // The actor's motion onto the target -> animation.glb, scored against the truth, retarget.png.
 RetargetOutcome RunRetargetStage(RunContext& ctx, const RunPlan& plan, const ActorResult& actor,
                                  const MotionResult& motion, const TargetResult& target) {
@@ -459,6 +496,7 @@ RetargetOutcome RunRetargetStage(RunContext& ctx, const RunPlan& plan, const Act
   ctx.previews.push_back({"retarget.png", "retarget: target, retargeted " + retargeted.frame_names[shown] +
                                               (shown_truth.num_vertices() ? ", truth" : "")});
   ctx.log.Done("retarget + export", t0, d);
+  if (ctx.config.target.onto) WriteOnto(ctx, *target.rig, retargeted, motion.motion.head_poses);
   return out;
 }
 

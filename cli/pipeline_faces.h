@@ -34,7 +34,8 @@ CleanedFace CleanFace(Mesh input, const PipelineStages& stages);
 RowMatrixX3d ToCleanTopology(const CleanedFace& face, const RowMatrixX3d& frame);
 
 /// Reads a mesh in `units`; given landmarks are checked against the mesh as read (as
-/// `facerig landmarks` wrote them).
+/// `facerig landmarks` wrote them). A glTF is read in mm from its metres unless `units` names
+/// other units for its numbers.
 Mesh ReadFaceInput(const std::string& path, const std::string& units, const std::string& landmarks,
                    LandmarkSet* given);
 
