@@ -131,6 +131,31 @@ nlohmann::json TrackReport(const TrackResult& r, const std::string& take, const 
             {"dense", r.seconds.dense / n}}}};
 }
 
+// --frames FIRST:COUNT: that many frames from FIRST (0-based) of the take, all inside it.
+std::vector<TakeFrame> FrameRange(const std::vector<TakeFrame>& frames, const std::string& range,
+                                  const std::string& take) {
+  const size_t colon = range.find(':');
+  long first = -1, count = -1;
+  try {
+    size_t a = 0, b = 0;
+    if (colon != std::string::npos) {
+      first = std::stol(range.substr(0, colon), &a);
+      count = std::stol(range.substr(colon + 1), &b);
+    }
+    if (colon == std::string::npos || a != colon || b != range.size() - colon - 1) first = -1;
+  } catch (const std::exception&) {
+    first = -1;
+  }
+  if (first < 0 || count < 1)
+    throw InvalidInput("frame range '" + PrintableName(range) +
+                       "' is not FIRST:COUNT (FIRST >= 0, COUNT >= 1), --frames; e.g. 0:50");
+  if (first + count > static_cast<long>(frames.size()))
+    throw InvalidInput("frame range " + range + " ends after the take's " +
+                       std::to_string(frames.size()) + " frames, " + take +
+                       "; give FIRST + COUNT <= the number of frames");
+  return {frames.begin() + first, frames.begin() + first + count};
+}
+
 }  // namespace
 
 int RunTrack(int argc, char** argv) {
@@ -138,7 +163,7 @@ int RunTrack(int argc, char** argv) {
       "Track a take (a folder of frame meshes or capture folders, head moving) with "
       "the actor's rig: feature motion in the rig's frame and the head pose per frame",
       "facerig track"};
-  std::string rig_path, take, out, meshes, dense, preview, report, units = "mm";
+  std::string rig_path, take, out, meshes, dense, preview, report, frame_range, units = "mm";
   bool world = false;
   int max_bad = -1;
   TrackOptions options;
@@ -153,6 +178,9 @@ int RunTrack(int argc, char** argv) {
   app.add_flag("--world", world, "Write --meshes / --dense in the take's frame (default: rig's)");
   app.add_option("--preview", preview, "PNG: scan and tracked surface (residual) of a few frames");
   app.add_option("--report", report, "JSON: per-frame residuals, flags and time per part");
+  app.add_option("--frames", frame_range,
+                 "Track only frames FIRST..FIRST+COUNT-1 of the take (0-based, name order), "
+                 "FIRST:COUNT: a chunk of a take (facerig batch)");
   app.add_option("--units", units, "Units of the frame meshes: mm|cm|dm|m")->capture_default_str();
   app.add_option("--max-bad-frames", max_bad,
                  "Fail when more frames than this are flagged (-1: never)")
@@ -168,7 +196,8 @@ int RunTrack(int argc, char** argv) {
   return RunCommand("track", app, argc, argv, [&] {
     const Rig rig = ReadRig(rig_path);
     const double scale = UnitsToMillimetres(units);
-    const std::vector<TakeFrame> frames = ListTakeFrames(take);
+    std::vector<TakeFrame> frames = ListTakeFrames(take);
+    if (!frame_range.empty()) frames = FrameRange(frames, frame_range, take);
     std::vector<std::string> names;
     for (const auto& f : frames) names.push_back(f.name);
     std::unique_ptr<MeshFolderWriter> mesh_out, dense_out;

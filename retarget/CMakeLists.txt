@@ -10,6 +10,7 @@ facerig_add_library(NAME retarget
     correspond_preview.cc
     transfer_motion.cc
     motion_io.cc
+    motion_join.cc
     export_gltf.cc
   DEPS
     facerig::rig facerig::landmarks facerig::register facerig::core nlohmann_json::nlohmann_json)

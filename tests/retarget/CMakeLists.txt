@@ -2,6 +2,7 @@ facerig_add_test(NAME retarget
   SOURCES
     test_correspond.cc
     test_motion_io.cc
+    test_motion_join.cc
     test_export_gltf.cc
     test_retarget_synth.cc
     test_ict_retarget.cc
