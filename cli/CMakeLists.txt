@@ -10,6 +10,11 @@ facerig_add_library(NAME cli
     cmd_rig.cc
     cmd_retarget.cc
     cmd_track.cc
+    cmd_motion_join.cc
+    cmd_batch.cc
+    batch_manifest.cc
+    batch_workflow.cc
+    batch_report.cc
     cmd_run.cc
     cmd_demo.cc
     pipeline.cc
@@ -29,5 +34,8 @@ endif()
 target_compile_definitions(facerig_cli PRIVATE
   FACERIG_VIEWER_DIR_DEFAULT="${FACERIG_VIEWER_DIR}"
   FACERIG_THREE_DIR_DEFAULT="${FACERIG_THREE_DIR}")
+# The Snakemake workflow `facerig batch` copies into each batch folder (batch_workflow.cc).
+set_source_files_properties(batch_workflow.cc PROPERTIES
+  COMPILE_DEFINITIONS FACERIG_BATCH_DIR_DEFAULT="${PROJECT_SOURCE_DIR}/batch")
 add_executable(facerig main.cc)
 target_link_libraries(facerig PRIVATE facerig::cli)

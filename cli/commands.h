@@ -31,6 +31,8 @@ int RunCorrespond(int argc, char** argv);
 int RunRetarget(int argc, char** argv);
 int RunTrack(int argc, char** argv);
 int RunInfo(int argc, char** argv);
+int RunMotionJoin(int argc, char** argv);
+int RunBatch(int argc, char** argv);
 int RunRun(int argc, char** argv);
 int RunDemo(int argc, char** argv);
 

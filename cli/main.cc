@@ -23,11 +23,14 @@ const std::vector<CommandEntry>& Commands() {
       {"eval", "compare a rig's reconstruction with ground-truth meshes", RunEval},
       {"track", "track a take (one scan or capture per frame) into feature motion and head pose",
        RunTrack},
+      {"motion-join", "join a take's chunks of tracked motion into one motion", RunMotionJoin},
       {"correspond", "place the actor's features on a target face", RunCorrespond},
       {"retarget", "drive the target's rig with the actor's motion; export glTF or meshes",
        RunRetarget},
       {"info", "print a JSON summary of a mesh or facerig file", RunInfo},
       {"run", "run the whole pipeline from a pipeline file (facerig.pipeline JSON)", RunRun},
+      {"batch", "run a capture day (facerig.batch manifest) through Snakemake, locally or on Slurm",
+       RunBatch},
       {"demo", "run every stage on the built-in synthetic faces", RunDemo},
   };
   return commands;

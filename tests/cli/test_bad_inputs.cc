@@ -268,6 +268,37 @@ const fs::path& Fixture() {
       fs::copy_file(tmp / "km_wide.ply", tmp / "take_km" / "f0000.ply");
       fs::create_directories(tmp / "take_plane");
       fs::copy_file(tmp / "plane.obj", tmp / "take_plane" / "f0000.obj");
+      // Chunk motions for `facerig motion-join`.
+      const std::string frame0 =
+          R"({"name":"f0","positions":[[0,0,0]]})";
+      Write(tmp / "motion_a.json", R"({"format":"facerig.motion","version":1,"units":"mm",)"
+                                   R"("features":1,"ids":[3],"frames":[)" + frame0 + "]}");
+      Write(tmp / "motion_other_ids.json",
+            R"({"format":"facerig.motion","version":1,"units":"mm","features":1,"ids":[4],)"
+            R"("frames":[{"name":"f1","positions":[[0,0,0]]}]})");
+      // Batch manifests: one fault each, paths relative to the fixture folder.
+      const auto manifest = [&](const std::string& name, const std::string& actor,
+                                const std::string& rest) {
+        Write(tmp / name, R"({"format":"facerig.batch","version":1,"actors":[)" + actor + "]" +
+                              rest + "}");
+      };
+      const std::string take = R"("takes":[{"name":"t1","frames":"take_truncated"}])";
+      manifest("batch_name_path.json", R"({"name":"../x","neutral":"face.ply",)" + take + "}", "");
+      manifest("batch_twice.json",
+               R"({"name":"a","neutral":"face.ply",)" + take + R"(},{"name":"a","neutral":"face.ply",)" + take + "}", "");
+      manifest("batch_no_neutral.json", R"({"name":"a","neutral":"no_such.ply",)" + take + "}", "");
+      manifest("batch_neutral_and_capture.json",
+               R"({"name":"a","neutral":"face.ply","capture":{"stereo":"stereo_no_k2"},)" + take + "}", "");
+      manifest("batch_unknown_key.json", R"({"name":"a","neutral":"face.ply","take":[],)" + take + "}", "");
+      manifest("batch_not_a_flag.json", R"({"name":"a","neutral":"face.ply",)" + take + "}",
+               R"(,"options":{"sample":{"cuont":40}})");
+      manifest("batch_reserved_flag.json", R"({"name":"a","neutral":"face.ply",)" + take + "}",
+               R"(,"options":{"track":{"out":"x.json"}})");
+      manifest("batch_chunk_zero.json", R"({"name":"a","neutral":"face.ply",)" + take + "}",
+               R"(,"options":{"track":{"chunk_frames":0}})");
+      manifest("batch_empty_take.json",
+               R"({"name":"a","neutral":"face.ply","takes":[{"name":"t","frames":"take_empty"}]})", "");
+      Write(tmp / "batch_other_format.json", R"({"format":"facerig.pipeline","version":1})");
       fs::create_directories(tmp / "folder.ply");
       Write(tmp / "complete", stamp);
       fs::remove_all(ready);
@@ -363,6 +394,23 @@ const std::vector<Case>& Catalogue() {
       {"TrackTakeOfMixedFrames", "track", "--rig {F}/face.rig --take {F}/take_mixed --out {O}", "motion.json", "take mixes"},
       {"TrackTruncatedFrame", "track", "--rig {F}/face.rig --take {F}/take_truncated --out {O} --meshes {O}.meshes --quiet", "motion.json", "frame 'f0001'"},
       {"TrackFrameInAnotherUnit", "track", "--rig {F}/face.rig --take {F}/take_km --out {O}", "motion.json", "mm across"},
+      {"TrackFramesNotARange", "track", "--rig {F}/face.rig --take {F}/take_truncated --frames 1-2 --out {O}", "motion.json", "is not FIRST:COUNT"},
+      {"TrackFramesPastTheEnd", "track", "--rig {F}/face.rig --take {F}/take_truncated --frames 1:5 --out {O}", "motion.json", "ends after the take's 2 frames"},
+      // Chunks for `facerig motion-join`.
+      {"MotionJoinOverlappingChunks", "motion-join", "--in {F}/motion_a.json {F}/motion_a.json --out {O}", "motion.json", "frame 'f0' is in two chunks"},
+      {"MotionJoinOtherRig", "motion-join", "--in {F}/motion_a.json {F}/motion_other_ids.json --out {O}", "motion.json", "features differ"},
+      // Batch manifests (`facerig batch`).
+      {"BatchManifestMissing", "batch", "--manifest {F}/no_such_day.json --out {O}", "batch", "does not exist"},
+      {"BatchManifestOtherFormat", "batch", "--manifest {F}/batch_other_format.json --out {O}", "batch", "must be \"facerig.batch\""},
+      {"BatchActorNameIsAPath", "batch", "--manifest {F}/batch_name_path.json --out {O}", "batch", "actor name \"../x\" holds a path separator"},
+      {"BatchActorTwice", "batch", "--manifest {F}/batch_twice.json --out {O}", "batch", "has the name \"a\" twice"},
+      {"BatchNeutralMissing", "batch", "--manifest {F}/batch_no_neutral.json --out {O}", "batch", "(\"actors[0].neutral\") does not exist"},
+      {"BatchNeutralAndCapture", "batch", "--manifest {F}/batch_neutral_and_capture.json --out {O}", "batch", "needs one of \"neutral\""},
+      {"BatchUnknownKey", "batch", "--manifest {F}/batch_unknown_key.json --out {O}", "batch", "\"actors[0].take\" is an unknown key"},
+      {"BatchOptionNotAFlag", "batch", "--manifest {F}/batch_not_a_flag.json --out {O}", "batch", "\"options.sample.cuont\" is not a flag of facerig sample"},
+      {"BatchOptionSetByTheWorkflow", "batch", "--manifest {F}/batch_reserved_flag.json --out {O}", "batch", "is set by the workflow itself"},
+      {"BatchChunkOfNoFrames", "batch", "--manifest {F}/batch_chunk_zero.json --out {O}", "batch", "\"options.track.chunk_frames\" must be an integer"},
+      {"BatchTakeWithoutFrames", "batch", "--manifest {F}/batch_empty_take.json --out {O}", "batch", "take has no frames"},
       {"TrackFrameWithoutAFace", "track", "--rig {F}/face.rig --take {F}/take_plane --out {O}", "motion.json", "frame 'f0000'"},
       // Captures.
       {"StereoImagesOfMismatchedSizes", "capture", "--stereo {F}/stereo_mismatch --out {O}", "out.ply", "size"},
