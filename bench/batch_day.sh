@@ -6,7 +6,7 @@
 #
 #   bench/batch_day.sh [FACERIG]     default build/cli/facerig
 #
-# Environment: DAY_FRAMES (frames per take, default 12), DAY_RESOLUTION (vertices of the faces,
+# Environment: DAY_FRAMES (frames of take t1, default 12; t2 has one less), DAY_RESOLUTION (vertices of the faces,
 # 20000), DAY_CHUNK (frames per track job, 6), DAY_COUNT (features, 200), BATCH_CORES (2).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -20,7 +20,7 @@ cleanup() { slurm_down; rm -rf "$scratch"; }
 trap cleanup EXIT
 
 "$root/tests/batch/make_day.sh" "$scratch/day" "$facerig"
-frames=$((2 * 2 * DAY_FRAMES))
+frames=$((2 * (2 * DAY_FRAMES - 1)))
 now() { date +%s.%N; }
 
 t0=$(now)

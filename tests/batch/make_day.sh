@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# The tiny capture day the batch tests share: 2 actors x 2 synthetic takes of 3 frames (scan-like
-# meshes), 2 targets, tracked in chunks of 2 frames. Usage: make_day.sh DIR FACERIG.
-# DAY_FRAMES, DAY_RESOLUTION (vertices), DAY_CHUNK and DAY_COUNT (features) change the day
+# The tiny capture day the batch tests share: 2 actors x 2 synthetic takes (t1: 3 frames, two
+# chunks; t2: 2 frames, one chunk; scan-like meshes), 2 targets, tracked in chunks of 2 frames. Usage: make_day.sh DIR FACERIG.
+# DAY_FRAMES (of t1; t2 has one less), DAY_RESOLUTION (vertices), DAY_CHUNK and DAY_COUNT
+# (features) change the day
 # (bench/batch_day.sh makes a larger one).
 # Writes DIR/in/ (the synthetic inputs), DIR/day.json (the manifest) and DIR/day_bad.json (the
 # same day plus a take whose second frame is truncated). Kept while newer than facerig and this
@@ -33,9 +34,9 @@ synth() {  # name take identity seed frames
 }
 pids=()
 synth ana t1 reference 1 "$frames" & pids+=($!)
-synth ana t2 reference 2 "$frames" & pids+=($!)
+synth ana t2 reference 2 "$((frames - 1))" & pids+=($!)
 synth ben t1 petite 3 "$frames" & pids+=($!)
-synth ben t2 petite 4 "$frames" & pids+=($!)
+synth ben t2 petite 4 "$((frames - 1))" & pids+=($!)
 synth ogre neutral broad_round 1 6 & pids+=($!)
 synth elf neutral narrow_long 1 6 & pids+=($!)
 for p in "${pids[@]}"; do wait "$p" || { echo "make_day: facerig synth failed" >&2; exit 1; }; done

@@ -37,7 +37,9 @@ slurm_up || skip "$slurm_why"
 echo "slurm_day: Slurm up ($SLURM_CONF)"
 
 "$here/make_day.sh" "$day" "$facerig" || fail "make_day.sh failed"
-if [ ! -f "$local_out/actors/ben/takes/t2/retarget/elf.glb" ]; then
+# The local run of Batch.LocalTinyDay when it is of this day, else one here.
+if [ ! -f "$local_out/actors/ben/takes/t2/retarget/elf.glb" ] || [ "$day/day.json" -nt "$local_out/config.json" ]; then
+  rm -rf "$local_out"
   "$facerig" batch --manifest "$day/day.json" --out "$local_out" --cores 2 --quiet >"$work/local.log" 2>&1 ||
     fail "the local run failed: $(tail -3 "$work/local.log")"
 fi
@@ -72,7 +74,7 @@ while IFS= read -r f; do
   cmp -s "$out/$f" "$local_out/$f" || fail "$f differs from the local run's"
   compared=$((compared + 1))
 done < <(cd "$out" && find actors targets -type f ! -name '*.report.json' | sort)
-[ $compared -eq 54 ] || fail "$compared files compared, not the day's 54"
+[ $compared -eq 52 ] || fail "$compared files compared, not the day's 52"
 echo "slurm_day: $compared files equal to the local run's"
 
 # A truncated frame fails its chunk, with facerig's error line in the report.

@@ -1,5 +1,5 @@
-// `facerig batch` locally: the tiny day of tests/batch/make_day.sh (2 actors x 2 takes of 3
-// frames in chunks of 2, 2 targets) through Snakemake, its report, the joined motion's head
+// `facerig batch` locally: the tiny day of tests/batch/make_day.sh (2 actors x 2 takes of 3 and
+// 2 frames in chunks of 2, 2 targets) through Snakemake, its report, the joined motion's head
 // pose against the take tracked whole, byte-identical reruns of a job, resume, and a corrupt
 // frame that fails its chunk and not the day. Skipped when snakemake is not installed.
 #include <gtest/gtest.h>
@@ -54,16 +54,16 @@ TEST(Batch, LocalTinyDay) {
   fs::remove_all(out);
   ASSERT_EQ(Sh(Batch("day.json", out), log), 0) << Slurp(log);
 
-  // Every job done: per actor 5, per take 2 chunks + join + 2 retargets, per actor and target
-  // correspond + fit, per target clean + landmarks.
+  // Every job done: per actor 5, per take its chunks (2 and 1) + join + 2 retargets, per actor
+  // and target correspond + fit, per target clean + landmarks.
   const json r = json::parse(Slurp(out / "batch_report.json"));
-  EXPECT_EQ(r["jobs"]["done"], 2 * 5 + 4 * 5 + 4 * 2 + 2 * 2) << r["jobs"];
+  EXPECT_EQ(r["jobs"]["done"], 2 * 5 + 2 * (5 + 4) + 4 * 2 + 2 * 2) << r["jobs"];
   EXPECT_EQ(r["jobs"]["failed"], 0);
   EXPECT_TRUE(r["failures"].empty());
   for (const char* a : kActors)
     for (const char* t : kTakes) {
       const json& take = r["actors"][a]["takes"][t];
-      EXPECT_EQ(take["frames_tracked"], 3) << a << " " << t;
+      EXPECT_EQ(take["frames_tracked"], t == std::string("t1") ? 3 : 2) << a << " " << t;
       EXPECT_LT(take["residual_median_mm"].get<double>(), 0.5) << a << " " << t;
       EXPECT_EQ(take["border_steps_flagged"], 0) << a << " " << t;
       for (const json& j : take["jobs"]) EXPECT_GE(j["seconds"].get<double>(), 0) << j;
@@ -122,7 +122,7 @@ TEST(Batch, LocalTinyDay) {
   ASSERT_EQ(Sh(Batch("day.json", out), log), 0) << Slurp(log);
   EXPECT_TRUE(fs::exists(lost));
   EXPECT_EQ(fs::last_write_time(kept), kept_time);
-  EXPECT_NE(Slurp(log).find("1 of 1 steps (100%) done"), std::string::npos) << Slurp(log);
+  EXPECT_NE(Slurp(log).find("2 of 2 steps (100%) done"), std::string::npos) << Slurp(log);  // retarget, all
 
   // A truncated frame fails its chunk with facerig's error line; the rest of the day is done.
   EXPECT_EQ(Sh(Batch("day_bad.json", out), log), 1) << Slurp(log);
