@@ -75,7 +75,8 @@ std::vector<std::string> SnakemakeCommand(const std::string& out, const Snakemak
   o.Check();
   std::vector<std::string> argv = {"snakemake", "--snakefile", out + "/Snakefile", "--directory",
                                    out,         "--keep-going", "--retries",
-                                   std::to_string(o.retries), "--printshellcmds"};
+                                   std::to_string(o.retries)};
+  if (!o.quiet) argv.push_back("--printshellcmds");
   if (o.slurm) {
     argv.insert(argv.end(), {"--slurm", "--jobs", std::to_string(o.jobs),
                              "--max-status-checks-per-second", "1", "--local-cores",
@@ -86,6 +87,7 @@ std::vector<std::string> SnakemakeCommand(const std::string& out, const Snakemak
     argv.insert(argv.end(), {"--cores", std::to_string(o.cores)});
   }
   if (o.dry_run) argv.push_back("--dry-run");
+  if (o.quiet) argv.push_back("--quiet");
   return argv;
 }
 

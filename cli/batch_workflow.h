@@ -23,6 +23,8 @@ struct SnakemakeOptions {
   int jobs = 100;
   std::string partition;
   bool dry_run = false;
+  /// Snakemake without its progress and rule lines (errors only).
+  bool quiet = false;
   int retries = 0;
   bool Check() const;
 };

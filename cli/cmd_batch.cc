@@ -92,6 +92,7 @@ int RunBatch(int argc, char** argv) {
     }
     if (manifest_path.empty())
       throw InvalidInput("no manifest, --manifest; give the day's facerig.batch file");
+    sm.quiet = GetVerbosity() == Verbosity::kQuiet;
     sm.Check();
     const std::string binary = ThisBinary();
     const BatchManifest m = ReadBatchManifest(manifest_path);

@@ -11,14 +11,14 @@ slurm_down() {
     [ -s "$f" ] && pids+=("$(cat "$f")")
   done
   if [ ${#pids[@]} -gt 0 ]; then
-    kill "${pids[@]}" 2>/dev/null
+    kill "${pids[@]}" 2>/dev/null || true
     for _ in $(seq 30); do
       alive=0
       for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done
       [ $alive = 0 ] && break
       sleep 0.2
     done
-    for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null; done
+    for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null || true; done
   fi
   rm -rf "$work"
   work=""
