@@ -5,7 +5,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
+#include <thread>
 #include <filesystem>
 
 #include "core/errors.h"
@@ -62,6 +64,10 @@ json BatchConfig(const BatchManifest& m, const std::string& facerig_binary) {
   return {{"format", "facerig.batch_config"}, {"version", 1},      {"facerig", facerig_binary},
           {"chunk_frames", m.chunk_frames},   {"actors", actors},  {"targets", targets},
           {"args", args},                     {"resources", resources}};
+}
+
+int SnakemakeOptions::DefaultCores() {
+  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
 }
 
 bool SnakemakeOptions::Check() const {

@@ -17,7 +17,9 @@ namespace facerig {
 nlohmann::json BatchConfig(const BatchManifest& manifest, const std::string& facerig_binary);
 
 struct SnakemakeOptions {
-  int cores = 1;
+  /// Local: cores Snakemake may use (default: the machine's); Slurm: cores for local rules.
+  int cores = DefaultCores();
+  static int DefaultCores();
   bool slurm = false;
   /// Slurm: jobs submitted at once, partition ("" = the cluster's default).
   int jobs = 100;

@@ -72,8 +72,8 @@ int RunBatch(int argc, char** argv) {
   app.add_option("--manifest", manifest_path, "The day's facerig.batch manifest (JSON)");
   app.add_option("--out", out, "Batch folder (created if missing): config, Snakefile, outputs")
       ->required();
-  app.add_option("--cores", sm.cores, "Local: cores to use; Slurm: cores for local rules")
-      ->capture_default_str();
+  app.add_option("--cores", sm.cores,
+                 "Local: cores to use (default: the machine's); Slurm: cores for local rules");
   app.add_flag("--slurm", sm.slurm, "Submit every job to Slurm (snakemake --slurm)");
   app.add_option("--jobs", sm.jobs, "Slurm: jobs queued at once")->capture_default_str();
   app.add_option("--partition", sm.partition, "Slurm: partition (default: the cluster's)");

@@ -10,7 +10,7 @@ add_dependencies(test_run facerig)
 facerig_add_test(NAME track_cli SOURCES test_track_cli.cc DEPS facerig::core facerig::rig facerig::retarget)
 target_compile_definitions(test_track_cli PRIVATE FACERIG_BINARY="$<TARGET_FILE:facerig>")
 add_dependencies(test_track_cli facerig)
-facerig_add_test(NAME batch SOURCES test_batch.cc DEPS facerig::core facerig::retarget)
+facerig_add_test(NAME batch SOURCES test_batch.cc DEPS facerig::cli)
 target_compile_definitions(test_batch PRIVATE FACERIG_BINARY="$<TARGET_FILE:facerig>"
                                               FACERIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_batch facerig)
@@ -19,5 +19,5 @@ add_dependencies(test_batch facerig)
 add_test(NAME Batch.SlurmDay
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/batch/slurm_day.sh $<TARGET_FILE:facerig>
                  ${CMAKE_BINARY_DIR}/test_tmp)
-set_tests_properties(Batch.SlurmDay PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 RUN_SERIAL TRUE
+set_tests_properties(Batch.SlurmDay PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400
                      DEPENDS Batch.LocalTinyDay)

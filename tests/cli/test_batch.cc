@@ -6,11 +6,15 @@
 #include <sys/wait.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "cli/batch_manifest.h"
+#include "cli/batch_report.h"
+#include "cli/batch_workflow.h"
 #include "retarget/motion_io.h"
 
 namespace fs = std::filesystem;
@@ -35,6 +39,57 @@ const fs::path kDay = kRoot / "day";  // shared with tests/batch/slurm_day.sh
 std::string Batch(const std::string& manifest, const fs::path& out) {
   return kFacerig + " batch --manifest " + (kDay / manifest).string() + " --out " + out.string() +
          " --cores 2";
+}
+
+void Write(const fs::path& p, const std::string& text) {
+  fs::create_directories(p.parent_path());
+  std::ofstream(p, std::ios::binary) << text;
+}
+
+// The manifest into the workflow config, and the report read from a folder's files alone
+// (in-process, no Snakemake: what the sanitizer run covers of `facerig batch`).
+TEST(Batch, ConfigAndReportFromFiles) {
+  const fs::path dir = kRoot / "report_only";
+  fs::remove_all(dir);
+  for (const char* f : {"f0000.ply", "f0001.ply", "f0002.ply"}) Write(dir / "take" / f, "ply\n");
+  Write(dir / "neutral.ply", "ply\n");
+  Write(dir / "day.json", R"({"format":"facerig.batch","version":1,
+    "actors":[{"name":"ana","neutral":"neutral.ply","takes":[{"name":"t1","frames":"take"}]}],
+    "targets":[{"name":"elf","mesh":"neutral.ply"}],
+    "options":{"sample":{"count":40,"preview":false},"track":{"chunk_frames":2,"iterations":3}},
+    "resources":{"track":{"mem_mb":500}}})");
+  const facerig::BatchManifest m = facerig::ReadBatchManifest((dir / "day.json").string());
+  EXPECT_EQ(m.chunk_frames, 2);
+  EXPECT_EQ(m.args.at("sample"), (std::vector<std::string>{"--count", "40"}));
+  EXPECT_EQ(m.args.at("track"), (std::vector<std::string>{"--iterations", "3"}));
+  const json config = facerig::BatchConfig(m, "/bin/facerig");
+  const json& take = config["actors"]["ana"]["takes"]["t1"];
+  EXPECT_EQ(take["frames"].size(), 3u);
+  EXPECT_EQ(take["chunks"]["c000"], json::array({0, 2}));
+  EXPECT_EQ(take["chunks"]["c001"], json::array({2, 1}));
+  EXPECT_EQ(config["resources"]["track"]["mem_mb"], 500);
+  const std::vector<std::string> cmd =
+      facerig::SnakemakeCommand("/o", {1, true, 4, "", false, false, 2});
+  EXPECT_NE(std::find(cmd.begin(), cmd.end(), "--slurm"), cmd.end());
+  EXPECT_NE(std::find(cmd.begin(), cmd.end(), "--max-status-checks-per-second"), cmd.end());
+
+  // A done clean (output and benchmark), a failed chunk (its log), the rest not run.
+  const fs::path out = dir / "out";
+  Write(out / "config.json", config.dump());
+  Write(out / "actors/ana/clean.ply", "ply\n");
+  Write(out / "benchmarks/clean/ana.tsv", "s\th:m:s\n1.25\t0:00:01\n");
+  Write(out / "logs/track/ana.t1.c001.log",
+        "progress\nfacerig track: error: frame 'f0002' could not be read (x), y; z\n");
+  const json r = facerig::BatchReport(out.string());
+  EXPECT_EQ(r["jobs"]["done"], 1);
+  EXPECT_EQ(r["jobs"]["failed"], 1);
+  EXPECT_EQ(r["jobs"]["not_run"], 4 + 3 + 2 + 2);  // actor, take, pair, target
+  EXPECT_EQ(r["actors"]["ana"]["jobs"][0]["seconds"], 1.25);
+  ASSERT_EQ(r["failures"].size(), 1u);
+  EXPECT_EQ(r["failures"][0]["chunk"], "ana.t1.c001");
+  EXPECT_EQ(r["failures"][0]["error"], "facerig track: error: frame 'f0002' could not be read (x), y; z");
+  const std::string md = facerig::BatchReportMarkdown(r);
+  EXPECT_NE(md.find("1 done, 1 failed"), std::string::npos) << md;
 }
 
 const char* kActors[] = {"ana", "ben"};
