@@ -6,6 +6,7 @@ facerig_add_library(NAME retarget
     correspond_preview.cc
     transfer_motion.cc
     motion_io.cc
+    motion_join.cc
     export_gltf.cc
     gltf_onto.cc
   DEPS
