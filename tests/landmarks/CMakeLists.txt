@@ -4,3 +4,7 @@ facerig_add_test(NAME landmarks
     test_fiducials.cc
   DEPS
     facerig::landmarks facerig::fixtures)
+
+# Per-fiducial error on captured scans, the synthetic sweep and the real faces (not a ctest test).
+facerig_add_tool(NAME landmarks_table SOURCES landmarks_table.cc
+  DEPS facerig::landmarks facerig::fixtures facerig::capture)

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "tests/extract_archive.h"
+#include "tests/landmarks/fiducial_data.h"
 
 #include <Eigen/Geometry>
 #include <chrono>
@@ -34,6 +35,7 @@ namespace facerig {
 namespace {
 
 namespace fs = std::filesystem;
+using namespace facerig::testing;
 
 std::string TmpDir() {
   const std::string d = std::string(FACERIG_TEST_TMP) + "/landmarks";
@@ -156,112 +158,6 @@ TEST(Curvature, CylinderIsARidge) {
 // ---------------------------------------------------------------------------------------------
 // Synthetic faces.
 
-struct Pose {
-  Eigen::Matrix3d R;
-  Eigen::Vector3d t;
-  double mm_per_unit;
-};
-
-Pose RandomPose(std::mt19937& rng) {
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  Eigen::Vector3d axis(u(rng), u(rng), u(rng));
-  axis.normalize();
-  const double angle = M_PI * u(rng);
-  const double units[] = {1.0, 10.0, 100.0, 1000.0};
-  Pose p;
-  p.R = Eigen::AngleAxisd(angle, axis).toRotationMatrix();
-  p.mm_per_unit = units[std::uniform_int_distribution<int>(0, 3)(rng)];
-  p.t = Eigen::Vector3d(u(rng), u(rng), u(rng)) * 300.0;  // mm
-  return p;
-}
-
-// mesh_units = (R * p_mm + t) / mm_per_unit
-Mesh ApplyPose(const Mesh& m, const Pose& p, double noise_mm, std::mt19937& rng) {
-  Mesh out = m;
-  std::normal_distribution<double> n(0.0, noise_mm);
-  for (int i = 0; i < m.num_vertices(); ++i) {
-    Eigen::Vector3d q = m.V.row(i).transpose();
-    if (noise_mm > 0) q += Eigen::Vector3d(n(rng), n(rng), n(rng));
-    out.V.row(i) = ((p.R * q + p.t) / p.mm_per_unit).transpose();
-  }
-  if (m.has_normals()) out.N = (m.N * p.R.transpose()).eval();
-  if (noise_mm > 0) UpdateNormals(out);
-  return out;
-}
-
-// Removes the faces around a few random points away from the fiducials ("a few holes").
-Mesh PunchHoles(const Mesh& m, const std::vector<GroundTruthLandmark>& gt, int count,
-                std::mt19937& rng) {
-  std::vector<bool> keep(m.num_faces(), true);
-  std::uniform_int_distribution<int> pick(0, m.num_vertices() - 1);
-  int made = 0;
-  for (int attempt = 0; attempt < 1000 && made < count; ++attempt) {
-    const Eigen::Vector3d c = m.V.row(pick(rng)).transpose();
-    bool near = false;
-    for (const auto& g : gt) near |= (g.position - c).norm() < 25.0;
-    if (near) continue;
-    for (int f = 0; f < m.num_faces(); ++f)
-      if ((m.V.row(m.F(f, 0)).transpose() - c).norm() < 2.5) keep[f] = false;
-    ++made;
-  }
-  // Keep every vertex (and so the ground-truth vertex indices); drop only faces.
-  Mesh full = m;
-  int n = 0;
-  for (bool k : keep) n += k;
-  full.F.resize(n, 3);
-  if (m.has_uvs()) full.FUV.resize(n, 3);
-  for (int f = 0, j = 0; f < m.num_faces(); ++f) {
-    if (!keep[f]) continue;
-    full.F.row(j) = m.F.row(f);
-    if (m.has_uvs()) full.FUV.row(j) = m.FUV.row(f);
-    ++j;
-  }
-  full.N.resize(0, 3);
-  UpdateNormals(full);
-  return full;
-}
-
-struct ErrorTable {
-  std::map<std::string, std::vector<double>> err;
-  std::map<std::string, int> missing;
-  void Add(const std::string& name, double e) { err[name].push_back(e); }
-  void Print(const std::string& title) const {
-    std::printf("\n%s\n%-18s %5s %7s %7s %7s %5s\n", title.c_str(), "landmark", "n", "mean",
-                "p95", "max", "miss");
-    double all = 0;
-    int n = 0;
-    for (const auto& [name, v] : err) {
-      std::vector<double> s = v;
-      std::sort(s.begin(), s.end());
-      double m = 0;
-      for (double x : s) m += x;
-      all += m;
-      n += s.size();
-      m /= s.size();
-      const double p95 = s[std::min(s.size() - 1, static_cast<size_t>(0.95 * s.size()))];
-      const auto it = missing.find(name);
-      std::printf("%-18s %5zu %7.2f %7.2f %7.2f %5d\n", name.c_str(), s.size(), m, p95, s.back(),
-                  it == missing.end() ? 0 : it->second);
-    }
-    for (const auto& [name, c] : missing)
-      if (!err.count(name)) std::printf("%-18s %5d %7s %7s %7s %5d\n", name.c_str(), 0, "-", "-", "-", c);
-    std::printf("%-18s %5d %7.2f\n", "all", n, n ? all / n : 0.0);
-  }
-  double Mean(const std::string& name) const {
-    const auto& v = err.at(name);
-    double m = 0;
-    for (double x : v) m += x;
-    return m / v.size();
-  }
-  double Percentile(const std::string& name, double q) const {
-    std::vector<double> s = err.at(name);
-    std::sort(s.begin(), s.end());
-    return s[std::min(s.size() - 1, static_cast<size_t>(q * s.size()))];
-  }
-  double Max(const std::string& name) const {
-    return *std::max_element(err.at(name).begin(), err.at(name).end());
-  }
-};
 
 TEST(FaceFrame, RecoversPoseAndUnitsOfSyntheticFaces) {
   std::mt19937 rng(7);
@@ -343,108 +239,11 @@ TEST(FaceFrame, RefitAboutAKnownNoseTip) {
   EXPECT_THROW(RefineFaceFrameAt(Mesh{}, any, Eigen::Vector3d(NAN, 0, 0)), InvalidInput);
 }
 
-ErrorTable RunSynth(bool use_dlib, int resolution, const std::vector<int>& identities,
-                    bool all_expressions, int seed, bool textured = true) {
-  std::mt19937 rng(seed);
-  ErrorTable table;
-  SynthFaceOptions so;
-  so.resolution = resolution;
-  // FACERIG_LM_GREY: faces without texture (development: the grey-mesh rules on synthetic
-  // faces; the sweep's bounds below are for textured faces).
-  so.texture_size = textured && !std::getenv("FACERIG_LM_GREY") ? 512 : 0;
-  std::vector<ExpressionWeights> exprs = {{}};
-  if (all_expressions)
-    for (const auto& e : ExpressionNames()) exprs.push_back({{e, 1.0}});
-  DetectLandmarksOptions opt;
-  opt.use_dlib = use_dlib;
-  opt.output_dlib68 = false;
-  opt.dlib.yaw_deg = {0.0};  // one frontal view keeps the test fast
-  FILE* dump = std::getenv("FACERIG_LM_DUMP") ? std::fopen(std::getenv("FACERIG_LM_DUMP"), "w")
-                                                : nullptr;
-  for (int id : identities) {
-    for (const auto& w : exprs) {
-      const SynthFace face = GenerateSynthFace(BuiltinIdentity(id), w, so);
-      const Pose p = RandomPose(rng);
-      Mesh m = PunchHoles(face.mesh, face.landmarks, 3, rng);
-      m = ApplyPose(m, p, 0.1, rng);
-      const std::string expr = w.empty() ? "neutral" : w.begin()->first;
-      // Development: FACERIG_LM_ONLY="id:expr,id:expr,id" runs only those faces (the others
-      // are still generated, so the random poses stay those of the full sweep).
-      if (const char* only = std::getenv("FACERIG_LM_ONLY")) {
-        const std::string list = std::string(",") + only + ",";
-        if (list.find("," + std::to_string(id) + ",") == std::string::npos &&
-            list.find("," + std::to_string(id) + ":" + expr + ",") == std::string::npos)
-          continue;
-      }
-      DetectLandmarksReport rep;
-      const auto lms = DetectLandmarks(m, opt, &rep);
-      if (std::getenv("FACERIG_LM_VERBOSE")) {
-        for (const auto& note : rep.notes)
-          std::printf("  id %d expr %s note: %s\n", id, expr.c_str(), note.c_str());
-        const auto deg = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-          return std::acos(std::clamp(a.dot(b), -1.0, 1.0)) * 180 / M_PI;
-        };
-        std::printf("  id %d expr %s frame: forward error %.2f deg, up error %.2f deg\n", id,
-                    expr.c_str(), deg(rep.frame.forward, p.R.col(2)),
-                    deg(rep.frame.up, p.R.col(1)));
-      }
-      if (const char* dir = std::getenv("FACERIG_LM_PREVIEW_DIR")) {
-        // Development: the preview with the detections and the ground truth ("gt_" labels).
-        std::vector<Landmark> all = lms;
-        for (const auto& g : face.landmarks) {
-          Landmark l;
-          l.name = "gt_" + g.name;
-          l.vertex = g.vertex;
-          l.position = p.R * g.position + p.t;
-          l.cue = "truth";
-          all.push_back(l);
-        }
-        WriteLandmarkPreview(std::string(dir) + "/id" + std::to_string(id) + "_" + expr + ".png",
-                             m, rep.frame, all);
-      }
-      for (size_t k = 0; k < face.landmarks.size(); ++k) {
-        const auto& g = face.landmarks[k];
-        const Landmark& lm = lms[k];
-        EXPECT_EQ(lm.name, g.name);
-        if (!lm.found()) {
-          table.missing[g.name]++;
-          if (dump)
-            std::fprintf(dump, "%d\t%s\t%s\tmissing\tnan\tnan\tnan\tnan\t%.3f\t%.3f\t%.3f\t0\n", id,
-                         expr.c_str(), g.name.c_str(), g.position.x(), g.position.y(),
-                         g.position.z());
-          continue;
-        }
-        // Back to the head frame (mm).
-        const Eigen::Vector3d q = p.R.transpose() * (lm.position - p.t);
-        const double e = (q - g.position).norm();
-        table.Add(g.name, e);
-        if (dump)  // Development: FACERIG_LM_DUMP=file.tsv, one row per landmark.
-          std::fprintf(dump, "%d\t%s\t%s\t%s\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.2f\n",
-                       id, expr.c_str(), g.name.c_str(), lm.cue.c_str(), e, q.x(), q.y(), q.z(),
-                       g.position.x(), g.position.y(), g.position.z(), lm.confidence);
-        if (e > 2.0 && std::getenv("FACERIG_LM_VERBOSE"))
-          std::printf("  id %d expr %s: %s error %.2f mm (cue %s) at %.1f %.1f %.1f, truth %.1f "
-                      "%.1f %.1f\n",
-                      id, expr.c_str(), g.name.c_str(), e, lm.cue.c_str(), q.x(), q.y(), q.z(),
-                      g.position.x(), g.position.y(), g.position.z());
-      }
-    }
-  }
-  if (dump) std::fclose(dump);
-  return table;
-}
 
 TEST(Fiducials, SyntheticFacesGeometry) {
   std::vector<int> ids;
-  // FACERIG_LM_IDS=n limits the run to the first n identities (development).
-  const int n_ids = std::getenv("FACERIG_LM_IDS") ? std::atoi(std::getenv("FACERIG_LM_IDS"))
-                                                  : NumBuiltinIdentities();
-  for (int i = 0; i < std::min(n_ids, NumBuiltinIdentities()); ++i) ids.push_back(i);
-  // FACERIG_LM_NO_DLIB: the geometric and colour cues alone (development; the bounds below
-  // are for all cues).
-  // FACERIG_LM_RES: another mesh resolution (development; the bounds are for 20000).
-  const int res = std::getenv("FACERIG_LM_RES") ? std::atoi(std::getenv("FACERIG_LM_RES")) : 20000;
-  const ErrorTable t = RunSynth(!std::getenv("FACERIG_LM_NO_DLIB"), res, ids, true, 11);
+  for (int i = 0; i < NumBuiltinIdentities(); ++i) ids.push_back(i);
+  const ErrorTable t = RunSynth(true, 20000, ids, true, 11);
   t.Print("Synthetic faces (every identity x neutral + every expression, random pose/units, "
           "0.1 mm noise, holes), all cues (dlib: one frontal view)");
   // Issue 4 asks for every fiducial within 2 mm, mean <= 1 mm: both are reached since session
@@ -547,202 +346,20 @@ TEST(Fiducials, DenseGreyFacesEyeCorners) {
 // ---------------------------------------------------------------------------------------------
 // ICT-FaceKit.
 
-struct Ict {
-  Mesh neutral;  // face + head (vertices 0..11247), mm
-  std::vector<int> lm68;
-  std::map<std::string, RowMatrixX3d> deltas;  // expression deltas (mm)
-  std::vector<RowMatrixX3d> id_modes;          // identity deltas (mm)
-};
-
-const std::string kIctDir = std::string(FACERIG_SHARED_DATA) + "/ict-facekit";
-
-Mesh IctSubset(const Mesh& full) {
-  std::vector<bool> keep(full.num_faces(), false);
-  for (int f = 0; f < full.num_faces(); ++f)
-    keep[f] = full.F.row(f).maxCoeff() < 11248;
-  Mesh m;
-  m.V = full.V.topRows(11248);
-  int n = 0;
-  for (bool k : keep) n += k;
-  m.F.resize(n, 3);
-  int j = 0;
-  for (int f = 0; f < full.num_faces(); ++f)
-    if (keep[f]) m.F.row(j++) = full.F.row(f);
-  UpdateNormals(m);
-  return m;
-}
-
-// FACERIG_LM_ICT_ALL: Fiducials.IctFaceKit scores the neutral and all 57 expressions of
-// expressions.tar.xz (no identities) and prints the tables without asserting (development).
-bool IctAllExpressions() { return std::getenv("FACERIG_LM_ICT_ALL") != nullptr; }
-
-const Ict* LoadIct(bool identities) {
-  static std::unique_ptr<Ict> ict;
-  static bool have_ids = false;
-  if (!fs::exists(kIctDir + "/generic_neutral_mesh.obj")) return nullptr;
-  ReadMeshOptions ro;
-  ro.load_texture = false;
-  ro.scale = 10.0;  // cm -> mm
-  if (!ict) {
-    ict = std::make_unique<Ict>();
-    const Mesh full = ReadMesh(kIctDir + "/generic_neutral_mesh.obj", ro);
-    ict->neutral = IctSubset(full);
-    std::ifstream in(kIctDir + "/landmarks_multipie68_vertex_indices.txt");
-    std::string line;
-    while (std::getline(in, line)) {
-      if (line.empty() || line[0] == '#') continue;
-      std::istringstream ss(line);
-      int v;
-      while (ss >> v) ict->lm68.push_back(v);
-      break;
-    }
-    const std::string dir = std::string(FACERIG_TEST_TMP) + "/ict_expressions_lm";
-    if (!facerig::testing::ExtractArchiveOnce(kIctDir + "/expressions.tar.xz", dir)) return nullptr;
-    std::vector<std::string> names = {"jawOpen", "mouthSmile_L", "mouthSmile_R", "mouthPucker",
-                                      "browInnerUp_L", "eyeBlink_L", "eyeBlink_R", "mouthFunnel",
-                                      "cheekPuff_L", "mouthLeft", "noseSneer_L", "mouthStretch_R"};
-    if (IctAllExpressions()) {
-      // Development: every expression of the archive (a wider set than the test's 12, so the
-      // cues are not tuned to those).
-      names.clear();
-      for (const auto& f : fs::directory_iterator(dir))
-        if (f.path().extension() == ".obj") names.push_back(f.path().stem().string());
-      std::sort(names.begin(), names.end());
-    }
-    for (const auto& e : names) {
-      const Mesh m = ReadMesh(dir + "/" + e + ".obj", ro);
-      ict->deltas[e] = m.V.topRows(11248) - ict->neutral.V;
-    }
-  }
-  if (identities && !have_ids) {
-    const std::string dir = std::string(FACERIG_TEST_TMP) + "/ict_identities_lm";
-    if (!facerig::testing::ExtractArchiveOnce(kIctDir + "/identities.tar.xz", dir)) return nullptr;
-    for (int i = 0; i < 30; ++i) {
-      char name[64];
-      std::snprintf(name, sizeof(name), "/identity%03d.obj", i);
-      const Mesh m = ReadMesh(dir + name, ro);
-      ict->id_modes.push_back(m.V.topRows(11248) - ict->neutral.V);
-    }
-    have_ids = true;
-  }
-  return ict.get();
-}
-
-// Multi-PIE counterparts of the fiducials (ICT's 68 markup).
-const std::map<std::string, int>& IctFiducials() {
-  static const std::map<std::string, int> m = {
-      {"pronasale", 30},      {"subnasale", 33},      {"exocanthion_r", 36},
-      {"endocanthion_r", 39}, {"endocanthion_l", 42}, {"exocanthion_l", 45},
-      {"cheilion_r", 48},     {"cheilion_l", 54},     {"labrale_superius", 51},
-      {"labrale_inferius", 57}};
-  return m;
-}
-
-void ScoreIct(const Mesh& m, const std::vector<int>& lm68, const std::vector<Landmark>& lms,
-              ErrorTable* fid, ErrorTable* d68) {
-  for (const auto& [name, k] : IctFiducials()) {
-    const Landmark* lm = nullptr;
-    for (const auto& l : lms)
-      if (l.name == name) lm = &l;
-    if (!lm || !lm->found()) {
-      fid->missing[name]++;
-      continue;
-    }
-    fid->Add(name, (lm->position - m.V.row(lm68[k]).transpose()).norm());
-  }
-  if (!d68) return;
-  for (int k = 17; k < 68; ++k) {
-    char buf[16];
-    std::snprintf(buf, sizeof(buf), "dlib68_%02d", k);
-    const Landmark* lm = nullptr;
-    for (const auto& l : lms)
-      if (l.name == buf) lm = &l;
-    if (!lm) {
-      d68->missing[buf]++;
-      continue;
-    }
-    d68->Add(buf, (lm->position - m.V.row(lm68[k]).transpose()).norm());
-  }
-}
 
 TEST(Fiducials, IctFaceKit) {
   const Ict* ict = LoadIct(true);
   if (!ict) GTEST_SKIP() << "ICT-FaceKit not found in " << kIctDir;
-  std::vector<std::pair<std::string, Mesh>> faces;
-  faces.emplace_back("neutral", ict->neutral);
-  for (const auto& [name, d] : ict->deltas) {
-    Mesh m = ict->neutral;
-    m.V += d;
-    UpdateNormals(m);
-    faces.emplace_back(name, m);
-  }
-  std::mt19937 rng(3);
-  std::normal_distribution<double> nd(0.0, 1.0);
-  for (int i = 0; i < (IctAllExpressions() ? 0 : 6); ++i) {
-    Mesh m = ict->neutral;
-    for (const auto& mode : ict->id_modes) m.V += nd(rng) * mode;
-    UpdateNormals(m);
-    faces.emplace_back("identity" + std::to_string(i), m);
-  }
+  const std::vector<std::pair<std::string, Mesh>> faces = IctFaces(*ict, 6);
   ErrorTable fid, d68;
   DetectLandmarksOptions opt;
   for (const auto& [name, m] : faces) {
-    // Development: FACERIG_LM_ICT_ONLY=name runs only that face.
-    if (const char* only = std::getenv("FACERIG_LM_ICT_ONLY"); only && name != only) continue;
     DetectLandmarksReport rep;
     const auto lms = DetectLandmarks(m, opt, &rep);
     ScoreIct(m, ict->lm68, lms, &fid, &d68);
-    if (std::getenv("FACERIG_LM_VERBOSE")) {
-      for (const auto& note : rep.notes) std::printf("  %s note: %s\n", name.c_str(), note.c_str());
-      for (const auto& [fname, k] : IctFiducials())
-        for (const auto& l : lms)
-          if (l.name == fname && l.found()) {
-            const double e = (l.position - m.V.row(ict->lm68[k]).transpose()).norm();
-            if (e > 2.0)
-              std::printf("  %s: %s error %.2f mm (cue %s) at %.1f %.1f %.1f, truth %.1f %.1f %.1f\n",
-                          name.c_str(), fname.c_str(), e, l.cue.c_str(), l.position.x(),
-                          l.position.y(), l.position.z(), m.V(ict->lm68[k], 0),
-                          m.V(ict->lm68[k], 1), m.V(ict->lm68[k], 2));
-          }
-    }
-    if (std::getenv("FACERIG_LM_VERBOSE_68")) {
-      // Development: each dlib68 point 17..67 against its ICT vertex (mesh frame, mm).
-      for (const auto& l : lms) {
-        if (l.name.rfind("dlib68_", 0) != 0) continue;
-        const int k = std::stoi(l.name.substr(7));
-        if (k < 17) continue;
-        const Eigen::Vector3d t = m.V.row(ict->lm68[k]).transpose(), d = l.position - t;
-        std::printf("  %s: %s error %.2f mm (dx %.1f dy %.1f dz %.1f)\n", name.c_str(),
-                    l.name.c_str(), d.norm(), d.x(), d.y(), d.z());
-      }
-    }
-    if (const char* dir = std::getenv("FACERIG_LM_PREVIEW_DIR")) {
-      std::vector<Landmark> all = lms;
-      for (const auto& [fname, k] : IctFiducials()) {
-        Landmark l;
-        l.name = "gt_" + fname;
-        l.vertex = ict->lm68[k];
-        l.position = m.V.row(ict->lm68[k]).transpose();
-        l.cue = "truth";
-        all.push_back(l);
-      }
-      WriteLandmarkPreview(std::string(dir) + "/ict_" + name + ".png", m, rep.frame, all);
-    }
   }
-  fid.Print(IctAllExpressions()
-                ? "ICT-FaceKit fiducials vs Multi-PIE vertices (neutral, all expressions)"
-                : "ICT-FaceKit fiducials vs Multi-PIE vertices (neutral, 12 expressions, 6 identities)");
+  fid.Print("ICT-FaceKit fiducials vs Multi-PIE vertices (neutral, 12 expressions, 6 identities)");
   d68.Print("ICT-FaceKit dlib68 points 17..67");
-  if (IctAllExpressions()) {
-    double sum = 0;
-    int n = 0;
-    for (const auto& [name, v] : d68.err)
-      if (name >= "dlib68_27")
-        for (double e : v) sum += e, ++n;
-    std::printf("ICT dlib68 27..67 mean %.2f mm over %d points (development run, no bounds)\n",
-                n ? sum / n : 0.0, n);
-    return;
-  }
   // Issue 4 asks for 2 mm mean on the fiducials and 3 mm mean on dlib68 17..67; these bounds
   // are what is reached today (README, Landmarks), with a small margin. ICT's mouth and eye
   // openings are cut out, their boundaries recessed: the mouth and inner eye corners come from
@@ -966,14 +583,8 @@ TEST(Fiducials, MediaPipeCanonicalAgainstItsVertexTable) {
     if (k < 17) continue;
     fused += (l.position - table[k]).norm();
     raw += (rep.dlib.points[k] - table[k]).norm();
-    if (std::getenv("FACERIG_LM_VERBOSE"))
-      std::printf("  MediaPipe dlib68_%02d: fused %.2f mm, dlib %.2f mm\n", k,
-                  (l.position - table[k]).norm(), (rep.dlib.points[k] - table[k]).norm());
     ++n;
   }
-  if (std::getenv("FACERIG_LM_VERBOSE"))
-    for (const auto& l : lms)
-      if (LandmarkIndex(l.name) >= 0) std::printf("  MediaPipe %s: cue %s\n", l.name.c_str(), l.cue.c_str());
   ASSERT_GE(n, 45);
   std::printf("MediaPipe dlib68 17..67 against the vertex table: fused %.2f mm, dlib alone %.2f mm "
               "(%d points)\n", fused / n, raw / n, n);
