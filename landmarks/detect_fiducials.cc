@@ -25,6 +25,14 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // mouth: lips roll inward; up to 3.4 mm on slit mouths with puckered or sideways lips, 7+ on
 // ICT-FaceKit's) or, for the eyes, kEyeRecessMm (lids are thin; ICT's eye holes 3.6+).
 constexpr double kMouthRecessMm = 4.5, kEyeRecessMm = 3.0;
+// An eye opening or sclera patch is the eye only within this distance (mm, in the face plane)
+// of the mean of dlib's six eye-contour points.
+constexpr double kEyeOpeningFromDlibMm = 10.0;
+// An eye-corner pair whose midpoint lies this close (mm, face plane) to dlib's eye centre is
+// kept when its corners disagree with dlib's.
+constexpr double kEyePairFromDlibMm = 4.0;
+// The red lips reaching this far (mm) past both ends of the mouth opening bound the corners.
+constexpr double kLipsBeyondOpeningMm = 3.0;
 
 // Argmin / argmax over envelope parameters in [lo, hi] of a function; NaN skipped.
 template <class Fn>
@@ -515,6 +523,15 @@ class FiducialFinder {
         }
       } else if (std::abs(c.x()) > 12.0 && std::abs(c.x()) < 60.0 && c.y() > -5.0 &&
                  c.y() < 60.0 && ext.x() > 12.0 && ext.x() < 50.0 && ext.y() < 30.0) {
+        // With the image cue, only an opening around dlib's eye: a scan's holes under the
+        // brow or beside the nose are not the fissure.
+        const auto eye = c.x() > 0 ? PriorMean({42, 43, 44, 45, 46, 47})
+                                   : PriorMean({36, 37, 38, 39, 40, 41});
+        if (eye && (c - *eye).head<2>().norm() > kEyeOpeningFromDlibMm) {
+          Note("eye corners: an opening " + std::to_string((c - *eye).head<2>().norm()) +
+               " mm from the image cue's eye skipped");
+          continue;
+        }
         auto& slot = c.x() > 0 ? eye_loop_l_ : eye_loop_r_;
         if (!slot || ext.x() > slot->hi.x() - slot->lo.x()) slot = info;
       }
@@ -1322,6 +1339,8 @@ class FiducialFinder {
     std::vector<char> seen(mesh_.num_vertices(), 0);
     std::vector<int> best;
     double best_y = std::numeric_limits<double>::infinity();
+    const auto eye = side > 0 ? PriorMean({42, 43, 44, 45, 46, 47})
+                              : PriorMean({36, 37, 38, 39, 40, 41});
     for (int s0 : region) {
       if (!mark[s0] || seen[s0]) continue;
       std::vector<int> comp;
@@ -1348,8 +1367,17 @@ class FiducialFinder {
       for (int v : comp) light += lab_(v, 0) > skin[0] + 8.0;
       if (light < 5) continue;
       if (cy < y_ref - 30.0) continue;
-      if (cy < best_y) {
-        best_y = cy;
+      // With the image cue, the component nearest dlib's eye (a scan's shading and texture
+      // noise make patches under the eye too); else the lowest (the brows lie higher).
+      double key = cy;
+      if (eye) {
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        for (int v : comp) mean += H_.row(v).transpose();
+        key = (mean / comp.size() - *eye).head<2>().norm();
+        if (key > kEyeOpeningFromDlibMm) continue;
+      }
+      if (key < best_y) {
+        best_y = key;
         best = std::move(comp);
       }
     }
@@ -1689,12 +1717,21 @@ std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOpt
   const RowMatrixX3d& H = finder.head();
 
   if (options.use_colour && (mesh.has_colors() || mesh.has_texture())) {
-    // Lip colour bounds the mouth corners where the geometry found none.
-    if (!cands.count(std::string(kCheilionL)) || !cands.count(std::string(kCheilionR))) {
+    // Lip colour bounds the mouth corners where the geometry found none, and where the mouth's
+    // opening ends well inside the red lips (a scan sees into the slit only where the lips
+    // part: the hole is shorter than the mouth).
+    const std::string l(kCheilionL), r(kCheilionR);
+    const bool have = cands.count(l) && cands.count(r);
+    const bool opening = have && cands[l].cue == "boundary" && cands[r].cue == "boundary";
+    if (!have || opening) {
       const auto corners = MouthCornersFromColour(mesh, H);
-      if (corners) {
-        cands[std::string(kCheilionL)] = Candidate{corners->first, 0.6, "colour"};
-        cands[std::string(kCheilionR)] = Candidate{corners->second, 0.6, "colour"};
+      const bool wider = corners && opening &&
+                         corners->first.x() - cands[l].head.x() > kLipsBeyondOpeningMm &&
+                         cands[r].head.x() - corners->second.x() > kLipsBeyondOpeningMm;
+      if (corners && (!have || wider)) {
+        if (wider) rep.notes.push_back("cheilion: the red lips reach past the mouth opening; colour taken");
+        cands[l] = Candidate{corners->first, 0.6, "colour"};
+        cands[r] = Candidate{corners->second, 0.6, "colour"};
       }
     }
   }
@@ -1760,6 +1797,18 @@ std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOpt
       if (cn.cue == "dlib" || cx.cue == "dlib") continue;
       const double dn = (cn.head - *priors[ken]).norm(), dx = (cx.head - *priors[kex]).norm();
       if (std::max(dn, dx) <= options.dlib_referee_mm) continue;
+      // dlib's corners drift along the lids (on a scan's render the lateral one by 10+ mm);
+      // its eye's centre does not: a pair centred on it is that eye.
+      Eigen::Vector3d eye = Eigen::Vector3d::Zero();
+      int n_eye = 0;
+      for (int k = side > 0 ? 42 : 36, e = k + 6; k < e; ++k)
+        if (priors[k]) eye += *priors[k], ++n_eye;
+      if (n_eye == 6 &&
+          (0.5 * (cn.head + cx.head) - eye / 6.0).head<2>().norm() <= kEyePairFromDlibMm) {
+        rep.notes.push_back(en + "/" + ex + ": dlib's corners " + std::to_string(dn) + " / " +
+                            std::to_string(dx) + " mm away, but the pair is centred on its eye; kept");
+        continue;
+      }
       // The other eye's geometric pair, mirrored, vouches for this one (dlib's corners drift
       // by 5..10 mm on a closed eye).
       const std::string on(side > 0 ? kEndocanthionR : kEndocanthionL),

@@ -152,6 +152,11 @@ void RunScans(const Flags& f, std::string* md) {
         }
         const double e = (lm->position - g.position).norm();
         t.Add(g.name, e, lm->cue);
+        const auto k = testing::IctFiducials().find(g.name);
+        if (f.debug.verbose && rep.dlib.found() && k != testing::IctFiducials().end() &&
+            rep.dlib.vertex[k->second] >= 0)
+          std::printf("  %s id %d: %s dlib's point %.2f mm off\n", kind.c_str(), id,
+                      g.name.c_str(), (rep.dlib.points[k->second] - g.position).norm());
         if (f.debug.verbose && e > 2.0)
           std::printf("  %s id %d: %s error %.2f mm (cue %s) at %.1f %.1f %.1f, truth %.1f %.1f %.1f\n",
                       kind.c_str(), id, g.name.c_str(), e, lm->cue.c_str(), lm->position.x(),
