@@ -25,9 +25,12 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // mouth: lips roll inward; up to 3.4 mm on slit mouths with puckered or sideways lips, 7+ on
 // ICT-FaceKit's) or, for the eyes, kEyeRecessMm (lids are thin; ICT's eye holes 3.6+).
 constexpr double kMouthRecessMm = 4.5, kEyeRecessMm = 3.0;
-// An eye opening or sclera patch is the eye only within this distance (mm, in the face plane)
-// of the mean of dlib's six eye-contour points.
+// An eye opening is the eye only within this distance (mm, in the face plane) of the mean of
+// dlib's six eye-contour points.
 constexpr double kEyeOpeningFromDlibMm = 10.0;
+// A patch off the skin's colour is the eye only within this distance (mm, face plane) of
+// dlib's eye centre (a scan's shading makes patches on the cheek below).
+constexpr double kScleraFromDlibMm = 15.0;
 // An eye-corner pair whose midpoint lies this close (mm, face plane) to dlib's eye centre is
 // kept when its corners disagree with dlib's.
 constexpr double kEyePairFromDlibMm = 4.0;
@@ -1374,7 +1377,7 @@ class FiducialFinder {
         Eigen::Vector3d mean = Eigen::Vector3d::Zero();
         for (int v : comp) mean += H_.row(v).transpose();
         key = (mean / comp.size() - *eye).head<2>().norm();
-        if (key > kEyeOpeningFromDlibMm) continue;
+        if (key > kScleraFromDlibMm) continue;
       }
       if (key < best_y) {
         best_y = key;
@@ -1803,8 +1806,9 @@ std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOpt
       int n_eye = 0;
       for (int k = side > 0 ? 42 : 36, e = k + 6; k < e; ++k)
         if (priors[k]) eye += *priors[k], ++n_eye;
-      if (n_eye == 6 &&
-          (0.5 * (cn.head + cx.head) - eye / 6.0).head<2>().norm() <= kEyePairFromDlibMm) {
+      const double off_eye = n_eye == 6 ? (0.5 * (cn.head + cx.head) - eye / 6.0).head<2>().norm()
+                                        : kNaN;
+      if (off_eye <= kEyePairFromDlibMm) {
         rep.notes.push_back(en + "/" + ex + ": dlib's corners " + std::to_string(dn) + " / " +
                             std::to_string(dx) + " mm away, but the pair is centred on its eye; kept");
         continue;

@@ -282,4 +282,14 @@ TEST(Run, DemoScoresStructuredLightAndStereoScans) {
       EXPECT_GE(coverage, 0.90) << method << " " << step;
     }
   }
+  // The fiducials detected on the cleaned structured-light scan against the actor's truth
+  // (docs/method/landmarks.md).
+  const json* lm = Stage(report, "scan: actor: landmarks");
+  ASSERT_NE(lm, nullptr);
+  const json& err = (*lm)["error_vs_truth"];
+  std::printf("[demo] scan landmarks: mean %.2f mm, max %.2f mm\n", err["mean_mm"].get<double>(),
+              err["max_mm"].get<double>());
+  EXPECT_EQ(err["missing"].get<int>(), 0);
+  EXPECT_LE(err["mean_mm"].get<double>(), 1.1);  // issue target 2
+  EXPECT_LE(err["max_mm"].get<double>(), 3.6);   // issue target 5
 }

@@ -1,6 +1,7 @@
 // Faces with known fiducials shared by the landmark tests and the landmarks_table tool:
-// synthetic faces in random pose, unit and noise with holes (RunSynth), ICT-FaceKit with its
-// Multi-PIE vertices (LoadIct, ScoreIct), and per-landmark error tables (mm).
+// synthetic faces in random pose, unit and noise with holes (RunSynth), cleaned captured scans
+// of the built-in identities (ScanOf), ICT-FaceKit with its Multi-PIE vertices (LoadIct,
+// ScoreIct), and per-landmark error tables (mm).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -17,7 +18,11 @@
 #include <string>
 #include <vector>
 
+#include "capture/clean_mesh.h"
+#include "capture/stereo_capture.h"
+#include "capture/structured_light_capture.h"
 #include "core/mesh_io.h"
+#include "fixtures/capture_rigs.h"
 #include "fixtures/synthface.h"
 #include "landmarks/detect_fiducials.h"
 #include "landmarks/preview.h"
@@ -246,6 +251,44 @@ inline ErrorTable RunSynth(bool use_dlib, int resolution, const std::vector<int>
   }
   if (dump) std::fclose(dump);
   return table;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Captured scans of the built-in identities, made as `facerig demo` makes the actor's
+// (cli/cmd_demo.cc).
+
+constexpr int kDemoFaceResolution = 30000;
+constexpr int kDemoCleanVertices = 60000;
+constexpr double kDemoStereoSpikeThreshold = 12.0;
+
+// The cleaned scan of built-in identity `id` by `kind` ("sl" or "stereo"), from the cache or
+// rendered, reconstructed and cleaned now; `truth` gets the face's true fiducials.
+inline Mesh ScanOf(int id, const std::string& kind, const std::string& cache,
+            std::vector<GroundTruthLandmark>* truth) {
+  SynthFaceOptions so;
+  so.resolution = kDemoFaceResolution;
+  const SynthFace face = GenerateSynthFace(BuiltinIdentity(id), {}, so);
+  *truth = face.landmarks;
+  const std::string dir = cache + "/id" + std::to_string(id);
+  const std::string clean_path = dir + "/" + kind + "_clean.ply";
+  if (std::filesystem::exists(clean_path)) return ReadMesh(clean_path);
+  std::filesystem::create_directories(dir);
+  const std::string capture_dir = dir + "/" + kind;
+  Mesh scan;
+  CleanOptions co;
+  co.target_vertices = kDemoCleanVertices;
+  if (kind == "sl") {
+    WriteStructuredLightCapture(face.mesh, capture_dir);
+    scan = CaptureStructuredLight(capture_dir);
+  } else {
+    WriteStereoCapture(face.mesh, capture_dir);
+    scan = CaptureStereo(capture_dir);
+    co.spike_threshold = kDemoStereoSpikeThreshold;
+  }
+  std::filesystem::remove_all(capture_dir);
+  CleanMesh(scan, co);
+  WriteMesh(clean_path, scan);
+  return ReadMesh(clean_path);  // as a later run reads it (float positions)
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -41,11 +41,6 @@ namespace {
 namespace fs = std::filesystem;
 using testing::ErrorTable;
 
-// The demo's capture settings (cli/cmd_demo.cc).
-constexpr int kDemoFaceResolution = 30000;
-constexpr int kDemoCleanVertices = 60000;
-constexpr double kDemoStereoSpikeThreshold = 12.0;
-
 std::vector<std::string> Split(const std::string& s) {
   std::vector<std::string> out;
   std::stringstream ss(s);
@@ -65,36 +60,6 @@ struct Flags {
   std::string markdown;
   testing::SweepDebug debug;
 };
-
-// The cleaned scan of built-in identity `id` by `kind` ("sl" or "stereo"), from the cache or
-// rendered, reconstructed and cleaned now; `truth` gets the face's true fiducials.
-Mesh ScanOf(int id, const std::string& kind, const std::string& cache,
-            std::vector<GroundTruthLandmark>* truth) {
-  SynthFaceOptions so;
-  so.resolution = kDemoFaceResolution;
-  const SynthFace face = GenerateSynthFace(BuiltinIdentity(id), {}, so);
-  *truth = face.landmarks;
-  const std::string dir = cache + "/id" + std::to_string(id);
-  const std::string clean_path = dir + "/" + kind + "_clean.ply";
-  if (fs::exists(clean_path)) return ReadMesh(clean_path);
-  fs::create_directories(dir);
-  const std::string capture_dir = dir + "/" + kind;
-  Mesh scan;
-  CleanOptions co;
-  co.target_vertices = kDemoCleanVertices;
-  if (kind == "sl") {
-    WriteStructuredLightCapture(face.mesh, capture_dir);
-    scan = CaptureStructuredLight(capture_dir);
-  } else {
-    WriteStereoCapture(face.mesh, capture_dir);
-    scan = CaptureStereo(capture_dir);
-    co.spike_threshold = kDemoStereoSpikeThreshold;
-  }
-  fs::remove_all(capture_dir);
-  CleanMesh(scan, co);
-  WriteMesh(clean_path, scan);
-  return scan;
-}
 
 DetectLandmarksOptions ScanOptions(const Flags& f) {
   DetectLandmarksOptions o;
@@ -138,7 +103,7 @@ void RunScans(const Flags& f, std::string* md) {
     for (int id : f.ids) {
       std::vector<GroundTruthLandmark> truth;
       const auto t0 = std::chrono::steady_clock::now();
-      const Mesh scan = ScanOf(id, kind, f.cache, &truth);
+      const Mesh scan = testing::ScanOf(id, kind, f.cache, &truth);
       DetectLandmarksReport rep;
       const std::vector<Landmark> lms = DetectLandmarks(scan, ScanOptions(f), &rep);
       std::vector<Landmark> preview = lms;

@@ -614,3 +614,57 @@ TEST(Fiducials, LeePerrySmithDlibFindsAll68) {
 
 }  // namespace
 }  // namespace facerig
+
+namespace facerig {
+namespace {
+
+// The fiducials of a cleaned stereo scan of built-in identities (`ids`) against their truth,
+// detected as the pipeline detects them on a cleaned scan.
+ErrorTable ScoreStereoScans(const std::vector<int>& ids) {
+  ErrorTable t;
+  DetectLandmarksOptions opt;
+  opt.mm_per_unit = 1.0;
+  for (int id : ids) {
+    std::vector<GroundTruthLandmark> truth;
+    const Mesh scan = ScanOf(id, "stereo", TmpDir() + "/scans", &truth);
+    const auto lms = DetectLandmarks(scan, opt);
+    for (const auto& g : truth)
+      for (const auto& l : lms)
+        if (l.name == g.name) {
+          if (l.found()) t.Add(g.name, (l.position - g.position).norm(), l.cue);
+          else t.missing[g.name]++;
+        }
+  }
+  return t;
+}
+
+// The demo actor's stereo scan: the eye corners from the sclera nearest dlib's eye, the mouth
+// corners from the red lips where the scan's mouth opening is shorter than the mouth.
+TEST(Fiducials, StereoScanOfTheDemoActor) {
+  const ErrorTable t = ScoreStereoScans({0});
+  t.Print("Stereo scan of the demo actor (identity 0), cleaned to 60k vertices");
+  EXPECT_TRUE(t.missing.empty());
+  EXPECT_LE(t.OverallMean(), 1.1);  // issue target 2
+  EXPECT_LE(t.OverallMax(), 3.6);   // issue target 5
+  for (const char* n : {"exocanthion_l", "exocanthion_r", "endocanthion_l", "endocanthion_r"})
+    EXPECT_LE(t.Max(n), 2.0) << n;
+}
+
+// Every built-in identity's stereo scan (docs/method/landmarks.md; landmarks_table runs the
+// structured-light scans too).
+TEST(Fiducials, StereoScansOfBuiltinIdentities) {
+  std::vector<int> ids;
+  for (int i = 0; i < NumBuiltinIdentities(); ++i) ids.push_back(i);
+  const ErrorTable t = ScoreStereoScans(ids);
+  t.Print("Stereo scans of every built-in identity, cleaned to 60k vertices");
+  int missing = 0;
+  for (const auto& [n, c] : t.missing) missing += c;
+  std::printf("stereo scans: mean %.2f mm, max %.2f mm, %d missing\n", t.OverallMean(),
+              t.OverallMax(), missing);
+  EXPECT_LE(missing, 2);
+  EXPECT_LE(t.OverallMean(), 1.9);  // issue target 2
+  EXPECT_LE(t.OverallMax(), 19.0);  // issue target 5: not met (docs/method/landmarks.md)
+}
+
+}  // namespace
+}  // namespace facerig
