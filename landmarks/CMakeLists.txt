@@ -7,6 +7,7 @@ facerig_add_library(NAME landmarks
     face_frame.cc
     curvature.cc
     detect_fiducials.cc
+    fiducials/envelope_search.cc
     colour_cues.cc
     dlib_landmarks.cc
     landmarks_io.cc

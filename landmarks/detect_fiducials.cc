@@ -16,9 +16,16 @@
 #include "core/topology.h"
 #include "landmarks/colour_cues.h"
 #include "landmarks/curvature.h"
+#include "landmarks/fiducials/envelope_search.h"
 
 namespace facerig {
 namespace {
+
+using fiducials::ArgBest;
+using fiducials::EnvelopeCrest;
+using fiducials::MostMedialBend;
+using fiducials::SectionBend;
+using fiducials::WalkExtreme;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // An opening's corner standing this far (mm) behind the surface around it is recessed (a cut-out
@@ -36,100 +43,6 @@ constexpr double kScleraFromDlibMm = 15.0;
 constexpr double kEyePairFromDlibMm = 4.0;
 // The red lips reaching this far (mm) past both ends of the mouth opening bound the corners.
 constexpr double kLipsBeyondOpeningMm = 3.0;
-
-// Argmin / argmax over envelope parameters in [lo, hi] of a function; NaN skipped.
-template <class Fn>
-std::optional<double> ArgBest(const Envelope& e, double lo, double hi, bool maximum, Fn fn) {
-  std::optional<double> best_t;
-  double best = maximum ? -std::numeric_limits<double>::infinity()
-                        : std::numeric_limits<double>::infinity();
-  for (int i = std::max(0, e.index(lo)); i < e.size() && e.param(i) <= hi; ++i) {
-    const double t = e.param(i);
-    if (t < lo) continue;
-    const double v = fn(t);
-    if (std::isnan(v)) continue;
-    if (maximum ? v > best : v < best) {
-      best = v;
-      best_t = t;
-    }
-  }
-  return best_t;
-}
-
-// Walks an envelope from t0 toward t_end (either direction) and returns the parameter of the
-// first peak (maximum = true) or valley: the running extreme once the depth has come back by
-// `hysteresis` mm from it. NaN bins (holes) are skipped. nullopt when the walk reaches t_end
-// without turning (a monotone stretch has no peak).
-std::optional<double> WalkExtreme(const Envelope& e, double t0, double t_end, bool maximum,
-                                  double hysteresis) {
-  const double step = t_end >= t0 ? e.bin : -e.bin;
-  std::optional<double> best_t;
-  double best = 0.0;
-  for (double t = t0; step > 0 ? t <= t_end : t >= t_end; t += step) {
-    const double z = e.at(t);
-    if (std::isnan(z)) continue;
-    if (!best_t || (maximum ? z > best : z < best)) {
-      best = z;
-      best_t = t;
-    } else if (maximum ? z < best - hysteresis : z > best + hysteresis) {
-      return best_t;
-    }
-  }
-  return std::nullopt;
-}
-
-// The crest of a horizontal section's front: the vertex of z = a t^2 + b t + c (+ slope t)
-// least-squares fitted to the envelope's defined bins, t = param - x0, as an offset from x0.
-// nullopt with fewer than `min_bins` bins or an arc that does not bow forward (a > -1e-3).
-std::optional<double> EnvelopeCrest(const Envelope& e, double x0, double slope, int min_bins) {
-  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
-  int n = 0;
-  for (int i = 0; i < e.size(); ++i) {
-    if (std::isnan(e.z[i])) continue;
-    const double t = e.param(i) - x0;
-    const Eigen::Vector3d b(t * t, t, 1.0);
-    A += b * b.transpose();
-    rhs += b * (e.z[i] - slope * t);
-    ++n;
-  }
-  if (n < min_bins) return std::nullopt;
-  const Eigen::Vector3d c = A.ldlt().solve(rhs);
-  if (!(c[0] < -1e-3)) return std::nullopt;
-  return -c[1] / (2.0 * c[0]);
-}
-
-// A section's bend at envelope bin i: the Menger curvature (1/mm, > 0 concave) in the (x, z)
-// plane of the points k bins either side and i; nullopt where one is out of range or empty.
-std::optional<double> SectionBend(const Envelope& e, int i, int k) {
-  if (i - k < 0 || i + k >= e.size()) return std::nullopt;
-  const Eigen::Vector3d &pa = e.p[i - k], &pb = e.p[i], &pc = e.p[i + k];
-  if (std::isnan(pa.x()) || std::isnan(pb.x()) || std::isnan(pc.x())) return std::nullopt;
-  const Eigen::Vector2d ab(pb.x() - pa.x(), pb.z() - pa.z()),
-      bc(pc.x() - pb.x(), pc.z() - pb.z()), ac(pc.x() - pa.x(), pc.z() - pa.z());
-  return 2 * (ab.x() * bc.y() - ab.y() * bc.x()) / (ab.norm() * bc.norm() * ac.norm());
-}
-
-// Of (bin, bend) pairs in bin order, the bin of the most medial (side * bin smallest) local
-// maximum of at least half the largest bend and 0.08 / mm: an alar section's wall foot (a bend
-// nearer the midline than the crease's outer edge); -1 where none. (A quarter let smaller bends
-// up the ala's wall win: against the exact synthetic alare, alare_l / _r mean / max 0.84 / 3.61
-// and 0.79 / 3.95 -> 0.76 / 1.97 and 0.77 / 2.77 mm, entries over 2 mm 5 -> 2; 0.6 to 0.75 did
-// as well on the synthetic faces, but took the Lee Perry-Smith scan's right alare 2.5 mm out
-// and 3.8 mm back, onto the crease's outer edge.)
-int MostMedialBend(const std::vector<std::pair<int, double>>& bend, int side) {
-  double bmax = 0.0;
-  for (const auto& [i, b] : bend) bmax = std::max(bmax, b);
-  int foot = -1;
-  for (size_t j = 0; j < bend.size(); ++j) {
-    const double b = bend[j].second;
-    if (b < 0.5 * bmax || b < 0.08) continue;
-    if ((j > 0 && bend[j - 1].second > b) || (j + 1 < bend.size() && bend[j + 1].second > b))
-      continue;
-    if (foot < 0 || side * bend[j].first < side * foot) foot = bend[j].first;
-  }
-  return foot;
-}
 
 struct Candidate {
   Eigen::Vector3d head = Eigen::Vector3d::Zero();  // head frame, mm
