@@ -10,7 +10,8 @@
 //    the MediaPipe canonical face (its vertex table), fiducials and dlib68 17..67; the Lee
 //    Perry-Smith scan (no truth: found / missing and cues).
 // Usage: landmarks_table [--sets scans,sweep,real] [--ids 0,1] [--kinds sl,stereo]
-//   [--sweep-ids 0,1] [--sweep-neutral] [--cache DIR] [--markdown FILE] [--verbose]
+//   [--sweep-ids 0,1] [--sweep-neutral] [--sweep-grey] [--sweep-res N] [--ict-all]
+//   [--cache DIR] [--markdown FILE] [--verbose]
 //   [--dump FILE.tsv] [--preview-dir DIR] [--no-dlib]
 #include <chrono>
 #include <cstdio>
@@ -55,6 +56,9 @@ struct Flags {
   std::vector<int> ids, sweep_ids;
   std::vector<std::string> kinds = {"sl", "stereo"};
   bool sweep_neutral = false;
+  bool sweep_grey = false;       ///< sweep faces without texture
+  int sweep_resolution = 20000;  ///< sweep mesh vertices
+  bool ict_all = false;          ///< ICT: the neutral and all 57 expressions, no identities
   bool use_dlib = true;
   std::string cache = std::string(FACERIG_TEST_TMP) + "/landmarks_scans";
   std::string markdown;
@@ -149,8 +153,8 @@ void RunScans(const Flags& f, std::string* md) {
 }
 
 void RunSweep(const Flags& f, std::string* md) {
-  const ErrorTable t = testing::RunSynth(f.use_dlib, 20000, f.sweep_ids, !f.sweep_neutral, 11,
-                                         true, f.debug);
+  const ErrorTable t = testing::RunSynth(f.use_dlib, f.sweep_resolution, f.sweep_ids,
+                                         !f.sweep_neutral, 11, !f.sweep_grey, f.debug);
   Report(f.sweep_neutral ? "Synthetic sweep (neutral faces)"
                          : "Synthetic sweep (neutral + every expression)",
          t, md);
@@ -166,9 +170,9 @@ void RunReal(const Flags& f, std::string* md) {
   opt.use_dlib = f.use_dlib;
   opt.output_dlib68 = f.use_dlib;
   if (f.debug.options) f.debug.options(&opt);
-  if (const testing::Ict* ict = testing::LoadIct(true)) {
+  if (const testing::Ict* ict = testing::LoadIct(true, f.ict_all)) {
     ErrorTable fid, d68;
-    for (const auto& [name, m] : testing::IctFaces(*ict, 6)) {
+    for (const auto& [name, m] : testing::IctFaces(*ict, f.ict_all ? 0 : 6)) {
       DetectLandmarksReport rep;
       const auto lms = DetectLandmarks(m, opt, &rep);
       testing::ScoreIct(m, ict->lm68, lms, &fid, &d68);
@@ -184,7 +188,9 @@ void RunReal(const Flags& f, std::string* md) {
       if (!f.debug.preview_dir.empty())
         WriteLandmarkPreview(f.debug.preview_dir + "/ict_" + name + ".png", m, rep.frame, lms);
     }
-    Report("ICT-FaceKit (neutral, 12 expressions, 6 identities) vs Multi-PIE vertices", fid, md);
+    Report(f.ict_all ? "ICT-FaceKit (neutral, every expression) vs Multi-PIE vertices"
+                     : "ICT-FaceKit (neutral, 12 expressions, 6 identities) vs Multi-PIE vertices",
+           fid, md);
     Dlib68Mean("ICT-FaceKit", d68);
     if (md) {
       char buf[128];
@@ -244,7 +250,8 @@ void RunReal(const Flags& f, std::string* md) {
 int Usage() {
   std::fprintf(stderr,
                "usage: landmarks_table [--sets scans,sweep,real] [--ids 0,1,..] [--kinds sl,stereo] "
-               "[--sweep-ids 0,1,..] [--sweep-neutral] [--only id:expr,..] [--cache DIR] "
+               "[--sweep-ids 0,1,..] [--sweep-neutral] [--sweep-grey] [--sweep-res N] [--ict-all] "
+               "[--only id:expr,..] [--cache DIR] "
                "[--markdown FILE] [--dump FILE.tsv] [--preview-dir DIR] [--verbose] [--no-dlib]\n");
   return 2;
 }
@@ -275,6 +282,12 @@ int main(int argc, char** argv) {
       f.sweep_ids = ints();
     } else if (a == "--sweep-neutral") {
       f.sweep_neutral = true;
+    } else if (a == "--sweep-grey") {
+      f.sweep_grey = true;
+    } else if (a == "--sweep-res") {
+      f.sweep_resolution = std::stoi(next());
+    } else if (a == "--ict-all") {
+      f.ict_all = true;
     } else if (a == "--only") {
       f.debug.only = next();
     } else if (a == "--cache") {
