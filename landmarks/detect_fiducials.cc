@@ -16,109 +16,33 @@
 #include "core/topology.h"
 #include "landmarks/colour_cues.h"
 #include "landmarks/curvature.h"
+#include "landmarks/fiducials/envelope_search.h"
 
 namespace facerig {
 namespace {
+
+using fiducials::ArgBest;
+using fiducials::EnvelopeCrest;
+using fiducials::MostMedialBend;
+using fiducials::SectionBend;
+using fiducials::WalkExtreme;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // An opening's corner standing this far (mm) behind the surface around it is recessed (a cut-out
 // mouth: lips roll inward; up to 3.4 mm on slit mouths with puckered or sideways lips, 7+ on
 // ICT-FaceKit's) or, for the eyes, kEyeRecessMm (lids are thin; ICT's eye holes 3.6+).
 constexpr double kMouthRecessMm = 4.5, kEyeRecessMm = 3.0;
-
-// Argmin / argmax over envelope parameters in [lo, hi] of a function; NaN skipped.
-template <class Fn>
-std::optional<double> ArgBest(const Envelope& e, double lo, double hi, bool maximum, Fn fn) {
-  std::optional<double> best_t;
-  double best = maximum ? -std::numeric_limits<double>::infinity()
-                        : std::numeric_limits<double>::infinity();
-  for (int i = std::max(0, e.index(lo)); i < e.size() && e.param(i) <= hi; ++i) {
-    const double t = e.param(i);
-    if (t < lo) continue;
-    const double v = fn(t);
-    if (std::isnan(v)) continue;
-    if (maximum ? v > best : v < best) {
-      best = v;
-      best_t = t;
-    }
-  }
-  return best_t;
-}
-
-// Walks an envelope from t0 toward t_end (either direction) and returns the parameter of the
-// first peak (maximum = true) or valley: the running extreme once the depth has come back by
-// `hysteresis` mm from it. NaN bins (holes) are skipped. nullopt when the walk reaches t_end
-// without turning (a monotone stretch has no peak).
-std::optional<double> WalkExtreme(const Envelope& e, double t0, double t_end, bool maximum,
-                                  double hysteresis) {
-  const double step = t_end >= t0 ? e.bin : -e.bin;
-  std::optional<double> best_t;
-  double best = 0.0;
-  for (double t = t0; step > 0 ? t <= t_end : t >= t_end; t += step) {
-    const double z = e.at(t);
-    if (std::isnan(z)) continue;
-    if (!best_t || (maximum ? z > best : z < best)) {
-      best = z;
-      best_t = t;
-    } else if (maximum ? z < best - hysteresis : z > best + hysteresis) {
-      return best_t;
-    }
-  }
-  return std::nullopt;
-}
-
-// The crest of a horizontal section's front: the vertex of z = a t^2 + b t + c (+ slope t)
-// least-squares fitted to the envelope's defined bins, t = param - x0, as an offset from x0.
-// nullopt with fewer than `min_bins` bins or an arc that does not bow forward (a > -1e-3).
-std::optional<double> EnvelopeCrest(const Envelope& e, double x0, double slope, int min_bins) {
-  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
-  int n = 0;
-  for (int i = 0; i < e.size(); ++i) {
-    if (std::isnan(e.z[i])) continue;
-    const double t = e.param(i) - x0;
-    const Eigen::Vector3d b(t * t, t, 1.0);
-    A += b * b.transpose();
-    rhs += b * (e.z[i] - slope * t);
-    ++n;
-  }
-  if (n < min_bins) return std::nullopt;
-  const Eigen::Vector3d c = A.ldlt().solve(rhs);
-  if (!(c[0] < -1e-3)) return std::nullopt;
-  return -c[1] / (2.0 * c[0]);
-}
-
-// A section's bend at envelope bin i: the Menger curvature (1/mm, > 0 concave) in the (x, z)
-// plane of the points k bins either side and i; nullopt where one is out of range or empty.
-std::optional<double> SectionBend(const Envelope& e, int i, int k) {
-  if (i - k < 0 || i + k >= e.size()) return std::nullopt;
-  const Eigen::Vector3d &pa = e.p[i - k], &pb = e.p[i], &pc = e.p[i + k];
-  if (std::isnan(pa.x()) || std::isnan(pb.x()) || std::isnan(pc.x())) return std::nullopt;
-  const Eigen::Vector2d ab(pb.x() - pa.x(), pb.z() - pa.z()),
-      bc(pc.x() - pb.x(), pc.z() - pb.z()), ac(pc.x() - pa.x(), pc.z() - pa.z());
-  return 2 * (ab.x() * bc.y() - ab.y() * bc.x()) / (ab.norm() * bc.norm() * ac.norm());
-}
-
-// Of (bin, bend) pairs in bin order, the bin of the most medial (side * bin smallest) local
-// maximum of at least half the largest bend and 0.08 / mm: an alar section's wall foot (a bend
-// nearer the midline than the crease's outer edge); -1 where none. (A quarter let smaller bends
-// up the ala's wall win: against the exact synthetic alare, alare_l / _r mean / max 0.84 / 3.61
-// and 0.79 / 3.95 -> 0.76 / 1.97 and 0.77 / 2.77 mm, entries over 2 mm 5 -> 2; 0.6 to 0.75 did
-// as well on the synthetic faces, but took the Lee Perry-Smith scan's right alare 2.5 mm out
-// and 3.8 mm back, onto the crease's outer edge.)
-int MostMedialBend(const std::vector<std::pair<int, double>>& bend, int side) {
-  double bmax = 0.0;
-  for (const auto& [i, b] : bend) bmax = std::max(bmax, b);
-  int foot = -1;
-  for (size_t j = 0; j < bend.size(); ++j) {
-    const double b = bend[j].second;
-    if (b < 0.5 * bmax || b < 0.08) continue;
-    if ((j > 0 && bend[j - 1].second > b) || (j + 1 < bend.size() && bend[j + 1].second > b))
-      continue;
-    if (foot < 0 || side * bend[j].first < side * foot) foot = bend[j].first;
-  }
-  return foot;
-}
+// An eye opening is the eye only within this distance (mm, in the face plane) of the mean of
+// dlib's six eye-contour points.
+constexpr double kEyeOpeningFromDlibMm = 10.0;
+// A patch off the skin's colour is the eye only within this distance (mm, face plane) of
+// dlib's eye centre (a scan's shading makes patches on the cheek below).
+constexpr double kScleraFromDlibMm = 15.0;
+// An eye-corner pair whose midpoint lies this close (mm, face plane) to dlib's eye centre is
+// kept when its corners disagree with dlib's.
+constexpr double kEyePairFromDlibMm = 4.0;
+// The red lips reaching this far (mm) past both ends of the mouth opening bound the corners.
+constexpr double kLipsBeyondOpeningMm = 3.0;
 
 struct Candidate {
   Eigen::Vector3d head = Eigen::Vector3d::Zero();  // head frame, mm
@@ -515,6 +439,15 @@ class FiducialFinder {
         }
       } else if (std::abs(c.x()) > 12.0 && std::abs(c.x()) < 60.0 && c.y() > -5.0 &&
                  c.y() < 60.0 && ext.x() > 12.0 && ext.x() < 50.0 && ext.y() < 30.0) {
+        // With the image cue, only an opening around dlib's eye: a scan's holes under the
+        // brow or beside the nose are not the fissure.
+        const auto eye = c.x() > 0 ? PriorMean({42, 43, 44, 45, 46, 47})
+                                   : PriorMean({36, 37, 38, 39, 40, 41});
+        if (eye && (c - *eye).head<2>().norm() > kEyeOpeningFromDlibMm) {
+          Note("eye corners: an opening " + std::to_string((c - *eye).head<2>().norm()) +
+               " mm from the image cue's eye skipped");
+          continue;
+        }
         auto& slot = c.x() > 0 ? eye_loop_l_ : eye_loop_r_;
         if (!slot || ext.x() > slot->hi.x() - slot->lo.x()) slot = info;
       }
@@ -1322,6 +1255,8 @@ class FiducialFinder {
     std::vector<char> seen(mesh_.num_vertices(), 0);
     std::vector<int> best;
     double best_y = std::numeric_limits<double>::infinity();
+    const auto eye = side > 0 ? PriorMean({42, 43, 44, 45, 46, 47})
+                              : PriorMean({36, 37, 38, 39, 40, 41});
     for (int s0 : region) {
       if (!mark[s0] || seen[s0]) continue;
       std::vector<int> comp;
@@ -1348,8 +1283,17 @@ class FiducialFinder {
       for (int v : comp) light += lab_(v, 0) > skin[0] + 8.0;
       if (light < 5) continue;
       if (cy < y_ref - 30.0) continue;
-      if (cy < best_y) {
-        best_y = cy;
+      // With the image cue, the component nearest dlib's eye (a scan's shading and texture
+      // noise make patches under the eye too); else the lowest (the brows lie higher).
+      double key = cy;
+      if (eye) {
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        for (int v : comp) mean += H_.row(v).transpose();
+        key = (mean / comp.size() - *eye).head<2>().norm();
+        if (key > kScleraFromDlibMm) continue;
+      }
+      if (key < best_y) {
+        best_y = key;
         best = std::move(comp);
       }
     }
@@ -1689,12 +1633,21 @@ std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOpt
   const RowMatrixX3d& H = finder.head();
 
   if (options.use_colour && (mesh.has_colors() || mesh.has_texture())) {
-    // Lip colour bounds the mouth corners where the geometry found none.
-    if (!cands.count(std::string(kCheilionL)) || !cands.count(std::string(kCheilionR))) {
+    // Lip colour bounds the mouth corners where the geometry found none, and where the mouth's
+    // opening ends well inside the red lips (a scan sees into the slit only where the lips
+    // part: the hole is shorter than the mouth).
+    const std::string l(kCheilionL), r(kCheilionR);
+    const bool have = cands.count(l) && cands.count(r);
+    const bool opening = have && cands[l].cue == "boundary" && cands[r].cue == "boundary";
+    if (!have || opening) {
       const auto corners = MouthCornersFromColour(mesh, H);
-      if (corners) {
-        cands[std::string(kCheilionL)] = Candidate{corners->first, 0.6, "colour"};
-        cands[std::string(kCheilionR)] = Candidate{corners->second, 0.6, "colour"};
+      const bool wider = corners && opening &&
+                         corners->first.x() - cands[l].head.x() > kLipsBeyondOpeningMm &&
+                         cands[r].head.x() - corners->second.x() > kLipsBeyondOpeningMm;
+      if (corners && (!have || wider)) {
+        if (wider) rep.notes.push_back("cheilion: the red lips reach past the mouth opening; colour taken");
+        cands[l] = Candidate{corners->first, 0.6, "colour"};
+        cands[r] = Candidate{corners->second, 0.6, "colour"};
       }
     }
   }
@@ -1760,6 +1713,19 @@ std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOpt
       if (cn.cue == "dlib" || cx.cue == "dlib") continue;
       const double dn = (cn.head - *priors[ken]).norm(), dx = (cx.head - *priors[kex]).norm();
       if (std::max(dn, dx) <= options.dlib_referee_mm) continue;
+      // dlib's corners drift along the lids (on a scan's render the lateral one by 10+ mm);
+      // its eye's centre does not: a pair centred on it is that eye.
+      Eigen::Vector3d eye = Eigen::Vector3d::Zero();
+      int n_eye = 0;
+      for (int k = side > 0 ? 42 : 36, e = k + 6; k < e; ++k)
+        if (priors[k]) eye += *priors[k], ++n_eye;
+      const double off_eye = n_eye == 6 ? (0.5 * (cn.head + cx.head) - eye / 6.0).head<2>().norm()
+                                        : kNaN;
+      if (off_eye <= kEyePairFromDlibMm) {
+        rep.notes.push_back(en + "/" + ex + ": dlib's corners " + std::to_string(dn) + " / " +
+                            std::to_string(dx) + " mm away, but the pair is centred on its eye; kept");
+        continue;
+      }
       // The other eye's geometric pair, mirrored, vouches for this one (dlib's corners drift
       // by 5..10 mm on a closed eye).
       const std::string on(side > 0 ? kEndocanthionR : kEndocanthionL),
