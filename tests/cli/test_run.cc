@@ -302,6 +302,17 @@ TEST(Run, DemoScoresStructuredLightAndStereoScans) {
   std::printf("[demo] scan landmarks: mean %.2f mm, max %.2f mm\n", err["mean_mm"].get<double>(),
               err["max_mm"].get<double>());
   EXPECT_EQ(err["missing"].get<int>(), 0);
-  EXPECT_LE(err["mean_mm"].get<double>(), 1.1);  // issue target 2
-  EXPECT_LE(err["max_mm"].get<double>(), 3.6);   // issue target 5
+  EXPECT_LE(err["mean_mm"].get<double>(), 1.1);  // target 2 mm on scans
+  EXPECT_LE(err["max_mm"].get<double>(), 3.6);   // target 5 mm on scans
+  // The rig on the actor's 50 frames and the animation retargeted onto the target, as the
+  // README's table states them.
+  const json& eval = (*Stage(report, "actor: eval"))["summary"];
+  const json& ret = (*Stage(report, "retarget + export"))["error_vs_truth_mm"];
+  std::printf("[demo] rig mean %.3f p95 %.3f mm; retarget mean %.3f p95 %.3f mm\n",
+              eval["mean_mm"].get<double>(), eval["p95_mm"].get<double>(),
+              ret["mean_mm"].get<double>(), ret["p95_mm"].get<double>());
+  EXPECT_LE(eval["mean_mm"].get<double>(), 0.05);
+  EXPECT_LE(eval["p95_mm"].get<double>(), 0.25);
+  EXPECT_LE(ret["mean_mm"].get<double>(), 0.11);
+  EXPECT_LE(ret["p95_mm"].get<double>(), 0.75);
 }
