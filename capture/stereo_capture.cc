@@ -173,6 +173,81 @@ cv::Mat ReadImageOrThrow(const std::string& path) {
   return image;
 }
 
+namespace {
+
+// The disparity range narrowed by a coarse match at 1/coarse_factor resolution: the 1st and
+// 99th percentiles of its disparities, with a margin.
+void NarrowByCoarseMatch(const cv::Mat& lg, const cv::Mat& rg, const StereoCaptureOptions& options,
+                         int* min_disp_io, int* max_disp_io) {
+  int& min_disp = *min_disp_io;
+  int& max_disp = *max_disp_io;
+  const int s = options.coarse_factor;
+  cv::Mat lc, rc, dc;
+  cv::resize(lg, lc, cv::Size(), 1.0 / s, 1.0 / s, cv::INTER_AREA);
+  cv::resize(rg, rc, cv::Size(), 1.0 / s, 1.0 / s, cv::INTER_AREA);
+  const int cmin = min_disp / s;
+  const int cnum = ((max_disp / s - cmin + 1 + 15) / 16) * 16;
+  if (cmin + cnum >= lc.cols) {
+    throw InvalidInput(
+        "stereo depth range needs disparities beyond the image width, "
+        "ComputeStereoPoints; raise min_depth_mm");
+  }
+  StereoCaptureOptions coarse = options;
+  coarse.block_size = 5;
+  coarse.wls_filter = false;
+  dc = MatchFullWidth(lc, rc, cmin, cnum, coarse);
+  std::vector<float> values;
+  for (int y = 0; y < dc.rows; ++y) {
+    const short* row = dc.ptr<short>(y);
+    for (int x = 0; x < dc.cols; ++x)
+      if (row[x] > cmin * 16) values.push_back(row[x] / 16.0f);
+  }
+  if (values.size() > 50) {
+    std::sort(values.begin(), values.end());
+    const float lo = values[values.size() / 100];
+    const float hi = values[values.size() - 1 - values.size() / 100];
+    min_disp = std::max(min_disp, static_cast<int>(std::floor(lo * s)) - 2 * s - 4);
+    max_disp = std::min(max_disp, static_cast<int>(std::ceil(hi * s)) + 2 * s + 4);
+  }
+}
+
+// Flying pixels: drops `edge_erosion` pixels on each side of a depth discontinuity, where
+// matching windows straddle two surfaces. A step between neighbours p, q is a
+// discontinuity when the depth step exceeds max_step_factor pixel footprints
+// (|d_q - d_p| > max_step_factor * min(d) / f) and the step is inconsistent, by as much, with
+// the slope on each side (p - its other neighbour, q's next - q): the sides of the face seen
+// at a grazing angle change disparity steeply but smoothly and are kept.
+void EraseFlyingPixels(const StereoCaptureOptions& options, double f, cv::Mat& disparity) {
+  const float invalid = std::numeric_limits<float>::quiet_NaN();
+  const float factor = static_cast<float>(options.max_step_factor / f);
+  const int h = disparity.rows, w = disparity.cols;
+  auto value = [&](int y, int x) {
+    return (y < 0 || x < 0 || y >= h || x >= w) ? invalid : disparity.at<float>(y, x);
+  };
+  auto discontinuity = [&](int y, int x, int dy, int dx) {
+    const float d0 = value(y, x), d1 = value(y + dy, x + dx);
+    if (!(d1 > 0)) return false;
+    const float step = d1 - d0, limit = factor * std::min(d0, d1);
+    if (!(std::abs(step) > limit)) return false;
+    const float before = value(y - dy, x - dx), after = value(y + 2 * dy, x + 2 * dx);
+    const bool smooth_before = before > 0 && std::abs(step - (d0 - before)) <= limit;
+    const bool smooth_after = after > 0 && std::abs(step - (after - d1)) <= limit;
+    return !smooth_before && !smooth_after;
+  };
+  cv::Mat bad(disparity.size(), CV_8U, cv::Scalar(0));
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      if (!(disparity.at<float>(y, x) > 0)) continue;
+      if (discontinuity(y, x, 0, 1) || discontinuity(y, x, 1, 0)) bad.at<uchar>(y, x) = 255;
+    }
+  }
+  const int k = 2 * options.edge_erosion + 1;
+  cv::dilate(bad, bad, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k)));
+  disparity.setTo(invalid, bad);
+}
+
+}  // namespace
+
 StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in,
                                  const PinholeCamera& left_cam, const PinholeCamera& right_cam,
                                  const StereoCaptureOptions& options) {
@@ -244,36 +319,7 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
   };
   int min_disp = disparity_in_image(std::floor(f * baseline / options.max_depth_mm));
   int max_disp = disparity_in_image(std::ceil(f * baseline / options.min_depth_mm));
-  if (options.coarse_factor > 1) {
-    const int s = options.coarse_factor;
-    cv::Mat lc, rc, dc;
-    cv::resize(lg, lc, cv::Size(), 1.0 / s, 1.0 / s, cv::INTER_AREA);
-    cv::resize(rg, rc, cv::Size(), 1.0 / s, 1.0 / s, cv::INTER_AREA);
-    const int cmin = min_disp / s;
-    const int cnum = ((max_disp / s - cmin + 1 + 15) / 16) * 16;
-    if (cmin + cnum >= lc.cols) {
-      throw InvalidInput(
-          "stereo depth range needs disparities beyond the image width, "
-          "ComputeStereoPoints; raise min_depth_mm");
-    }
-    StereoCaptureOptions coarse = options;
-    coarse.block_size = 5;
-    coarse.wls_filter = false;
-    dc = MatchFullWidth(lc, rc, cmin, cnum, coarse);
-    std::vector<float> values;
-    for (int y = 0; y < dc.rows; ++y) {
-      const short* row = dc.ptr<short>(y);
-      for (int x = 0; x < dc.cols; ++x)
-        if (row[x] > cmin * 16) values.push_back(row[x] / 16.0f);
-    }
-    if (values.size() > 50) {
-      std::sort(values.begin(), values.end());
-      const float lo = values[values.size() / 100];
-      const float hi = values[values.size() - 1 - values.size() / 100];
-      min_disp = std::max(min_disp, static_cast<int>(std::floor(lo * s)) - 2 * s - 4);
-      max_disp = std::min(max_disp, static_cast<int>(std::ceil(hi * s)) + 2 * s + 4);
-    }
-  }
+  if (options.coarse_factor > 1) NarrowByCoarseMatch(lg, rg, options, &min_disp, &max_disp);
   const int num_disp = std::max(16, ((max_disp - min_disp + 1 + 15) / 16) * 16);
   if (min_disp + num_disp >= size.width) {
     throw InvalidInput(
@@ -307,39 +353,7 @@ StereoPoints ComputeStereoPoints(const cv::Mat& left_in, const cv::Mat& right_in
       if (!textured) d[x] = invalid;
     }
   }
-  // Flying pixels: drop `edge_erosion` pixels on each side of a depth discontinuity, where
-  // matching windows straddle two surfaces. A step between neighbours p, q is a
-  // discontinuity when the depth step exceeds max_step_factor pixel footprints
-  // (|d_q - d_p| > max_step_factor * min(d) / f) and the step is inconsistent, by as much, with
-  // the slope on each side (p - its other neighbour, q's next - q): the sides of the face seen
-  // at a grazing angle change disparity steeply but smoothly and are kept.
-  if (options.edge_erosion > 0) {
-    const float factor = static_cast<float>(options.max_step_factor / f);
-    const int h = disparity.rows, w = disparity.cols;
-    auto value = [&](int y, int x) {
-      return (y < 0 || x < 0 || y >= h || x >= w) ? invalid : disparity.at<float>(y, x);
-    };
-    auto discontinuity = [&](int y, int x, int dy, int dx) {
-      const float d0 = value(y, x), d1 = value(y + dy, x + dx);
-      if (!(d1 > 0)) return false;
-      const float step = d1 - d0, limit = factor * std::min(d0, d1);
-      if (!(std::abs(step) > limit)) return false;
-      const float before = value(y - dy, x - dx), after = value(y + 2 * dy, x + 2 * dx);
-      const bool smooth_before = before > 0 && std::abs(step - (d0 - before)) <= limit;
-      const bool smooth_after = after > 0 && std::abs(step - (after - d1)) <= limit;
-      return !smooth_before && !smooth_after;
-    };
-    cv::Mat bad(disparity.size(), CV_8U, cv::Scalar(0));
-    for (int y = 0; y < h; ++y) {
-      for (int x = 0; x < w; ++x) {
-        if (!(disparity.at<float>(y, x) > 0)) continue;
-        if (discontinuity(y, x, 0, 1) || discontinuity(y, x, 1, 0)) bad.at<uchar>(y, x) = 255;
-      }
-    }
-    const int k = 2 * options.edge_erosion + 1;
-    cv::dilate(bad, bad, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k)));
-    disparity.setTo(invalid, bad);
-  }
+  if (options.edge_erosion > 0) EraseFlyingPixels(options, f, disparity);
   if (options.subpixel_refine) RefineDisparity(lg, rg, options.refine_window, &disparity);
 
   // Reproject: rectified-left camera frame -> left camera frame (R1^T) -> world.

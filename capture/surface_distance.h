@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/camera.h"
+#include "core/closest_point.h"
 #include "core/mesh.h"
 
 namespace facerig {
@@ -32,10 +33,6 @@ class MeshDistanceQuery {
   std::vector<int> cell_start_;  // CSR over cells, size prod(dims) + 1
   std::vector<int> cell_faces_;
 };
-
-/// Closest point on triangle (a, b, c) to p (Ericson, Real-Time Collision Detection 5.1.5).
-Eigen::Vector3d ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
-                                       const Eigen::Vector3d& b, const Eigen::Vector3d& c);
 
 struct SurfaceDistanceOptions {
   /// Coverage counts ground-truth area within this distance of the reconstruction (mm). > 0.

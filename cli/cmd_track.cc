@@ -42,6 +42,8 @@ FeatureMotion ToMotion(const Rig& rig, const TrackResult& r) {
 class MeshFolderWriter {
  public:
   explicit MeshFolderWriter(std::string dir) : dir_(std::move(dir)) {
+    // "rom/" and "rom" name the same folder; the temporary one goes beside it, not inside.
+    while (dir_.size() > 1 && dir_.back() == '/') dir_.pop_back();
     std::error_code ec;
     if (fs::exists(dir_, ec) && !(fs::is_directory(dir_, ec) && fs::is_empty(dir_, ec)))
       throw InvalidInput("mesh folder exists and is not empty, " + dir_ +

@@ -12,6 +12,8 @@ facerig_add_library(NAME core
     mesh.cc
     topology.cc
     adjacency.cc
+    point_grid.cc
+    closest_point.cc
     openmesh_adapter.cc
     atomic_file.cc
     safe_path.cc

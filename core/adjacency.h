@@ -15,6 +15,14 @@ struct Adjacency {
   int size(int i) const { return offsets[i + 1] - offsets[i]; }
   const int* begin(int i) const { return items.data() + offsets[i]; }
   const int* end(int i) const { return items.data() + offsets[i + 1]; }
+  /// The items of element i, for range-for.
+  struct Items {
+    const int *first, *last;
+    const int* begin() const { return first; }
+    const int* end() const { return last; }
+  };
+  Items operator[](int i) const { return {begin(i), end(i)}; }
+  bool empty() const { return offsets.empty(); }
 };
 
 /// #V lists of incident faces.

@@ -1,6 +1,5 @@
 // Per-vertex principal curvatures by a quadric fit over a neighbourhood of a chosen radius
-// (mm), plus Koenderink's shape index and curvedness; and a uniform-grid point index for the
-// neighbourhood queries used throughout landmarks/.
+// (mm), plus Koenderink's shape index and curvedness.
 //
 // Why a quadric over a metric ball and not the one-ring (Rusinkiewicz 2004 / discrete
 // Laplace-Beltrami): scans are noisy at the 0.1 mm level and meshed at wildly different
@@ -20,27 +19,9 @@
 #include <vector>
 
 #include "core/mesh.h"
+#include "core/point_grid.h"
 
 namespace facerig {
-
-/// Uniform grid over a point set for radius queries (cell = query radius works best).
-class PointGrid {
- public:
-  /// `points` (#P by 3) must outlive the grid. `cell` > 0 in the points' units.
-  PointGrid(const RowMatrixX3d& points, double cell);
-  /// Indices of the points within `radius` of `q` (appended to `out`, which is cleared).
-  void Radius(const Eigen::Vector3d& q, double radius, std::vector<int>* out) const;
-  /// Nearest point within `max_radius` (-1 if none); `dist` receives its distance.
-  int Nearest(const Eigen::Vector3d& q, double max_radius, double* dist = nullptr) const;
-
- private:
-  long long Key(long long ix, long long iy, long long iz) const;
-  const RowMatrixX3d& points_;
-  double cell_;
-  Eigen::Vector3d origin_;
-  long long nx_, ny_, nz_;
-  std::vector<int> cell_start_, order_;
-};
 
 struct CurvatureOptions {
   /// Radius of the fitting ball (mm): the scale of the features looked for (the nose tip

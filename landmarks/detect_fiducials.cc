@@ -11,6 +11,7 @@
 #include <queue>
 #include <tuple>
 
+#include "core/adjacency.h"
 #include "core/errors.h"
 #include "core/landmark_names.h"
 #include "core/topology.h"
@@ -49,21 +50,6 @@ struct Candidate {
   double confidence = 0.0;
   std::string cue;
 };
-
-std::vector<std::vector<int>> VertexNeighbors(const Mesh& mesh) {
-  std::vector<std::vector<int>> nb(mesh.num_vertices());
-  for (int f = 0; f < mesh.num_faces(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int a = mesh.F(f, k), b = mesh.F(f, (k + 1) % 3);
-      nb[a].push_back(b);
-      nb[b].push_back(a);
-    }
-  for (auto& v : nb) {
-    std::sort(v.begin(), v.end());
-    v.erase(std::unique(v.begin(), v.end()), v.end());
-  }
-  return nb;
-}
 
 class FiducialFinder {
  public:
@@ -1548,7 +1534,7 @@ class FiducialFinder {
   std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> slit_;
   bool slit_done_ = false;
   std::vector<std::vector<int>> vf_;
-  std::vector<std::vector<int>> nb_;
+  Adjacency nb_;
   RowMatrixX3d lab_;
   std::map<std::string, Candidate> found_;
 };
@@ -1577,250 +1563,245 @@ bool DetectLandmarksOptions::Check() const {
          curvature_radius_mm <= 20.0 && frame.Check() && (!use_dlib || dlib.Check());
 }
 
-std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOptions& options,
-                                      DetectLandmarksReport* report) {
-  if (!options.Check()) {
-    throw InvalidInput(
-        "invalid landmark options, DetectLandmarks; see DetectLandmarksOptions for the ranges");
-  }
-  ValidateMesh(mesh, "landmarks input mesh");
-  DetectLandmarksReport local;
-  DetectLandmarksReport& rep = report ? *report : local;
-  FaceFrameOptions fo = options.frame;
-  if (options.mm_per_unit > 0.0) fo.mm_per_unit = options.mm_per_unit;
-  rep.frame = EstimateFaceFrame(mesh, fo);
+namespace {
+
+using Priors = FiducialFinder::Priors;
+using Candidates = std::map<std::string, Candidate>;
+
+// dlib's 68 points on rendered views, in the head frame, as priors for the geometric cues.
+// The frame's nose tip is the most protruding cap; puckered lips or a chin can beat the nose.
+// Where dlib's nose (bridge 27..29 above its tip 30, both eyes above) puts the tip 12+ mm away,
+// the frame is re-estimated about the most protruding vertex there. False without a face.
+bool DlibPriors(const Mesh& mesh, const DetectLandmarksOptions& options, const FaceFrameOptions& fo,
+                DetectLandmarksReport& rep, Priors* priors) {
   FaceFrame& frame = rep.frame;
-
-  // The image cue first: its points are search windows for the geometric cues.
-  FiducialFinder::Priors priors;
-  bool have_priors = false;
-  if (options.use_dlib) {
-    rep.dlib = DetectDlib68(mesh, frame, options.dlib);
-    if (rep.dlib.found()) {
-      auto prior = [&](int k) -> std::optional<Eigen::Vector3d> {
-        if (rep.dlib.vertex[k] < 0) return std::nullopt;
-        return frame.ToHead(rep.dlib.points[k]);
-      };
-      // The frame's nose tip is the most protruding cap; puckered lips or a chin can beat
-      // the nose. Where dlib's nose (bridge 27..29 above its tip 30, both eyes above) puts
-      // the tip 12+ mm away, the frame is re-estimated about the most protruding vertex there.
-      const auto tip = prior(30), top = prior(27), el = prior(45), er = prior(36);
-      if (tip && top && el && er && tip->norm() > 12.0 && top->y() > tip->y() + 15.0 &&
-          el->y() > tip->y() + 15.0 && er->y() > tip->y() + 15.0) {
-        const RowMatrixX3d H = ToHeadFrame(mesh, frame);
-        int best = -1;
-        for (int i = 0; i < H.rows(); ++i) {
-          if ((H.row(i).head<2>() - tip->head<2>().transpose()).norm() > 8.0) continue;
-          if (std::abs(H(i, 2) - tip->z()) > 15.0) continue;
-          if (best < 0 || H(i, 2) > H(best, 2)) best = i;
-        }
-        if (best >= 0) {
-          rep.notes.push_back("face frame: nose tip moved " +
-                              std::to_string(H.row(best).norm()) +
-                              " mm to the image cue's nose (the frame had found another cap)");
-          // The axes too: the symmetry plane and the pitch were fitted about the other cap
-          // (identity 4 puckered: 10.7 degrees off forward, 7.3 up; 2.1 / 1.6 after).
-          frame = RefineFaceFrameAt(mesh, frame, mesh.V.row(best).transpose(), fo);
-        }
+  rep.dlib = DetectDlib68(mesh, frame, options.dlib);
+  if (rep.dlib.found()) {
+    auto prior = [&](int k) -> std::optional<Eigen::Vector3d> {
+      if (rep.dlib.vertex[k] < 0) return std::nullopt;
+      return frame.ToHead(rep.dlib.points[k]);
+    };
+    // The frame's nose tip is the most protruding cap; puckered lips or a chin can beat
+    // the nose. Where dlib's nose (bridge 27..29 above its tip 30, both eyes above) puts
+    // the tip 12+ mm away, the frame is re-estimated about the most protruding vertex there.
+    const auto tip = prior(30), top = prior(27), el = prior(45), er = prior(36);
+    if (tip && top && el && er && tip->norm() > 12.0 && top->y() > tip->y() + 15.0 &&
+        el->y() > tip->y() + 15.0 && er->y() > tip->y() + 15.0) {
+      const RowMatrixX3d H = ToHeadFrame(mesh, frame);
+      int best = -1;
+      for (int i = 0; i < H.rows(); ++i) {
+        if ((H.row(i).head<2>() - tip->head<2>().transpose()).norm() > 8.0) continue;
+        if (std::abs(H(i, 2) - tip->z()) > 15.0) continue;
+        if (best < 0 || H(i, 2) > H(best, 2)) best = i;
       }
-      for (int k = 0; k < 68; ++k) priors[k] = prior(k);
-      have_priors = true;
-    }
-  }
-
-  FiducialFinder finder(mesh, frame, options, &rep.notes, have_priors ? &priors : nullptr);
-  std::map<std::string, Candidate> cands = finder.Run();
-  const RowMatrixX3d& H = finder.head();
-
-  if (options.use_colour && (mesh.has_colors() || mesh.has_texture())) {
-    // Lip colour bounds the mouth corners where the geometry found none, and where the mouth's
-    // opening ends well inside the red lips (a scan sees into the slit only where the lips
-    // part: the hole is shorter than the mouth).
-    const std::string l(kCheilionL), r(kCheilionR);
-    const bool have = cands.count(l) && cands.count(r);
-    const bool opening = have && cands[l].cue == "boundary" && cands[r].cue == "boundary";
-    if (!have || opening) {
-      const auto corners = MouthCornersFromColour(mesh, H);
-      const bool wider = corners && opening &&
-                         corners->first.x() - cands[l].head.x() > kLipsBeyondOpeningMm &&
-                         cands[r].head.x() - corners->second.x() > kLipsBeyondOpeningMm;
-      if (corners && (!have || wider)) {
-        if (wider) rep.notes.push_back("cheilion: the red lips reach past the mouth opening; colour taken");
-        cands[l] = Candidate{corners->first, 0.6, "colour"};
-        cands[r] = Candidate{corners->second, 0.6, "colour"};
+      if (best >= 0) {
+        rep.notes.push_back("face frame: nose tip moved " +
+                            std::to_string(H.row(best).norm()) +
+                            " mm to the image cue's nose (the frame had found another cap)");
+        // The axes too: the symmetry plane and the pitch were fitted about the other cap.
+        frame = RefineFaceFrameAt(mesh, frame, mesh.V.row(best).transpose(), fo);
       }
     }
+    for (int k = 0; k < 68; ++k) (*priors)[k] = prior(k);
+    return true;
   }
+  return false;
+}
 
-  if (have_priors) {
-    // A corner found on an opening's boundary is the fiducial only where the opening is a
-    // slit in the surface. Where the lips or lids roll inward around the opening (a mesh with
-    // a mouth or eye socket cut out), its boundary lies behind the visible corner: surface
-    // within 4 mm sideways stands well in front of it. There dlib's point, which sees the
-    // visible corner, is taken. Not for the lateral eye corner: the lids meet at the end of
-    // the opening, and what stands in front of it is the lid and the orbit rim (on ICT-FaceKit
-    // the boundary's lateral end is within 1.1 mm of the Multi-PIE vertex, dlib's 2-3 mm).
-    for (std::string_view name : {kCheilionL, kCheilionR, kEndocanthionL, kEndocanthionR}) {
-      auto it = cands.find(std::string(name));
-      const int k = DlibIndexOf(name);
-      if (it == cands.end() || it->second.cue != "boundary" || k < 0 || !priors[k]) continue;
-      const double front = finder.RecessMm(it->second.head);
-      const bool mouth = name == kCheilionL || name == kCheilionR;
-      if (front > (mouth ? kMouthRecessMm : kEyeRecessMm)) {
-        // The mouth: the visible ends of the lip slit (checked against dlib's corner).
-        const auto& slit = finder.MouthSlitCorners();
-        if (mouth && slit) {
-          const Eigen::Vector3d p = name == kCheilionL ? slit->first : slit->second;
-          const double d = (p - *priors[k]).norm();
-          rep.notes.push_back(std::string(name) + ": the opening's boundary lies " +
-                              std::to_string(front) +
-                              " mm behind the surface around it (recessed); the lip slit's end " +
-                              std::to_string(d) + " mm from dlib's corner");
-          // dlib's corner itself is up to 12 mm off on lips pressed together (ICT-FaceKit
-          // mouthShrugLower) or a smile; further, the slit is taken to be another groove.
-          if (d <= 14.0) {
-            it->second = Candidate{p, 0.6, "curvature"};
-            continue;
-          }
-        }
+// Lip colour bounds the mouth corners where the geometry found none, and where the mouth's
+// opening ends well inside the red lips (a scan sees into the slit only where the lips part:
+// the hole is shorter than the mouth).
+void MouthCornersByColour(const Mesh& mesh, const RowMatrixX3d& H, DetectLandmarksReport& rep,
+                          Candidates& cands) {
+  const std::string l(kCheilionL), r(kCheilionR);
+  const bool have = cands.count(l) && cands.count(r);
+  const bool opening = have && cands[l].cue == "boundary" && cands[r].cue == "boundary";
+  if (!have || opening) {
+    const auto corners = MouthCornersFromColour(mesh, H);
+    const bool wider = corners && opening &&
+                       corners->first.x() - cands[l].head.x() > kLipsBeyondOpeningMm &&
+                       cands[r].head.x() - corners->second.x() > kLipsBeyondOpeningMm;
+    if (corners && (!have || wider)) {
+      if (wider) rep.notes.push_back("cheilion: the red lips reach past the mouth opening; colour taken");
+      cands[l] = Candidate{corners->first, 0.6, "colour"};
+      cands[r] = Candidate{corners->second, 0.6, "colour"};
+    }
+  }
+}
+
+void RecessedCornersFromDlib(FiducialFinder& finder, const Priors& priors, DetectLandmarksReport& rep,
+                             Candidates& cands) {
+  // A corner found on an opening's boundary is the fiducial only where the opening is a
+  // slit in the surface. Where the lips or lids roll inward around the opening (a mesh with
+  // a mouth or eye socket cut out), its boundary lies behind the visible corner: surface
+  // within 4 mm sideways stands well in front of it. There dlib's point, which sees the
+  // visible corner, is taken. Not for the lateral eye corner: the lids meet at the end of
+  // the opening, and what stands in front of it is the lid and the orbit rim (on ICT-FaceKit
+  // the boundary's lateral end is within 1.1 mm of the Multi-PIE vertex, dlib's 2-3 mm).
+  for (std::string_view name : {kCheilionL, kCheilionR, kEndocanthionL, kEndocanthionR}) {
+    auto it = cands.find(std::string(name));
+    const int k = DlibIndexOf(name);
+    if (it == cands.end() || it->second.cue != "boundary" || k < 0 || !priors[k]) continue;
+    const double front = finder.RecessMm(it->second.head);
+    const bool mouth = name == kCheilionL || name == kCheilionR;
+    if (front > (mouth ? kMouthRecessMm : kEyeRecessMm)) {
+      // The mouth: the visible ends of the lip slit (checked against dlib's corner).
+      const auto& slit = finder.MouthSlitCorners();
+      if (mouth && slit) {
+        const Eigen::Vector3d p = name == kCheilionL ? slit->first : slit->second;
+        const double d = (p - *priors[k]).norm();
         rep.notes.push_back(std::string(name) + ": the opening's boundary lies " +
                             std::to_string(front) +
-                            " mm behind the surface around it (recessed); dlib taken");
-        it->second = Candidate{*priors[k], 0.5, "dlib"};
-      }
-    }
-    for (std::string_view name : kLandmarkNames) {
-      const int k = DlibIndexOf(name);
-      if (k < 0 || !priors[k]) continue;
-      const Eigen::Vector3d hp = *priors[k];
-      auto it = cands.find(std::string(name));
-      if (it == cands.end()) {
-        cands[std::string(name)] = Candidate{hp, 0.5, "dlib"};
-        rep.notes.push_back(std::string(name) + ": from dlib (no geometric cue)");
-      }
-    }
-    // Eye corners: the colour / curvature pair of one eye against dlib's. A pair far from
-    // dlib's corners has locked onto another feature (a brow) when it also sits away from
-    // dlib's eye (the mean of its six contour points, robust where one corner of a closed
-    // eye drifts) or is not an eye (width, tilt); then dlib's corners are taken.
-    for (int side : {1, -1}) {
-      const std::string en(side > 0 ? kEndocanthionL : kEndocanthionR),
-          ex(side > 0 ? kExocanthionL : kExocanthionR);
-      const int ken = side > 0 ? 42 : 39, kex = side > 0 ? 45 : 36;
-      if (!cands.count(en) || !cands.count(ex) || !priors[ken] || !priors[kex]) continue;
-      Candidate& cn = cands[en];
-      Candidate& cx = cands[ex];
-      if (cn.cue == "dlib" || cx.cue == "dlib") continue;
-      const double dn = (cn.head - *priors[ken]).norm(), dx = (cx.head - *priors[kex]).norm();
-      if (std::max(dn, dx) <= options.dlib_referee_mm) continue;
-      // dlib's corners drift along the lids (on a scan's render the lateral one by 10+ mm);
-      // its eye's centre does not: a pair centred on it is that eye.
-      Eigen::Vector3d eye = Eigen::Vector3d::Zero();
-      int n_eye = 0;
-      for (int k = side > 0 ? 42 : 36, e = k + 6; k < e; ++k)
-        if (priors[k]) eye += *priors[k], ++n_eye;
-      const double off_eye = n_eye == 6 ? (0.5 * (cn.head + cx.head) - eye / 6.0).head<2>().norm()
-                                        : kNaN;
-      if (off_eye <= kEyePairFromDlibMm) {
-        rep.notes.push_back(en + "/" + ex + ": dlib's corners " + std::to_string(dn) + " / " +
-                            std::to_string(dx) + " mm away, but the pair is centred on its eye; kept");
-        continue;
-      }
-      // The other eye's geometric pair, mirrored, vouches for this one (dlib's corners drift
-      // by 5..10 mm on a closed eye).
-      const std::string on(side > 0 ? kEndocanthionR : kEndocanthionL),
-          ox(side > 0 ? kExocanthionR : kExocanthionL);
-      if (cands.count(on) && cands.count(ox) && cands[on].cue != "dlib" &&
-          cands[ox].cue != "dlib") {
-        const Eigen::Vector3d mn(-cands[on].head.x(), cands[on].head.y(), cands[on].head.z());
-        const Eigen::Vector3d mx(-cands[ox].head.x(), cands[ox].head.y(), cands[ox].head.z());
-        if (std::max((cn.head - mn).norm(), (cx.head - mx).norm()) <= 4.0) {
-          rep.notes.push_back(en + "/" + ex + ": dlib's corners " + std::to_string(dn) + " / " +
-                              std::to_string(dx) +
-                              " mm away, but the pair mirrors the other eye's; kept");
+                            " mm behind the surface around it (recessed); the lip slit's end " +
+                            std::to_string(d) + " mm from dlib's corner");
+        // dlib's corner itself is up to 12 mm off on lips pressed together (ICT-FaceKit
+        // mouthShrugLower) or a smile; further, the slit is taken to be another groove.
+        if (d <= 14.0) {
+          it->second = Candidate{p, 0.6, "curvature"};
           continue;
         }
       }
-      for (auto [name, k, cand] : {std::make_tuple(en, ken, &cn), std::make_tuple(ex, kex, &cx)}) {
-        if (cand->cue == "boundary" || (cand->head - *priors[k]).norm() <= options.dlib_referee_mm)
-          continue;
-        rep.notes.push_back(name + ": geometric and dlib cues disagree by " +
-                            std::to_string((cand->head - *priors[k]).norm()) + " mm; dlib taken");
-        *cand = Candidate{*priors[k], 0.45, "dlib"};
+      rep.notes.push_back(std::string(name) + ": the opening's boundary lies " +
+                          std::to_string(front) +
+                          " mm behind the surface around it (recessed); dlib taken");
+      it->second = Candidate{*priors[k], 0.5, "dlib"};
+    }
+  }
+}
+
+// Fiducials no geometric cue found: dlib's point.
+void MissingFromDlib(const Priors& priors, DetectLandmarksReport& rep, Candidates& cands) {
+  for (std::string_view name : kLandmarkNames) {
+    const int k = DlibIndexOf(name);
+    if (k < 0 || !priors[k]) continue;
+    const Eigen::Vector3d hp = *priors[k];
+    auto it = cands.find(std::string(name));
+    if (it == cands.end()) {
+      cands[std::string(name)] = Candidate{hp, 0.5, "dlib"};
+      rep.notes.push_back(std::string(name) + ": from dlib (no geometric cue)");
+    }
+  }
+}
+
+void RefereeEyeCorners(const DetectLandmarksOptions& options, const Priors& priors,
+                       DetectLandmarksReport& rep, Candidates& cands) {
+  // Eye corners: the colour / curvature pair of one eye against dlib's. A pair far from
+  // dlib's corners has locked onto another feature (a brow) when it also sits away from
+  // dlib's eye (the mean of its six contour points, robust where one corner of a closed
+  // eye drifts) or is not an eye (width, tilt); then dlib's corners are taken.
+  for (int side : {1, -1}) {
+    const std::string en(side > 0 ? kEndocanthionL : kEndocanthionR),
+        ex(side > 0 ? kExocanthionL : kExocanthionR);
+    const int ken = side > 0 ? 42 : 39, kex = side > 0 ? 45 : 36;
+    if (!cands.count(en) || !cands.count(ex) || !priors[ken] || !priors[kex]) continue;
+    Candidate& cn = cands[en];
+    Candidate& cx = cands[ex];
+    if (cn.cue == "dlib" || cx.cue == "dlib") continue;
+    const double dn = (cn.head - *priors[ken]).norm(), dx = (cx.head - *priors[kex]).norm();
+    if (std::max(dn, dx) <= options.dlib_referee_mm) continue;
+    // dlib's corners drift along the lids (on a scan's render the lateral one by 10+ mm);
+    // its eye's centre does not: a pair centred on it is that eye.
+    Eigen::Vector3d eye = Eigen::Vector3d::Zero();
+    int n_eye = 0;
+    for (int k = side > 0 ? 42 : 36, e = k + 6; k < e; ++k)
+      if (priors[k]) eye += *priors[k], ++n_eye;
+    const double off_eye = n_eye == 6 ? (0.5 * (cn.head + cx.head) - eye / 6.0).head<2>().norm()
+                                      : kNaN;
+    if (off_eye <= kEyePairFromDlibMm) {
+      rep.notes.push_back(en + "/" + ex + ": dlib's corners " + std::to_string(dn) + " / " +
+                          std::to_string(dx) + " mm away, but the pair is centred on its eye; kept");
+      continue;
+    }
+    // The other eye's geometric pair, mirrored, vouches for this one (dlib's corners drift
+    // by 5..10 mm on a closed eye).
+    const std::string on(side > 0 ? kEndocanthionR : kEndocanthionL),
+        ox(side > 0 ? kExocanthionR : kExocanthionL);
+    if (cands.count(on) && cands.count(ox) && cands[on].cue != "dlib" &&
+        cands[ox].cue != "dlib") {
+      const Eigen::Vector3d mn(-cands[on].head.x(), cands[on].head.y(), cands[on].head.z());
+      const Eigen::Vector3d mx(-cands[ox].head.x(), cands[ox].head.y(), cands[ox].head.z());
+      if (std::max((cn.head - mn).norm(), (cx.head - mx).norm()) <= 4.0) {
+        rep.notes.push_back(en + "/" + ex + ": dlib's corners " + std::to_string(dn) + " / " +
+                            std::to_string(dx) +
+                            " mm away, but the pair mirrors the other eye's; kept");
+        continue;
       }
     }
+    for (auto [name, k, cand] : {std::make_tuple(en, ken, &cn), std::make_tuple(ex, kex, &cx)}) {
+      if (cand->cue == "boundary" || (cand->head - *priors[k]).norm() <= options.dlib_referee_mm)
+        continue;
+      rep.notes.push_back(name + ": geometric and dlib cues disagree by " +
+                          std::to_string((cand->head - *priors[k]).norm()) + " mm; dlib taken");
+      *cand = Candidate{*priors[k], 0.45, "dlib"};
+    }
   }
+}
 
-  // The dlib68 points fused with the fiducials: each anchor point (a fiducial's Multi-PIE
-  // counterpart) moves onto the fiducial where another cue than dlib found it, and the contour
-  // points between anchors (eyelids, lips, nostrils) move by the anchors' corrections
-  // interpolated along the contour, then back onto the surface. dlib's contours have the right
-  // shape but drift as a whole (a corner short on a smile, a lid corner in the socket).
+// The dlib68 points fused with the fiducials: each anchor point (a fiducial's Multi-PIE
+// counterpart) moves onto the fiducial where another cue than dlib found it, and the contour
+// points between anchors (eyelids, lips, nostrils) move by the anchors' corrections
+// interpolated along the contour, then back onto the surface. dlib's contours have the right
+// shape but drift as a whole (a corner short on a smile, a lid corner in the socket).
+std::array<std::optional<Eigen::Vector3d>, 68> FuseDlib68(FiducialFinder& finder, const Priors& priors,
+                                                          const Candidates& cands) {
   std::array<std::optional<Eigen::Vector3d>, 68> d68;
-  if (have_priors) {
-    std::array<std::optional<Eigen::Vector3d>, 68> corr;
-    // Where a fiducial and dlib's point disagree by more than kMaxFuseMm, which is right is
-    // not known (the lip slit's corners were already checked against dlib's): no correction.
-    // (On the coarse 468-vertex MediaPipe mask the profile's upper lip is 10 mm off.)
-    constexpr double kMaxFuseMm = 8.0;
-    for (std::string_view name : kLandmarkNames) {
-      const int k = DlibIndexOf(name);
-      const auto it = cands.find(std::string(name));
-      if (k < 0 || k == 62 || !priors[k] || it == cands.end() || it->second.cue == "dlib") continue;
-      const Eigen::Vector3d d = it->second.head - *priors[k];
-      if (d.norm() > kMaxFuseMm && k != 48 && k != 54 && k != 51 && k != 57) continue;
-      corr[k] = d;
-    }
-    // A lip midpoint further off than kMaxFuseMm (up to twice that) only where dlib's whole
-    // mouth lags the geometry's sideways (ICT mouthLeft: dlib's upper lip 12 mm short of the
-    // lips' middle): both corners corrected along x the same way as the midpoint, by 2+ mm.
-    for (int k : {51, 57}) {
-      if (!corr[k] || corr[k]->norm() <= kMaxFuseMm) continue;
-      const double dx = corr[k]->x();
-      const bool lag = corr[48] && corr[54] && corr[48]->x() * dx > 0.0 &&
-                       corr[54]->x() * dx > 0.0 &&
-                       std::min(std::abs(corr[48]->x()), std::abs(corr[54]->x())) > 2.0;
-      if (!lag || corr[k]->norm() > 2.0 * kMaxFuseMm) corr[k].reset();
-    }
-    corr[60] = corr[48];  // the inner lip corners move with the outer ones
-    corr[64] = corr[54];
-    // (point, {anchor, weight}...): weights by position along the contour.
-    const std::vector<std::pair<int, std::vector<std::pair<int, double>>>> blend = {
-        {37, {{36, 2 / 3.0}, {39, 1 / 3.0}}}, {38, {{36, 1 / 3.0}, {39, 2 / 3.0}}},
-        {40, {{39, 2 / 3.0}, {36, 1 / 3.0}}}, {41, {{39, 1 / 3.0}, {36, 2 / 3.0}}},
-        {43, {{42, 2 / 3.0}, {45, 1 / 3.0}}}, {44, {{42, 1 / 3.0}, {45, 2 / 3.0}}},
-        {46, {{45, 2 / 3.0}, {42, 1 / 3.0}}}, {47, {{45, 1 / 3.0}, {42, 2 / 3.0}}},
-        {31, {{33, 1.0}}},                    {32, {{33, 1.0}}},
-        {34, {{33, 1.0}}},                    {35, {{33, 1.0}}},
-        {49, {{48, 2 / 3.0}, {51, 1 / 3.0}}}, {50, {{48, 1 / 3.0}, {51, 2 / 3.0}}},
-        {52, {{51, 2 / 3.0}, {54, 1 / 3.0}}}, {53, {{51, 1 / 3.0}, {54, 2 / 3.0}}},
-        {55, {{54, 2 / 3.0}, {57, 1 / 3.0}}}, {56, {{54, 1 / 3.0}, {57, 2 / 3.0}}},
-        {58, {{57, 2 / 3.0}, {48, 1 / 3.0}}}, {59, {{57, 1 / 3.0}, {48, 2 / 3.0}}},
-        {61, {{60, 0.75}, {64, 0.25}}},       {63, {{60, 0.25}, {64, 0.75}}}};
-    for (int k = 0; k < 68; ++k) d68[k] = priors[k];
-    for (int k = 0; k < 68; ++k)
-      if (priors[k] && corr[k]) d68[k] = finder.SnapToSurface(*priors[k] + *corr[k]);
-    for (const auto& [k, ws] : blend) {
-      if (!priors[k] || corr[k]) continue;
-      Eigen::Vector3d c = Eigen::Vector3d::Zero();
-      for (const auto& [a, w] : ws)
-        if (corr[a]) c += w * *corr[a];
-      if (c.squaredNorm() > 0) d68[k] = finder.SnapToSurface(*priors[k] + c);
-    }
+  std::array<std::optional<Eigen::Vector3d>, 68> corr;
+  // Where a fiducial and dlib's point disagree by more than kMaxFuseMm, which is right is
+  // not known (the lip slit's corners were already checked against dlib's): no correction.
+  // (On the coarse 468-vertex MediaPipe mask the profile's upper lip is 10 mm off.)
+  constexpr double kMaxFuseMm = 8.0;
+  for (std::string_view name : kLandmarkNames) {
+    const int k = DlibIndexOf(name);
+    const auto it = cands.find(std::string(name));
+    if (k < 0 || k == 62 || !priors[k] || it == cands.end() || it->second.cue == "dlib") continue;
+    const Eigen::Vector3d d = it->second.head - *priors[k];
+    if (d.norm() > kMaxFuseMm && k != 48 && k != 54 && k != 51 && k != 57) continue;
+    corr[k] = d;
   }
+  // A lip midpoint further off than kMaxFuseMm (up to twice that) only where dlib's whole
+  // mouth lags the geometry's sideways (ICT mouthLeft: dlib's upper lip 12 mm short of the
+  // lips' middle): both corners corrected along x the same way as the midpoint, by 2+ mm.
+  for (int k : {51, 57}) {
+    if (!corr[k] || corr[k]->norm() <= kMaxFuseMm) continue;
+    const double dx = corr[k]->x();
+    const bool lag = corr[48] && corr[54] && corr[48]->x() * dx > 0.0 &&
+                     corr[54]->x() * dx > 0.0 &&
+                     std::min(std::abs(corr[48]->x()), std::abs(corr[54]->x())) > 2.0;
+    if (!lag || corr[k]->norm() > 2.0 * kMaxFuseMm) corr[k].reset();
+  }
+  corr[60] = corr[48];  // the inner lip corners move with the outer ones
+  corr[64] = corr[54];
+  // (point, {anchor, weight}...): weights by position along the contour.
+  const std::vector<std::pair<int, std::vector<std::pair<int, double>>>> blend = {
+      {37, {{36, 2 / 3.0}, {39, 1 / 3.0}}}, {38, {{36, 1 / 3.0}, {39, 2 / 3.0}}},
+      {40, {{39, 2 / 3.0}, {36, 1 / 3.0}}}, {41, {{39, 1 / 3.0}, {36, 2 / 3.0}}},
+      {43, {{42, 2 / 3.0}, {45, 1 / 3.0}}}, {44, {{42, 1 / 3.0}, {45, 2 / 3.0}}},
+      {46, {{45, 2 / 3.0}, {42, 1 / 3.0}}}, {47, {{45, 1 / 3.0}, {42, 2 / 3.0}}},
+      {31, {{33, 1.0}}},                    {32, {{33, 1.0}}},
+      {34, {{33, 1.0}}},                    {35, {{33, 1.0}}},
+      {49, {{48, 2 / 3.0}, {51, 1 / 3.0}}}, {50, {{48, 1 / 3.0}, {51, 2 / 3.0}}},
+      {52, {{51, 2 / 3.0}, {54, 1 / 3.0}}}, {53, {{51, 1 / 3.0}, {54, 2 / 3.0}}},
+      {55, {{54, 2 / 3.0}, {57, 1 / 3.0}}}, {56, {{54, 1 / 3.0}, {57, 2 / 3.0}}},
+      {58, {{57, 2 / 3.0}, {48, 1 / 3.0}}}, {59, {{57, 1 / 3.0}, {48, 2 / 3.0}}},
+      {61, {{60, 0.75}, {64, 0.25}}},       {63, {{60, 0.25}, {64, 0.75}}}};
+  for (int k = 0; k < 68; ++k) d68[k] = priors[k];
+  for (int k = 0; k < 68; ++k)
+    if (priors[k] && corr[k]) d68[k] = finder.SnapToSurface(*priors[k] + *corr[k]);
+  for (const auto& [k, ws] : blend) {
+    if (!priors[k] || corr[k]) continue;
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (const auto& [a, w] : ws)
+      if (corr[a]) c += w * *corr[a];
+    if (c.squaredNorm() > 0) d68[k] = finder.SnapToSurface(*priors[k] + c);
+  }
+  return d68;
+}
 
-  // Brows on a mesh without colour: dlib sees no brow hair on a grey render and guesses the
-  // brow 5..11 mm low (ICT-FaceKit). From geometry instead, on the vertical section through
-  // each brow point: the brow ridge's crest (the point furthest in front of the chord of the
-  // section from the eye to 40 mm above it) and, above it, where the ridge gives way to the
-  // forehead (the most concave point within 20 mm); the brow point is half way between the two,
-  // on the upper half of the ridge the brow hair covers. Where colour exists the brows are seen
-  // and dlib's points are kept.
-  if (have_priors && !mesh.has_colors() && !mesh.has_texture())
-    for (int k = 17; k <= 26; ++k)
-      if (d68[k])
-        if (const auto b = finder.BrowFromRidge(*d68[k], priors, k <= 21 ? 36 : 42)) d68[k] = b;
-
+// The fiducials (mesh positions, their nearest vertices) and, when asked, the fused dlib68 points.
+std::vector<Landmark> CollectLandmarks(FiducialFinder& finder, const DetectLandmarksOptions& options,
+                                       const DetectLandmarksReport& rep, const Candidates& cands,
+                                       const std::array<std::optional<Eigen::Vector3d>, 68>& d68) {
+  const FaceFrame& frame = rep.frame;
   std::vector<Landmark> out;
   for (std::string_view name : kLandmarkNames) {
     Landmark lm;
@@ -1859,6 +1840,49 @@ std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOpt
     }
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<Landmark> DetectLandmarks(const Mesh& mesh, const DetectLandmarksOptions& options,
+                                      DetectLandmarksReport* report) {
+  if (!options.Check()) {
+    throw InvalidInput(
+        "invalid landmark options, DetectLandmarks; see DetectLandmarksOptions for the ranges");
+  }
+  ValidateMesh(mesh, "landmarks input mesh");
+  DetectLandmarksReport local;
+  DetectLandmarksReport& rep = report ? *report : local;
+  FaceFrameOptions fo = options.frame;
+  if (options.mm_per_unit > 0.0) fo.mm_per_unit = options.mm_per_unit;
+  rep.frame = EstimateFaceFrame(mesh, fo);
+
+  // The image cue first: its points are search windows for the geometric cues.
+  Priors priors;
+  const bool have_priors = options.use_dlib && DlibPriors(mesh, options, fo, rep, &priors);
+  FiducialFinder finder(mesh, rep.frame, options, &rep.notes, have_priors ? &priors : nullptr);
+  Candidates cands = finder.Run();
+  if (options.use_colour && (mesh.has_colors() || mesh.has_texture()))
+    MouthCornersByColour(mesh, finder.head(), rep, cands);
+  std::array<std::optional<Eigen::Vector3d>, 68> d68;
+  if (have_priors) {
+    RecessedCornersFromDlib(finder, priors, rep, cands);
+    MissingFromDlib(priors, rep, cands);
+    RefereeEyeCorners(options, priors, rep, cands);
+    d68 = FuseDlib68(finder, priors, cands);
+    // Brows on a mesh without colour: dlib sees no brow hair on a grey render and guesses the
+    // brow 5..11 mm low (ICT-FaceKit). From geometry instead, on the vertical section through
+    // each brow point: the brow ridge's crest (the point furthest in front of the chord of the
+    // section from the eye to 40 mm above it) and, above it, where the ridge gives way to the
+    // forehead (the most concave point within 20 mm); the brow point is half way between the two,
+    // on the upper half of the ridge the brow hair covers. Where colour exists the brows are seen
+    // and dlib's points are kept.
+    if (!mesh.has_colors() && !mesh.has_texture())
+      for (int k = 17; k <= 26; ++k)
+        if (d68[k])
+          if (const auto b = finder.BrowFromRidge(*d68[k], priors, k <= 21 ? 36 : 42)) d68[k] = b;
+  }
+  return CollectLandmarks(finder, options, rep, cands, d68);
 }
 
 }  // namespace facerig

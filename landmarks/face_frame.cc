@@ -289,32 +289,97 @@ FaceFrame RefineFaceFrameAt(const Mesh& mesh, const FaceFrame& rough,
 
 namespace {
 
-// Steps (3)-(5) from a forward direction `f` and a tip (mm, mesh axes): the symmetry plane,
-// the up sign and the pitch; writes the axes, the origin and symmetry_rms_mm.
-void FinishFrame(const Mesh& mesh, const RowMatrixX3d& P, const RowMatrixX3d& S,
-                 Eigen::Vector3d f, Eigen::Vector3d tip, double snap_radius_mm,
-                 int pitch_rounds, FaceFrame* out) {
-  FaceFrame& frame = *out;
-  const double s = frame.mm_per_unit;
-  // (3) symmetry plane: region = front of the face around the tip.
-  PointGrid grid(P, 2.0);
+// The faces' samples in front of the tip within 85 mm: the region the symmetry plane is fitted on.
+std::vector<int> FaceRegion(const RowMatrixX3d& S, const Eigen::Vector3d& t, const Eigen::Vector3d& fw) {
+  std::vector<int> region;
+  for (int i = 0; i < S.rows(); ++i) {
+    const Eigen::Vector3d d = S.row(i).transpose() - t;
+    if (d.norm() < 85.0 && d.dot(fw) > -45.0) region.push_back(i);
+  }
+  return region;
+}
+
+// Refines a symmetry plane on the samples `reg`: midpoints of mirror pairs (found in `grid`
+// over `grid_pts`) lie on the plane; then a pattern search of the mirror score. Returns the
+// score and the plane.
+std::pair<double, Plane> RefinePlane(const RowMatrixX3d& S, Plane pl, const std::vector<int>& reg,
+                                     double ang0, const PointGrid& grid, const RowMatrixX3d& grid_pts) {
+  // Midpoints of mirror pairs lie on the plane.
+  for (int it = 0; it < 10; ++it) {
+    std::vector<Eigen::Vector3d> mids;
+    std::vector<double> dists;
+    for (int i : reg) {
+      const Eigen::Vector3d q = S.row(i).transpose();
+      double d;
+      const int m = grid.Nearest(Reflect(q, pl), 8.0, &d);
+      if (m < 0) continue;
+      mids.push_back(0.5 * (q + grid_pts.row(m).transpose()));
+      dists.push_back(d);
+    }
+    if (mids.size() < 50) break;
+    std::vector<double> sorted = dists;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double cut = std::max(1.0, 2.5 * sorted[sorted.size() / 2]);
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    int cnt = 0;
+    for (size_t i = 0; i < mids.size(); ++i)
+      if (dists[i] <= cut) c += mids[i], ++cnt;
+    c /= cnt;
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (size_t i = 0; i < mids.size(); ++i)
+      if (dists[i] <= cut) cov += (mids[i] - c) * (mids[i] - c).transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+    Eigen::Vector3d n = es.eigenvectors().col(0);
+    if (n.dot(pl.n) < 0) n = -n;
+    const double change = (n - pl.n).norm() + std::abs((c - pl.p).dot(n));
+    pl = Plane{c, n};
+    if (change < 1e-4) break;
+  }
+  // Then a pattern search of the mirror score itself (the midpoint update converges slowly
+  // and stalls when the region is not centred): two rotations and the offset.
+  double cur = MirrorScore(S, reg, grid, pl, 6.0);
+  double ang = ang0 * M_PI / 180.0, off = 0.5 * ang0;
+  for (int round = 0; round < 5; ++round) {
+    bool improved = true;
+    int guard = 0;
+    while (improved && guard++ < 12) {
+      improved = false;
+      Eigen::Vector3d e1, e2;
+      Perpendiculars(pl.n, &e1, &e2);
+      const Plane tries[6] = {
+          {pl.p, (pl.n + ang * e1).normalized()}, {pl.p, (pl.n - ang * e1).normalized()},
+          {pl.p, (pl.n + ang * e2).normalized()}, {pl.p, (pl.n - ang * e2).normalized()},
+          {pl.p + off * pl.n, pl.n},              {pl.p - off * pl.n, pl.n}};
+      for (const Plane& t : tries) {
+        const double sc = MirrorScore(S, reg, grid, t, 6.0);
+        if (sc < cur - 1e-6) {
+          cur = sc;
+          pl = t;
+          improved = true;
+        }
+      }
+    }
+    ang *= 0.5;
+    off *= 0.5;
+  }
+  return std::make_pair(cur, pl);
+}
+
+// The symmetry plane of the face around the tip: a coarse search over planes through the
+// region's centroid (the tip sample may sit a few mm off the midline on a round nose; the
+// centroid of the nearly symmetric region does not), angle about f and a tilt toward f (the
+// protrusion direction may be ~10 degrees off); the best few distinct normals refined (a face
+// can be nearly symmetric about a transverse plane too at this coarse level); then the region
+// re-centred on the plane (a region cut around an off-midline tip is lopsided) and refined
+// once more. Writes symmetry_rms_mm.
+Plane SymmetryPlane(const RowMatrixX3d& P, const RowMatrixX3d& S, const PointGrid& grid,
+                    const Eigen::Vector3d& f, const Eigen::Vector3d& tip, FaceFrame* frame) {
   // The coarse searches score mirror distances against the samples only (fast; their ~2 mm
   // spacing is a constant floor that does not move the minimum).
   PointGrid sample_grid(S, 4.0);
-  auto face_region = [&](const Eigen::Vector3d& t, const Eigen::Vector3d& fw) {
-    std::vector<int> region;
-    for (int i = 0; i < S.rows(); ++i) {
-      const Eigen::Vector3d d = S.row(i).transpose() - t;
-      if (d.norm() < 85.0 && d.dot(fw) > -45.0) region.push_back(i);
-    }
-    return region;
-  };
-  std::vector<int> region = face_region(tip, f);
+  std::vector<int> region = FaceRegion(S, tip, f);
   Eigen::Vector3d a, b;
   Perpendiculars(f, &a, &b);
-  // Coarse search over planes through the region's centroid (the tip sample may sit a few mm
-  // off the midline on a round nose; the centroid of the nearly symmetric region does not):
-  // angle about f, and a tilt toward f (the protrusion direction may be ~10 degrees off).
   std::vector<int> coarse;
   for (size_t i = 0; i < region.size(); i += std::max<size_t>(1, region.size() / 800))
     coarse.push_back(region[i]);
@@ -331,8 +396,6 @@ void FinishFrame(const Mesh& mesh, const RowMatrixX3d& P, const RowMatrixX3d& S,
   }
   std::sort(cands.begin(), cands.end(),
             [](const auto& x, const auto& y) { return x.first < y.first; });
-  // The best few distinct normals (a face can be nearly symmetric about a transverse plane
-  // too at this coarse level): refine each, keep the best.
   std::vector<Plane> seeds;
   for (const auto& c : cands) {
     bool distinct = true;
@@ -340,135 +403,72 @@ void FinishFrame(const Mesh& mesh, const RowMatrixX3d& P, const RowMatrixX3d& S,
     if (distinct) seeds.push_back(c.second);
     if (seeds.size() == 3) break;
   }
-  auto refine = [&](Plane pl, const std::vector<int>& reg, double ang0, const PointGrid& grid,
-                    const RowMatrixX3d& grid_pts) {
-    // Midpoints of mirror pairs lie on the plane.
-    for (int it = 0; it < 10; ++it) {
-      std::vector<Eigen::Vector3d> mids;
-      std::vector<double> dists;
-      for (int i : reg) {
-        const Eigen::Vector3d q = S.row(i).transpose();
-        double d;
-        const int m = grid.Nearest(Reflect(q, pl), 8.0, &d);
-        if (m < 0) continue;
-        mids.push_back(0.5 * (q + grid_pts.row(m).transpose()));
-        dists.push_back(d);
-      }
-      if (mids.size() < 50) break;
-      std::vector<double> sorted = dists;
-      std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-      const double cut = std::max(1.0, 2.5 * sorted[sorted.size() / 2]);
-      Eigen::Vector3d c = Eigen::Vector3d::Zero();
-      int cnt = 0;
-      for (size_t i = 0; i < mids.size(); ++i)
-        if (dists[i] <= cut) c += mids[i], ++cnt;
-      c /= cnt;
-      Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-      for (size_t i = 0; i < mids.size(); ++i)
-        if (dists[i] <= cut) cov += (mids[i] - c) * (mids[i] - c).transpose();
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-      Eigen::Vector3d n = es.eigenvectors().col(0);
-      if (n.dot(pl.n) < 0) n = -n;
-      const double change = (n - pl.n).norm() + std::abs((c - pl.p).dot(n));
-      pl = Plane{c, n};
-      if (change < 1e-4) break;
-    }
-    // Then a pattern search of the mirror score itself (the midpoint update converges slowly
-    // and stalls when the region is not centred): two rotations and the offset.
-    double cur = MirrorScore(S, reg, grid, pl, 6.0);
-    double ang = ang0 * M_PI / 180.0, off = 0.5 * ang0;
-    for (int round = 0; round < 5; ++round) {
-      bool improved = true;
-      int guard = 0;
-      while (improved && guard++ < 12) {
-        improved = false;
-        Eigen::Vector3d e1, e2;
-        Perpendiculars(pl.n, &e1, &e2);
-        const Plane tries[6] = {
-            {pl.p, (pl.n + ang * e1).normalized()}, {pl.p, (pl.n - ang * e1).normalized()},
-            {pl.p, (pl.n + ang * e2).normalized()}, {pl.p, (pl.n - ang * e2).normalized()},
-            {pl.p + off * pl.n, pl.n},              {pl.p - off * pl.n, pl.n}};
-        for (const Plane& t : tries) {
-          const double sc = MirrorScore(S, reg, grid, t, 6.0);
-          if (sc < cur - 1e-6) {
-            cur = sc;
-            pl = t;
-            improved = true;
-          }
-        }
-      }
-      ang *= 0.5;
-      off *= 0.5;
-    }
-    return std::make_pair(cur, pl);
-  };
   std::vector<int> coarse_region;
   for (size_t i = 0; i < region.size(); i += std::max<size_t>(1, region.size() / 400))
     coarse_region.push_back(region[i]);
   double best_sc = std::numeric_limits<double>::infinity();
   Plane pl = seeds.front();
   for (const Plane& sd : seeds) {
-    const auto r = refine(sd, coarse_region, 2.0, sample_grid, S);
+    const auto r = RefinePlane(S, sd, coarse_region, 2.0, sample_grid, S);
     if (r.first < best_sc) best_sc = r.first, pl = r.second;
   }
-  // Re-centre the region on the plane (a region cut around an off-midline tip is lopsided,
-  // which biases the plane) and refine once more on the full region.
-  {
-    Eigen::Vector3d t = tip - (tip - pl.p).dot(pl.n) * pl.n;
-    const Eigen::Vector3d fw = (f - f.dot(pl.n) * pl.n).normalized();
-    region = face_region(t, fw);
-    std::vector<int> sub;
-    for (size_t i = 0; i < region.size(); i += std::max<size_t>(1, region.size() / 900))
-      sub.push_back(region[i]);
-    region = sub;
-    pl = refine(pl, region, 0.5, grid, P).second;
+  const Eigen::Vector3d t = tip - (tip - pl.p).dot(pl.n) * pl.n;
+  const Eigen::Vector3d fw = (f - f.dot(pl.n) * pl.n).normalized();
+  region = FaceRegion(S, t, fw);
+  std::vector<int> sub;
+  for (size_t i = 0; i < region.size(); i += std::max<size_t>(1, region.size() / 900))
+    sub.push_back(region[i]);
+  pl = RefinePlane(S, pl, sub, 0.5, grid, P).second;
+  frame->symmetry_rms_mm = MirrorScore(S, sub, grid, pl, 10.0);
+  return pl;
+}
+
+// The most protruding point along `fw` within `radius` of `tip` and 4 mm of the plane.
+Eigen::Vector3d SnapTip(const RowMatrixX3d& P, const PointGrid& grid, const Plane& pl,
+                        const Eigen::Vector3d& tip, const Eigen::Vector3d& fw, double radius) {
+  std::vector<int> nb;
+  grid.Radius(tip, radius, &nb);
+  double best = -std::numeric_limits<double>::infinity();
+  Eigen::Vector3d t = tip;
+  for (int i : nb) {
+    const Eigen::Vector3d q = P.row(i).transpose();
+    if (std::abs((q - pl.p).dot(pl.n)) > 4.0) continue;
+    if (q.dot(fw) > best) best = q.dot(fw), t = q;
   }
-  frame.symmetry_rms_mm = MirrorScore(S, region, grid, pl, 10.0);
-  // Forward into the plane; tip onto the plane's most protruding point.
+  return t;
+}
+
+// The deepest concavity of the mid-sagittal section's front envelope within 28 mm above
+// (`plus`, along u0) and below (`minus`) the tip.
+void SectionConcavities(const Mesh& mesh, const RowMatrixX3d& P, const Eigen::Vector3d& t,
+                        const Eigen::Vector3d& f, const Eigen::Vector3d& u0, double* plus, double* minus) {
+  FaceFrame tmp;
+  tmp.mm_per_unit = 1.0;
+  tmp.origin = t;
+  tmp.forward = f;
+  tmp.up = u0;
+  tmp.left = u0.cross(f);
+  RowMatrixX3d H(P.rows(), 3);
+  for (int i = 0; i < P.rows(); ++i) H.row(i) = tmp.ToHead(P.row(i).transpose()).transpose();
+  const auto pts = PlaneSection(H, mesh.F, 0, 0.0, 0.25, Eigen::Vector3d(-30, -60, -60),
+                                Eigen::Vector3d(30, 60, 40));
+  const Envelope e = MakeEnvelope(pts, 1, 2, -60.0, 60.0, 0.5);
+  *plus = *minus = 0.0;
+  for (double h = 5.0; h <= 28.0; h += 0.5) {
+    const double cp = Concavity(e, h, 4.0), cm = Concavity(e, -h, 4.0);
+    if (!std::isnan(cp)) *plus = std::min(*plus, cp);
+    if (!std::isnan(cm)) *minus = std::min(*minus, cm);
+  }
+}
+
+// (5) pitch: least-squares plane of the face around (not on) the nose, for `rounds` rounds;
+// updates the forward and up directions and the tip.
+void FitPitch(const RowMatrixX3d& P, const RowMatrixX3d& S, const PointGrid& grid, const Plane& pl,
+              int rounds, double snap_radius_mm, Eigen::Vector3d* f_io, Eigen::Vector3d* up_io,
+              Eigen::Vector3d* tip_io) {
   const Eigen::Vector3d n = pl.n;
-  f = (f - f.dot(n) * n).normalized();
-  auto snap_tip = [&](const Eigen::Vector3d& fw) {
-    std::vector<int> nb;
-    grid.Radius(tip, snap_radius_mm, &nb);
-    double best = -std::numeric_limits<double>::infinity();
-    Eigen::Vector3d t = tip;
-    for (int i : nb) {
-      const Eigen::Vector3d q = P.row(i).transpose();
-      if (std::abs((q - pl.p).dot(n)) > 4.0) continue;
-      if (q.dot(fw) > best) best = q.dot(fw), t = q;
-    }
-    return t;
-  };
-  tip = snap_tip(f);
-
-  // (4) up sign from the concave corner below the nose (the subnasale): on the mid-sagittal
-  // section's front envelope, the strongest groove within 28 mm of the tip is below it.
-  const Eigen::Vector3d u0 = f.cross(n);
-  auto corner_sides = [&](const Eigen::Vector3d& t, double* plus, double* minus) {
-    FaceFrame tmp;
-    tmp.mm_per_unit = 1.0;
-    tmp.origin = t;
-    tmp.forward = f;
-    tmp.up = u0;
-    tmp.left = u0.cross(f);
-    RowMatrixX3d H(P.rows(), 3);
-    for (int i = 0; i < P.rows(); ++i) H.row(i) = tmp.ToHead(P.row(i).transpose()).transpose();
-    const auto pts = PlaneSection(H, mesh.F, 0, 0.0, 0.25, Eigen::Vector3d(-30, -60, -60),
-                                  Eigen::Vector3d(30, 60, 40));
-    const Envelope e = MakeEnvelope(pts, 1, 2, -60.0, 60.0, 0.5);
-    *plus = *minus = 0.0;
-    for (double h = 5.0; h <= 28.0; h += 0.5) {
-      const double cp = Concavity(e, h, 4.0), cm = Concavity(e, -h, 4.0);
-      if (!std::isnan(cp)) *plus = std::min(*plus, cp);
-      if (!std::isnan(cm)) *minus = std::min(*minus, cm);
-    }
-  };
-  double c_plus, c_minus;
-  corner_sides(tip, &c_plus, &c_minus);
-  Eigen::Vector3d up = c_plus < c_minus ? Eigen::Vector3d(-u0) : u0;
-
-  // (5) pitch: least-squares plane of the face around (not on) the nose, for `pitch_rounds`
-  // rounds (2 from the frame's own tip, 5 about a given one).
+  Eigen::Vector3d &f = *f_io, &up = *up_io, &tip = *tip_io;
+  const int pitch_rounds = rounds;
   for (int it = 0; it < pitch_rounds; ++it) {
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
     std::vector<Eigen::Vector3d> pts;
@@ -495,20 +495,17 @@ void FinishFrame(const Mesh& mesh, const RowMatrixX3d& P, const RowMatrixX3d& S,
     f = fn;
     up = n.cross(f).dot(up) > 0 ? n.cross(f) : Eigen::Vector3d(-n.cross(f));
     up.normalize();
-    tip = snap_tip(f);
+    tip = SnapTip(P, grid, pl, tip, f, snap_radius_mm);
   }
-  frame.forward = f;
-  frame.up = up;
-  frame.left = up.cross(f).normalized();
-  // The tip is a vertex, up to a mesh edge off the nose's crest (1.9 mm on a 20k-vertex
-  // synthetic face), and the head frame's x = 0 passes through the origin (the profiles of
-  // nasion, subnasale, the lips and the chin are cut there): the origin moves sideways, along
-  // n only, to the apex of the quadric z(x, y) fitted to the surface within 9 mm of the tip.
-  // Not onto the symmetry plane: its offset is a mirror-score optimum, 2-4 mm off on some
-  // synthetic faces where the tip vertex is within 2. Radius 4 / 6 / 9 / 12 mm: synthetic
-  // fiducials over 2 mm 6 / 4 / 5 / 3 (6 with the vertex), but at 6 one lip arc's crest moved
-  // 1.3 mm (a 1.3 mm apex error on identity 9 brow_down) and at 12 ICT-FaceKit's subnasale
-  // went 1.04 -> 1.15 mm mean (one face 4.4 mm).
+}
+
+// The tip is a vertex, up to a mesh edge off the nose's crest, and the head frame's x = 0
+// passes through the origin (the profiles of nasion, subnasale, lips and chin are cut there):
+// the origin moves sideways, along n only, to the apex of the quadric z(x, y) fitted to the
+// surface within 9 mm of the tip (not onto the symmetry plane, whose offset is a mirror-score
+// optimum). The radius is measured in docs/method/landmarks-cues.md.
+Eigen::Vector3d CentreOnNoseCrest(const RowMatrixX3d& P, const PointGrid& grid, const Eigen::Vector3d& n,
+                                  const Eigen::Vector3d& f, Eigen::Vector3d tip) {
   const Eigen::Vector3d u = f.cross(n);
   std::vector<int> near;
   grid.Radius(tip, 9.0, &near);
@@ -529,7 +526,35 @@ void FinishFrame(const Mesh& mesh, const RowMatrixX3d& P, const RowMatrixX3d& S,
       if (apex.norm() <= 3.0) tip += apex.x() * n;
     }
   }
-  frame.origin = tip / s;
+  return tip;
+}
+
+// Steps (3)-(5) from a forward direction `f` and a tip (mm, mesh axes): the symmetry plane,
+// the up sign and the pitch; writes the axes, the origin and symmetry_rms_mm.
+void FinishFrame(const Mesh& mesh, const RowMatrixX3d& P, const RowMatrixX3d& S,
+                 Eigen::Vector3d f, Eigen::Vector3d tip, double snap_radius_mm,
+                 int pitch_rounds, FaceFrame* out) {
+  FaceFrame& frame = *out;
+  const double s = frame.mm_per_unit;
+  // (3) symmetry plane: region = front of the face around the tip.
+  PointGrid grid(P, 2.0);
+  const Plane pl = SymmetryPlane(P, S, grid, f, tip, &frame);
+  // Forward into the plane; tip onto the plane's most protruding point.
+  const Eigen::Vector3d n = pl.n;
+  f = (f - f.dot(n) * n).normalized();
+  tip = SnapTip(P, grid, pl, tip, f, snap_radius_mm);
+  // (4) up sign from the concave corner below the nose (the subnasale): on the mid-sagittal
+  // section's front envelope, the strongest groove within 28 mm of the tip is below it.
+  const Eigen::Vector3d u0 = f.cross(n);
+  double c_plus, c_minus;
+  SectionConcavities(mesh, P, tip, f, u0, &c_plus, &c_minus);
+  Eigen::Vector3d up = c_plus < c_minus ? Eigen::Vector3d(-u0) : u0;
+  // (5) pitch (2 rounds from the frame's own tip, 5 about a given one).
+  FitPitch(P, S, grid, pl, pitch_rounds, snap_radius_mm, &f, &up, &tip);
+  frame.forward = f;
+  frame.up = up;
+  frame.left = up.cross(f).normalized();
+  frame.origin = CentreOnNoseCrest(P, grid, n, f, tip) / s;
 }
 
 }  // namespace

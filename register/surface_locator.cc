@@ -12,29 +12,6 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 }  // namespace
 
-// Closest point on triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5).
-Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
-                                  const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
-  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Eigen::Vector3d bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
-  const Eigen::Vector3d cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
-    return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
-  const double denom = 1.0 / (va + vb + vc);
-  return a + ab * (vb * denom) + ac * (vc * denom);
-}
-
 // ---------------------------------------------------------------------------------------
 // SurfaceLocator
 
@@ -94,7 +71,7 @@ SurfaceLocator::Hit SurfaceLocator::Closest(const Eigen::Vector3d& p, double max
   Hit best;
   double best_d2 = max_distance < kInf ? max_distance * max_distance : kInf;
   auto test = [&](int f) {
-    const Eigen::Vector3d q = ClosestOnTriangle(p, mesh_.V.row(mesh_.F(f, 0)),
+    const Eigen::Vector3d q = ClosestPointOnTriangle(p, mesh_.V.row(mesh_.F(f, 0)),
                                                 mesh_.V.row(mesh_.F(f, 1)), mesh_.V.row(mesh_.F(f, 2)));
     const double d2 = (q - p).squaredNorm();
     if (d2 < best_d2 || (best.face < 0 && d2 <= best_d2) || (d2 == best_d2 && f < best.face)) {

@@ -5,13 +5,10 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "core/closest_point.h"
 #include "core/mesh.h"
 
 namespace facerig {
-
-/// Closest point on triangle abc to p.
-Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
-                                  const Eigen::Vector3d& b, const Eigen::Vector3d& c);
 
 /// Closest-point queries on a triangle mesh (uniform grid over the triangles' boxes).
 class SurfaceLocator {

@@ -6,10 +6,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <tuple>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/structured_light.hpp>
 
+#include "tests/test_dir.h"
 #include "capture/colmap_io.h"
 #include "capture/multiview_capture.h"
 #include "capture/organized_mesh.h"
@@ -28,12 +30,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string TempDir(const std::string& name) {
-  const fs::path p = fs::path(FACERIG_TEST_TMP) / ("capture_" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p.string();
-}
+std::string TempDir(const std::string& name) { return FreshTestDir("capture_" + name).string(); }
 
 // The reference synthetic face, generated once.
 const Mesh& Face() {
@@ -114,6 +111,12 @@ TEST(Capture, SurfaceDistanceOfAnOffsetSurface) {
   EXPECT_LT((ClosestPointOnTriangle({2, -1, 0}, a, b, c) - b).norm(), 1e-12);
   EXPECT_LT((ClosestPointOnTriangle({1, 1, 0}, a, b, c) - Eigen::Vector3d(0.5, 0.5, 0)).norm(),
             1e-12);
+  // Degenerate triangles (collinear or coincident corners): a finite point on them.
+  for (const auto& [p, q, r] : {std::make_tuple(a, b, Eigen::Vector3d(2, 0, 0)), std::make_tuple(a, a, a)}) {
+    const Eigen::Vector3d x = ClosestPointOnTriangle({0.5, 0.3, 0.2}, p, q, r);
+    EXPECT_TRUE(x.allFinite());
+    EXPECT_LT(std::abs(x.y()) + std::abs(x.z()), 1e-12);
+  }
   // Two spheres 0.5 mm apart in radius.
   OrganizedMeshOptions o;
   o.pixel_angle = 1.0 / 300.0;

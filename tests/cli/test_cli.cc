@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "tests/test_dir.h"
 #include "rig/rig.h"
 #include "rig/weight_matrix.h"
 
@@ -28,12 +29,7 @@ std::string Slurp(const std::string& path) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-fs::path TempDir(const std::string& name) {
-  fs::path dir = fs::path(FACERIG_TEST_TMP) / "cli" / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path TempDir(const std::string& name) { return FreshTestDir(fs::path("cli") / name); }
 
 Result RunFacerig(const std::string& args) {
   // ctest runs tests in parallel processes: every call gets its own capture files.

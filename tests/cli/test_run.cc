@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "tests/test_dir.h"
+
 namespace fs = std::filesystem;
 using nlohmann::json;
 
@@ -27,11 +29,8 @@ std::string Slurp(const fs::path& path) {
 
 // A folder of its own per test (ctest runs them in parallel processes).
 fs::path TempDir() {
-  const fs::path dir = fs::path(FACERIG_TEST_TMP) / "cli" /
-                       ("run_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
+  return FreshTestDir(fs::path("cli") /
+                      ("run_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name())));
 }
 
 Result Facerig(const fs::path& dir, const std::string& args) {

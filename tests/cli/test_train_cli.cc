@@ -50,7 +50,7 @@ TEST(TrainCli, DenseTrackedTakeTrainsTheRig) {
   ASSERT_TRUE(run("fit --in " + take + "/neutral.ply --features " + d + "/features.json --out " +
                   d + "/face.rig"));
   ASSERT_TRUE(run("track --rig " + d + "/face.rig --take " + take + "/meshes --out " + d +
-                  "/motion.json --dense " + d + "/dense"));
+                  "/motion.json --dense " + d + "/dense/"));  // a folder named with its slash
   ASSERT_TRUE(run("fit --in " + take + "/neutral.ply --features " + d + "/features.json --out " +
                   d + "/trained.rig --train " + d + "/dense"));
   const facerig::Rig base = facerig::ReadRig(d + "/face.rig");

@@ -10,6 +10,7 @@
 #include <random>
 #include <string>
 
+#include "tests/test_dir.h"
 #include "core/camera.h"
 #include "core/errors.h"
 #include "core/render.h"
@@ -19,12 +20,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string TempDir(const std::string& name) {
-  const fs::path p = fs::path(FACERIG_TEST_TMP) / ("render_" + name);
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p.string();
-}
+std::string TempDir(const std::string& name) { return FreshTestDir("render_" + name).string(); }
 
 // A (nx+1) x (ny+1) vertex grid over [x0, x0+sx] x [y0, y0+sy], z = height(x, y), faces CCW
 // seen from +z, UVs spanning [0,1]^2.

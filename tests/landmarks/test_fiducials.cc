@@ -246,14 +246,13 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   const ErrorTable t = RunSynth(true, 20000, ids, true, 11);
   t.Print("Synthetic faces (every identity x neutral + every expression, random pose/units, "
           "0.1 mm noise, holes), all cues (dlib: one frontal view)");
-  // Issue 4 asks for every fiducial within 2 mm, mean <= 1 mm: both are reached since session
-  // 9 (largest 1.93 mm, alare_r; overall mean 0.41) and asserted below. The per-landmark
-  // bounds are what the detector reaches today (README, Landmarks), with a small margin, so a
-  // regression fails the test.
+  // Every fiducial within 2 mm on every face and the mean under 1 mm, asserted below; the
+  // per-landmark bounds are what the detector reaches (docs/accuracy/landmarks.md) with a small
+  // margin, so a regression fails the test.
   int missing = 0;
   for (const auto& [n, c] : t.missing) missing += c;
-  // The last miss (identity 4 puckered: the nasion past a profile that rises 0.8 mm) went with
-  // the frame re-estimated about dlib's nose and the nasion's concave-bend fallback.
+  // Every fiducial found, the puckered faces' nasion included (frame re-estimated about dlib's
+  // nose, the nasion's concave-bend fallback).
   EXPECT_EQ(missing, 0);
   double all = 0;
   int count = 0;
@@ -261,17 +260,13 @@ TEST(Fiducials, SyntheticFacesGeometry) {
     const std::string n(name);
     ASSERT_TRUE(t.err.count(n)) << n;
     EXPECT_LE(t.Mean(n), 2.0) << n;
-    EXPECT_LE(t.Percentile(n, 0.95), 3.6) << n;  // the outliers (p95 was up to 24 mm)
-    EXPECT_LE(t.Max(n), 2.0) << n;  // issue 4's target, on every face
+    EXPECT_LE(t.Percentile(n, 0.95), 3.6) << n;
+    EXPECT_LE(t.Max(n), 2.0) << n;  // the 2 mm target, on every face
     for (double e : t.err.at(n)) all += e, ++count;
   }
-  EXPECT_LE(all / count, 0.45);  // 0.41 (0.67 at the start of session 6, 0.46 / 0.44 in 7 / 8)
-  // Since session 7 alare's truth is the exact surface point, not the grid vertex nearest it
-  // (up to half a cell away at 20k vertices; fixtures/synthface.h): alare's mean rose from
-  // 0.68 / 0.66 to 0.80 / 0.80 mm against it, and its entries over 2 mm fell from 8 to 5; the
-  // wall's foot at half the largest bend (was a quarter) then gave 0.76 / 0.77 and 2.
-  // Session 8: the frame's origin on the nose's crest, not its tip vertex (face_frame.cc):
-  // nasion 0.47 -> 0.40, pogonion 0.43 -> 0.38, labrale 0.47 / 0.45 -> 0.44 / 0.41.
+  EXPECT_LE(all / count, 0.45);
+  // alare's truth is the exact surface point of the ala's lateral end, not the grid vertex
+  // nearest it (up to half a cell away at 20k vertices; fixtures/synthface.h).
   const std::map<std::string, double> mean_bound = {
       {"pronasale", 0.3},        {"nasion", 0.5},          {"subnasale", 0.65},
       {"alare_l", 0.6},          {"alare_r", 0.62},         {"endocanthion_l", 0.5},
@@ -281,53 +276,38 @@ TEST(Fiducials, SyntheticFacesGeometry) {
   for (const auto& [n, b] : mean_bound) EXPECT_LE(t.Mean(n), b) << n;
   // labrale superius / inferius: the vermilion border walked from the lip's reddest point (not
   // its peak, which can sit on the border or past it), its a* smoothed over the vertices and
-  // the crossing interpolated (mean / p95 / max were 0.77 / 1.48 / 5.66 and 0.77 / 1.53 / 2.85);
-  // lips slid sideways take each labrale's x from its lip's arc at its own height (the
-  // mouth_left / right faces' last misses, 2.3..3.2 mm sideways; inferius max 1.71).
+  // the crossing interpolated; lips slid sideways take each labrale's x from its lip's arc at
+  // its own height.
   EXPECT_LE(t.Percentile("labrale_superius", 0.95), 0.9);
   EXPECT_LE(t.Percentile("labrale_inferius", 0.95), 0.85);
   EXPECT_LE(t.Max("labrale_superius"), 1.1);
   EXPECT_LE(t.Max("labrale_inferius"), 1.0);
-  // alare: the sneer's cheek crease no longer wins (max was 10.4 mm); the groove traced over
-  // the sections, its height from a parabola fit and the wall's foot, not the crease's outer
-  // edge (p95 was 3.3, max 4.3 mm); the foot on the bend averaged over the sections within
-  // 3.5 mm (mean / p95 1.05 / 2.64 and 0.98 / 2.80 mm were, then 0.68 / 1.92 and 0.66 / 1.82
-  // against the grid-vertex truth; against the exact one 0.84 / 1.86 / 3.61 and 0.79 / 1.66 /
-  // 3.95 max, height misses); the foot at half the largest bend, not a quarter (0.76 / 1.77 /
-  // 1.97 and 0.77 / 1.57 / 2.77); the foot's offset between bins in the height fit and the
-  // frame's origin on the nose's crest (0.78 / 1.56 / 2.14 and 0.74 / 1.59 / 1.98). Session 9:
-  // the height from a Gaussian-weighted fit, the foot at the middle of the averaged bend's
-  // hump between bins (0.53 / 1.42 / 1.75 and 0.57 / 1.52 / 1.93).
+  // alare: the groove traced over the sections (not a sneer's cheek crease), its height from a
+  // Gaussian-weighted parabola fit, the wall's foot at the middle of the averaged bend's hump
+  // (not the crease's outer edge); the rules and their measurements:
+  // docs/method/landmarks-cues.md.
   EXPECT_LE(t.Percentile("alare_l", 0.95), 1.6);
   EXPECT_LE(t.Percentile("alare_r", 0.95), 1.65);
-  // nasion: on the profile at the frame's x = 0, which passed through the tip vertex, up to a
-  // mesh edge off the midline (identity 2 blink_r: 1.9 mm sideways, 2.00 mm); now the nose's
-  // crest (max 1.40).
+  // nasion: on the profile at the frame's x = 0, through the nose's crest (not the tip vertex,
+  // up to a mesh edge off the midline).
   EXPECT_LE(t.Max("nasion"), 1.7);
   // pronasale: the vertex nearest the midline profile's front point, not the most protruding
-  // vertex, which sat a column off the midline on identity 2 blink_r (max 1.91 -> 0.33 mm).
+  // vertex, which can sit a column off the midline.
   EXPECT_LE(t.Max("pronasale"), 0.6);
-  // subnasale: the sharpest corner within 1 mm (depth) of the profile's deepest point, at the
-  // 3 mm scale and then at 1.5 mm downward from it; see detect_fiducials.cc. A mouth off the
-  // midline (lips' middle 1+ mm) takes it on a profile 0.3 of the way toward the lips' middle
-  // (mean / p95 / max were 1.19 / 2.68 / 4.63, then 0.94 / 2.01 / 2.16, then 0.67 / 1.61 /
-  // 2.16 mm, three over 2 mm, a mesh row up the columella). Session 9: the depth allowance
-  // scales with the corner's sharpness, 0.5..1 mm (0.57 / 1.42 / 1.72).
+  // subnasale: the sharpest corner near the profile's deepest point (a depth allowance of
+  // 0.5..1 mm by the corner's sharpness), at the 3 mm scale and then at 1.5 mm downward; a
+  // mouth off the midline takes it on a profile 0.3 of the way toward the lips' middle.
   EXPECT_LE(t.Percentile("subnasale", 0.95), 1.6);
   EXPECT_LE(t.Max("subnasale"), 1.95);
-  // eye corners: identity 4 puckered took dlib's corners (8.7 mm) in a frame 10.7 degrees off;
-  // the colour cue's ends interpolated on the edges (endocanthion mean 1.29 -> 0.43 mm, max
-  // 3.08 -> 1.17; exocanthion max 2.91 -> 1.38).
+  // eye corners: the colour cue's ends interpolated on the edges leaving the sclera set.
   for (const char* n : {"exocanthion_l", "exocanthion_r", "endocanthion_l", "endocanthion_r"})
     EXPECT_LE(t.Max(n), 1.6) << n;
 }
 
 // Grey (untextured) dense faces: the eye corners from the lid margins' ridge around a closed
-// eye surface (FissureCorners). On 100k-vertex grey faces, identities 0..2 x every
-// expression, endocanthion went 2.87 / 2.76 -> 0.65 / 0.63 mm mean and exocanthion 9.05 /
-// 9.68 -> 3.55 / 3.65 (dlib's grey-render eye, 8-12 mm off, still wins on closed eyes and
-// where the pair is not found). The 20k-vertex sweep's mesh (1.5 mm spacing) is too coarse
-// for the ridge: there the colour cue does the work.
+// eye surface (FissureCorners); dlib's grey-render eye still wins on closed eyes and where
+// the pair is not found (docs/accuracy/landmarks.md). The 20k-vertex sweep's mesh (1.5 mm
+// spacing) is too coarse for the ridge: there the colour cue does the work.
 TEST(Fiducials, DenseGreyFacesEyeCorners) {
   const ErrorTable t = RunSynth(true, 100000, {0, 1, 2, 3, 4}, false, 17, false);
   t.Print("Grey synthetic faces, 100k vertices (neutral, identities 0..4), all cues");
@@ -360,14 +340,13 @@ TEST(Fiducials, IctFaceKit) {
   }
   fid.Print("ICT-FaceKit fiducials vs Multi-PIE vertices (neutral, 12 expressions, 6 identities)");
   d68.Print("ICT-FaceKit dlib68 points 17..67");
-  // Issue 4 asks for 2 mm mean on the fiducials and 3 mm mean on dlib68 17..67; these bounds
-  // are what is reached today (README, Landmarks), with a small margin. ICT's mouth and eye
+  // Targets: 2 mm mean on the fiducials and 3 mm mean on dlib68 17..67; these bounds are what
+  // is reached (docs/accuracy/landmarks.md), with a small margin. ICT's mouth and eye
   // openings are cut out, their boundaries recessed: the mouth and inner eye corners come from
   // dlib; its lower lip has no colour: its height comes from dlib too.
   for (const auto& [name, k] : IctFiducials()) EXPECT_LE(fid.Mean(name), 3.0) << name;
   EXPECT_LE(fid.Mean("pronasale"), 0.5);
-  // mouthLeft's columella base moves 7 mm with the lips: on the columella's crest (4.97 ->
-  // 2.32 mm there).
+  // mouthLeft's columella base moves 7 mm with the lips: subnasale on the columella's crest.
   EXPECT_LE(fid.Mean("subnasale"), 1.1);  // was 1.18; 1.04 with the crest
   EXPECT_LE(fid.Percentile("subnasale", 0.95), 2.6);  // was 18.4, then 4.97
   // mouthLeft (the whole mouth moved 16 mm sideways) gave the p95s: was 9.7 / 9.4 mm, then
@@ -397,13 +376,13 @@ TEST(Fiducials, IctFaceKit) {
   }
   ASSERT_GT(n, 0);
   std::printf("ICT dlib68 27..67 (brows excluded) mean %.2f mm over %d points\n", sum / n, n);
-  EXPECT_LE(sum / n, 2.45);  // was 3.03 before the fusion with the fiducials, then 2.43
+  EXPECT_LE(sum / n, 2.45);
   double all = 0;
   int n_all = 0;
   for (const auto& [name, v] : d68.err)
     for (double e : v) all += e, ++n_all;
   std::printf("ICT dlib68 17..67 mean %.2f mm over %d points\n", all / n_all, n_all);
-  EXPECT_LE(all / n_all, 2.6);  // issue target 3; was 3.93 (brows 6.4..9.1 from dlib), 2.59, 2.53
+  EXPECT_LE(all / n_all, 2.6);  // target 3 mm
   // The brows from the ridge (the mesh has no colour): each brow point's mean (2.5..4.2 since
   // the brow sections cut every triangle that crosses them: point 21 was 9 mm low, dlib's own
   // point, on a third of the faces, whose sections had gaps and found no bend).
@@ -644,8 +623,8 @@ TEST(Fiducials, StereoScanOfTheDemoActor) {
   const ErrorTable t = ScoreStereoScans({0});
   t.Print("Stereo scan of the demo actor (identity 0), cleaned to 60k vertices");
   EXPECT_TRUE(t.missing.empty());
-  EXPECT_LE(t.OverallMean(), 1.1);  // issue target 2
-  EXPECT_LE(t.OverallMax(), 3.6);   // issue target 5
+  EXPECT_LE(t.OverallMean(), 1.1);  // target 2 mm
+  EXPECT_LE(t.OverallMax(), 3.6);   // target 5 mm
   for (const char* n : {"exocanthion_l", "exocanthion_r", "endocanthion_l", "endocanthion_r"})
     EXPECT_LE(t.Max(n), 2.0) << n;
 }
@@ -662,8 +641,8 @@ TEST(Fiducials, StereoScansOfBuiltinIdentities) {
   std::printf("stereo scans: mean %.2f mm, max %.2f mm, %d missing\n", t.OverallMean(),
               t.OverallMax(), missing);
   EXPECT_LE(missing, 2);
-  EXPECT_LE(t.OverallMean(), 1.9);  // issue target 2
-  EXPECT_LE(t.OverallMax(), 19.0);  // issue target 5: not met (docs/method/landmarks.md)
+  EXPECT_LE(t.OverallMean(), 1.9);  // target 2 mm
+  EXPECT_LE(t.OverallMax(), 19.0);  // target 5 mm, not met (docs/method/landmarks.md)
 }
 
 }  // namespace
