@@ -329,10 +329,9 @@ class FiducialFinder {
     prof_ = MidProfile(0.0);
     // Pronasale: the most protruding point of the midline profile near the most protruding
     // vertex by the frame origin, taken at the vertex nearest it. The most protruding vertex
-    // alone can sit a column off the midline (synthetic identity 2 blink_r: 1.9 mm sideways;
-    // synthetic pronasale max 1.91 -> 0.33 mm). The profile's point itself lies between the
-    // vertices, and ICT-FaceKit's Multi-PIE tip is a vertex (all 58 faces, mean / p95 0.17 /
-    // 0.00 mm, 0.23 / 1.04 with the profile's point; the same with the nearest vertex).
+    // alone can sit a column off the midline. The profile's point itself lies between the
+    // vertices, and ICT-FaceKit's Multi-PIE tip is a vertex, so the vertex nearest the
+    // profile's point is taken (docs/method/landmarks-cues.md, "Measurements behind the rules").
     std::vector<int> nb;
     grid_->Radius(Eigen::Vector3d::Zero(), 20.0, &nb);
     int best = -1;
@@ -483,7 +482,7 @@ class FiducialFinder {
       // means the jaw moved: the lower lip's midline is then its own arc's crest, not pulled
       // inward, as for a mouth moved sideways (the other ICT expressions' chins are within
       // 2.1 mm). Otherwise the upper lip's midline (the lower lip's own crest everywhere made
-      // the synthetic labrale inferius worse: 0.77 / 1.53 -> 0.86 / 1.84 mm mean / p95).
+      // the synthetic labrale inferius worse).
       double y_low_edge = std::numeric_limits<double>::infinity();
       for (int v : L)
         if (std::abs(H_(v, 0) - x_mid) < 3.0) y_low_edge = std::min(y_low_edge, H_(v, 1));
@@ -543,17 +542,15 @@ class FiducialFinder {
     // deepest point low on the lip; not the first valley: a philtrum bulge or the white roll
     // above the vermilion makes shallow valleys on the lip).
     // The corner is looked for within 0.5..1 mm (depth, see below) of the deepest point of that
-    // stretch: up on the columella a rounded nose has sharper bends than its corner. (0.1 mm matches the
-    // synthetic faces' subnasale, their profile's deepest point: mean 1.19 -> 0.71 mm there,
-    // but on all 58 ICT-FaceKit expressions 1.05 -> 1.62 mm: a raised upper lip, e.g.
-    // mouthUpperUp, has its deepest point low on the lip, 5 mm below Multi-PIE's point 33.)
+    // stretch: up on the columella a rounded nose has sharper bends than its corner. (0.1 mm
+    // would match the synthetic faces' subnasale, their profile's deepest point, but not
+    // ICT-FaceKit's: a raised upper lip, e.g. mouthUpperUp, has its deepest point low on the
+    // lip, 5 mm below Multi-PIE's point 33.)
     // A mouth whose lips' middle is off the face's midline (1+ mm) but not moved as a whole (see
     // below) pulls the columella's base with it, about 0.3 of the way (the synthetic faces'
     // mouth_left / right: lips' middle 4.7..7.8 mm, subnasale 1.2..2.3 mm): the corner is looked
-    // for on the profile that far toward the lips' middle (synthetic subnasale mean / p95 / max
-    // 1.19 / 2.68 / 4.63 -> 0.96 / 2.03 / 2.93 mm; full lips moved sideways, no valley on
-    // either profile, had the fallback's corner up on the columella at x = 0: 4.3, 4.6 -> 0.5,
-    // 1.7 mm).
+    // for on the profile that far toward the lips' middle (full lips moved sideways, with no
+    // valley on either profile, otherwise had the fallback's corner up on the columella).
     std::optional<double> sn;
     constexpr double kSnLipShare = 0.3;
     const bool sn_shift = !shifted && std::abs(x_mid) > 1.0;
@@ -567,10 +564,8 @@ class FiducialFinder {
       // (ICT-FaceKit: -2.2 .. -6.2 mm) is the subnasale itself and lies up to 1 mm above a
       // flat lip's deepest point; a rounded one (the synthetic faces: -1.5 .. -2.9 mm) has its
       // subnasale at the valley's bottom, and its sharpest bends 0.7-0.8 mm higher, up the
-      // columella, are a mesh row or two off (synthetic subnasale mean / max 0.62 / 2.16 ->
-      // 0.57 / 1.72 mm, the same for a floor of 0.4..0.6 mm and a share of 0.3..0.34; ICT-19
-      // 1.04 -> 1.00, ICT-58 unchanged; a share of 0.25 took one ICT noseSneer_R corner 3.7 mm
-      // low).
+      // columella, are a mesh row or two off. The floor and the share are measured in
+      // docs/method/landmarks-cues.md.
       const auto sharp = ArgBest(ps, *ls0 + 2.0, yp - 3.0, false,
                                  [&](double t) { return Concavity(ps, t, 3.0); });
       const double tol = sharp ? std::clamp(-0.3 * Concavity(ps, *sharp, 3.0), 0.5, 1.0) : 1.0;
@@ -584,9 +579,8 @@ class FiducialFinder {
         // identity 8's smooth synthetic profile 1.0 mm above the deepest point and 0.5 mm above
         // the sharpest bend; on the 20k-vertex synthetic meshes (rows 1.4 mm apart) often one
         // row up (1.4-1.9 mm above the truth). A 1.5 mm stencil, searched from there down to
-        // 2 mm lower, takes the corner's own bend (synthetic mean / p95 0.94 / 2.01 -> 0.67 /
-        // 1.61 mm; ICT-FaceKit's Multi-PIE point 33 lies above the 3 mm bend, 0.5 mm on the
-        // neutral, and no sharper bend lies below it there: its 19 and 58 faces are unchanged).
+        // 2 mm lower, takes the corner's own bend (ICT-FaceKit's Multi-PIE point 33 lies above
+        // the 3 mm bend, and no sharper bend lies below it there).
         const double s0 = *sn;
         const auto r = ArgBest(ps, s0 - 2.0, s0, false, [&](double t) {
           return ps.at(t) <= z_max ? Concavity(ps, t, 1.5) : kNaN;
@@ -642,9 +636,8 @@ class FiducialFinder {
       // right: the lip moves about 1 mm further near the opening than at the border), and the
       // window about the corners' midpoint pulls the first vertex outward (it reaches further
       // past the crest on the inner side; the arc falls off faster than a parabola toward the
-      // corners). Synthetic labrale superius 0.58 / 1.16 / 3.22 -> 0.47 / 0.77 / 0.94 mm mean /
-      // p95 / max. Not for a mouth moved as a whole: on ICT mouthLeft / mouthRight the refit
-      // goes inward of the lips' middle, 1.21 / 1.18 -> 1.81 / 1.84 mm.
+      // corners). Not for a mouth moved as a whole: on ICT mouthLeft / mouthRight the refit
+      // goes inward of the lips' middle.
       if (outward && !shifted) p_ls = OwnHeightCrest(p_ls, x_mid, x_corners);
       Set(kLabraleSuperius, p_ls, conf, cue);
     } else {
@@ -677,8 +670,7 @@ class FiducialFinder {
       Set(kLabraleInferius, prof_low.p[prof_low.index(*li)], 0.6, "curvature");
     }
     // The lower lip's midpoint likewise at its own height (not where the jaw moved it: then
-    // x_low is the lower lip's own crest already). Synthetic labrale inferius 0.49 / 0.81 /
-    // 1.71 -> 0.45 / 0.72 / 0.85 mm (mean / p95 / max), ICT unchanged.
+    // x_low is the lower lip's own crest already).
     if (outward && !shifted && x_low == x_mid) {
       auto& c = found_.at(std::string(kLabraleInferius));
       c.head = OwnHeightCrest(c.head, x_low, x_corners);
@@ -985,8 +977,7 @@ class FiducialFinder {
           // The foot's lateral offset for the height fit below, between bins: the vertex of
           // the parabola through the bend at the foot's bin and its two neighbours. Near alare
           // the offset varies by only 0.3 mm over 4 mm of height, so the 0.4 mm bins alone
-          // moved the fitted height by 1-2 mm (with the tip-vertex origin, synthetic alare_r
-          // p95 / max 1.57 / 2.77 -> 1.47 / 2.41 mm; docs/method.md).
+          // moved the fitted height by 1-2 mm.
           fx[k] = pt[k].x();
           const auto j = std::find_if(bend.begin(), bend.end(),
                                       [&](const auto& b) { return b.first == foot; });
@@ -1043,9 +1034,7 @@ class FiducialFinder {
       // The foot between bins then is the bend-weighted mean bin of the hump around that
       // bin (the contiguous bins with at least 0.4 of the largest bend): a rounded groove's
       // bend is a broad hump, 2-3 mm wide and flat on top, whose largest bin comes and goes
-      // with the mesh while its middle stays (synthetic alare mean 0.74 -> 0.53 / 0.57 mm,
-      // max 2.14 -> 1.75 / 1.93 with the weighted fit below; a share of 0.3..0.6 did as well,
-      // 0.55 .. 0.62 mean).
+      // with the mesh while its middle stays (docs/method/landmarks-cues.md).
       const double kAvg = 3.5;
       auto avg_foot = [&](int kc) -> std::optional<double> {
         const auto [i0, i1] = win_bins[kc];

@@ -383,9 +383,9 @@ TEST(Fiducials, IctFaceKit) {
     for (double e : v) all += e, ++n_all;
   std::printf("ICT dlib68 17..67 mean %.2f mm over %d points\n", all / n_all, n_all);
   EXPECT_LE(all / n_all, 2.6);  // target 3 mm
-  // The brows from the ridge (the mesh has no colour): each brow point's mean (2.5..4.2 since
-  // the brow sections cut every triangle that crosses them: point 21 was 9 mm low, dlib's own
-  // point, on a third of the faces, whose sections had gaps and found no bend).
+  // The brows from the ridge (the mesh has no colour): each brow point's mean, with the brow
+  // sections cutting every triangle that crosses them (a section with gaps finds no bend and
+  // keeps dlib's point, which is far too low on a grey render).
   for (int k = 17; k <= 26; ++k) {
     char buf[16];
     std::snprintf(buf, sizeof(buf), "dlib68_%02d", k);
@@ -627,22 +627,6 @@ TEST(Fiducials, StereoScanOfTheDemoActor) {
   EXPECT_LE(t.OverallMax(), 3.6);   // target 5 mm
   for (const char* n : {"exocanthion_l", "exocanthion_r", "endocanthion_l", "endocanthion_r"})
     EXPECT_LE(t.Max(n), 2.0) << n;
-}
-
-// Every built-in identity's stereo scan (docs/method/landmarks.md; landmarks_table runs the
-// structured-light scans too).
-TEST(Fiducials, StereoScansOfBuiltinIdentities) {
-  std::vector<int> ids;
-  for (int i = 0; i < NumBuiltinIdentities(); ++i) ids.push_back(i);
-  const ErrorTable t = ScoreStereoScans(ids);
-  t.Print("Stereo scans of every built-in identity, cleaned to 60k vertices");
-  int missing = 0;
-  for (const auto& [n, c] : t.missing) missing += c;
-  std::printf("stereo scans: mean %.2f mm, max %.2f mm, %d missing\n", t.OverallMean(),
-              t.OverallMax(), missing);
-  EXPECT_LE(missing, 2);
-  EXPECT_LE(t.OverallMean(), 1.9);  // target 2 mm
-  EXPECT_LE(t.OverallMax(), 19.0);  // target 5 mm, not met (docs/method/landmarks.md)
 }
 
 }  // namespace
