@@ -41,8 +41,6 @@ namespace {
 
 using Clock = StageClock;
 
-std::string Path(const std::string& dir, const std::string& name) { return JoinPath(dir, name); }
-
 // The first stage whose name is `name`, or null.
 const nlohmann::json* FindStage(const nlohmann::json& report, const std::string& name) {
   for (const auto& s : report["stages"])
@@ -81,7 +79,7 @@ void RunDemoImpl(const std::string& out) {
   SynthDatasetOptions actor;
   actor.identity_index = 0;
   actor.face.resolution = 30000;
-  const std::string actor_dir = Path(out, "inputs/actor");
+  const std::string actor_dir = JoinPath(out, "inputs/actor");
   WriteSynthDataset(actor_dir, actor);
   stage("synth (actor)", t0, {{"out", actor_dir}, {"identity", BuiltinIdentity(0).name}});
   t0 = Clock::now();
@@ -90,7 +88,7 @@ void RunDemoImpl(const std::string& out) {
   target.face.resolution = 24000;
   target.captures = false;
   target.write_obj = false;
-  const std::string target_dir = Path(out, "inputs/target");
+  const std::string target_dir = JoinPath(out, "inputs/target");
   WriteSynthDataset(target_dir, target);
   stage("synth (target)", t0, {{"out", target_dir}, {"identity", BuiltinIdentity(3).name}});
 
@@ -126,7 +124,7 @@ void RunDemoImpl(const std::string& out) {
         {"landmarks_truth", "inputs/target/landmarks_gt.json"},
         {"truth", {{"shapes", "inputs/target/expressions"}}}}},
       {"stages", {{"sample", {{"count", 300}}}, {"retarget", {{"transfer", "local"}}}}}};
-  const std::string scan_path = Path(out, "pipeline_scan.json"), main_path = Path(out, "pipeline.json");
+  const std::string scan_path = JoinPath(out, "pipeline_scan.json"), main_path = JoinPath(out, "pipeline.json");
   WriteTextFileAtomically(scan_path, scan_config.dump(2) + "\n");
   WriteTextFileAtomically(main_path, config.dump(2) + "\n");
 
@@ -142,13 +140,13 @@ void RunDemoImpl(const std::string& out) {
   // The stereo track: capture and clean only (the rig continues from the structured-light
   // scan, the more accurate of the two), then both captures scored the same way.
   t0 = Clock::now();
-  const std::string stereo_dir = Path(out, "stereo");
+  const std::string stereo_dir = JoinPath(out, "stereo");
   MakeDirectories(stereo_dir);
-  const std::string stereo_capture = Path(actor_dir, "captures/stereo");
+  const std::string stereo_capture = JoinPath(actor_dir, "captures/stereo");
   const Mesh stereo_scan = CaptureStereo(stereo_capture);
-  WriteMesh(Path(stereo_dir, "scan.ply"), stereo_scan);
+  WriteMesh(JoinPath(stereo_dir, "scan.ply"), stereo_scan);
   stage("stereo: capture", t0,
-        {{"out", Path(stereo_dir, "scan.ply")},
+        {{"out", JoinPath(stereo_dir, "scan.ply")},
          {"vertices", stereo_scan.num_vertices()},
          {"faces", stereo_scan.num_faces()}});
   t0 = Clock::now();
@@ -160,30 +158,30 @@ void RunDemoImpl(const std::string& out) {
   // them and the strips it cuts off (coverage 91.8% -> 86.7%); 12 still trims real spikes.
   clean_options.spike_threshold = 12.0;
   const CleanReport stereo_clean_report = CleanMesh(stereo_clean, clean_options);
-  WriteMesh(Path(stereo_dir, "clean.ply"), stereo_clean);
+  WriteMesh(JoinPath(stereo_dir, "clean.ply"), stereo_clean);
   WriteTextFileAtomically(
-      Path(stereo_dir, "clean_report.json"),
-      CleanReportFile(stereo_clean_report, Path(stereo_dir, "scan.ply"), Path(stereo_dir, "clean.ply")).dump(2) +
+      JoinPath(stereo_dir, "clean_report.json"),
+      CleanReportFile(stereo_clean_report, JoinPath(stereo_dir, "scan.ply"), JoinPath(stereo_dir, "clean.ply")).dump(2) +
           "\n");
-  WriteImageAtomically(Path(stereo_dir, "clean_preview.png"), RenderPreview(stereo_clean));
-  stage("stereo: clean", t0, CleanStageDetails(stereo_clean_report, stereo_clean, Path(stereo_dir, "clean.ply")));
+  WriteImageAtomically(JoinPath(stereo_dir, "clean_preview.png"), RenderPreview(stereo_clean));
+  stage("stereo: clean", t0, CleanStageDetails(stereo_clean_report, stereo_clean, JoinPath(stereo_dir, "clean.ply")));
   t0 = Clock::now();
   {
-    const Mesh truth = ReadMesh(Path(actor_dir, "neutral.ply"));
+    const Mesh truth = ReadMesh(JoinPath(actor_dir, "neutral.ply"));
     const StereoCalibration sc =
-        ReadStereoCalibrationYaml(Path(stereo_capture, "calibration.yml"));
+        ReadStereoCalibrationYaml(JoinPath(stereo_capture, "calibration.yml"));
     const StructuredLightCalibration slc = ReadStructuredLightCalibrationYaml(
-        Path(actor_dir, "captures/structured_light/calibration.yml"));
+        JoinPath(actor_dir, "captures/structured_light/calibration.yml"));
     const std::vector<bool> stereo_region = FacesVisibleFrom(truth, {sc.left, sc.right}, 2);
     const std::vector<bool> sl_region = FacesVisibleFrom(truth, {slc.cam0, slc.projector}, 2);
-    const std::string scan_actor = Path(out, "scan/actor");
+    const std::string scan_actor = JoinPath(out, "scan/actor");
     stage("scan accuracy", t0,
           {{"visible",
             "true faces seen by both cameras of the rig (stereo: left + right; structured "
             "light: cam0 + projector); coverage: share of their area within 2 mm of the scan"},
            {"structured_light",
-            {{"capture", Accuracy(ReadMesh(Path(scan_actor, "scan.ply")), truth, sl_region)},
-             {"clean", Accuracy(ReadMesh(Path(scan_actor, "clean.ply")), truth, sl_region)}}},
+            {{"capture", Accuracy(ReadMesh(JoinPath(scan_actor, "scan.ply")), truth, sl_region)},
+             {"clean", Accuracy(ReadMesh(JoinPath(scan_actor, "clean.ply")), truth, sl_region)}}},
            {"stereo",
             {{"capture", Accuracy(stereo_scan, truth, stereo_region)},
              {"clean", Accuracy(stereo_clean, truth, stereo_region)}}}});
@@ -214,7 +212,7 @@ void RunDemoImpl(const std::string& out) {
       At(acc, P("/structured_light/clean/distance_to_truth_mm/median")),
       100 * At(acc, P("/structured_light/clean/coverage")),
       At(acc, P("/stereo/clean/distance_to_truth_mm/median")),
-      100 * At(acc, P("/stereo/clean/coverage")), SecondsSince(start), Path(out, "report.json").c_str());
+      100 * At(acc, P("/stereo/clean/coverage")), SecondsSince(start), JoinPath(out, "report.json").c_str());
 }
 
 int RunDemo(int argc, char** argv) {

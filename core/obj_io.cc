@@ -115,7 +115,6 @@ struct ObjParser {
   std::vector<double> pos, colors, uvs;
   long long colored_lines = 0;
   std::vector<int> tris, tri_uvs;
-  std::vector<char> tri_has_uv;
   bool any_uv = false, any_no_uv = false;
   long long max_v = -1, max_vt = -1;  // largest positive 0-based index (checked at the end)
   long max_v_line = 0, max_vt_line = 0;
@@ -232,7 +231,6 @@ void ObjParser::Face(Tokens& tok, long ln) {
   (face_uv ? any_uv : any_no_uv) = true;
   for (std::size_t k = 1; k + 1 < cv.size(); ++k) {
     tris.insert(tris.end(), {cv[0], cv[k], cv[k + 1]});
-    tri_has_uv.push_back(face_uv);
     if (face_uv)
       tri_uvs.insert(tri_uvs.end(), {ct[0], ct[k], ct[k + 1]});
     else
