@@ -12,6 +12,7 @@
 #include "core/errors.h"
 #include "core/mesh.h"
 #include "core/progress.h"
+#include "landmarks/gltf_face.h"
 
 namespace facerig {
 namespace {
@@ -144,11 +145,18 @@ double UnitsToMillimetres(const std::string& units) {
 
 void AddGltfMeshOption(CLI::App& app, std::string& name) {
   app.add_option("--mesh", name,
-                 "glTF input: the node or mesh that is the face (default: the largest mesh)");
+                 "glTF input: the node or mesh that is the face (default: the mesh that holds "
+                 "the detected face)");
+}
+
+ReadMeshOptions FaceReadOptions() {
+  ReadMeshOptions ro;
+  ro.gltf_face_picker = &PickGltfFaceNode;
+  return ro;
 }
 
 ReadMeshOptions CliReadOptions(const std::string& gltf_mesh, const CLI::App& app) {
-  ReadMeshOptions ro;
+  ReadMeshOptions ro = FaceReadOptions();
   ro.gltf_mesh = gltf_mesh;
   const CLI::Option* units = app.get_option_no_throw("--units");
   if (units && units->count() > 0) ro.gltf_mm_per_unit = 1.0;

@@ -46,6 +46,12 @@ void AddGltfMeshOption(CLI::App& app, std::string& name);
 /// Read options for a mesh named on the command line: a glTF file's `gltf_mesh`, and its metres
 /// read as millimetres unless the command's --units was given (then the file's numbers are
 /// read as they are, for --units to scale like any other format's).
+/// A glTF file without --mesh reads the mesh that holds the detected face
+/// (landmarks/gltf_face.h), as FaceReadOptions.
 ReadMeshOptions CliReadOptions(const std::string& gltf_mesh, const CLI::App& app);
+
+/// Default read options of the commands: a glTF's face mesh is the one that holds the
+/// detected face (PickGltfFaceNode), not merely the largest.
+ReadMeshOptions FaceReadOptions();
 
 }  // namespace facerig

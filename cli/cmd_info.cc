@@ -15,7 +15,7 @@ namespace facerig {
 namespace {
 
 nlohmann::json MeshInfo(const std::string& path) {
-  const Mesh mesh = ReadMesh(path);
+  const Mesh mesh = ReadMesh(path, FaceReadOptions());
   nlohmann::json j;
   j["file"] = path;
   j["kind"] = "mesh";
@@ -26,7 +26,7 @@ nlohmann::json MeshInfo(const std::string& path) {
   j["has_texture"] = mesh.has_texture();
   j["sha256"] = MeshChecksum(mesh);
   if (IsGltfPath(path)) {  // which mesh was read, and the others --mesh can name
-    const GltfScene scene = ReadGltfScene(path);
+    const GltfScene scene = ReadGltfScene(path, FaceReadOptions());
     j["gltf"] = {{"node", scene.face.node_name},
                  {"mesh", scene.face.mesh_name},
                  {"primitives", scene.face.primitives.size()},

@@ -4,11 +4,13 @@
 
 #include "cli/cli_common.h"
 #include "cli/commands.h"
+#include "cli/stage_common.h"
 #include "cli/stage_names.h"
 #include "core/atomic_file.h"
 #include "core/errors.h"
 #include "core/gltf_io.h"
 #include "core/mesh_io.h"
+#include "core/preview.h"
 #include "core/progress.h"
 #include "core/safe_path.h"
 #include "landmarks/detect_fiducials.h"
@@ -47,6 +49,29 @@ Features RigFeatures(const Rig& rig) {
   return f;
 }
 
+GltfOntoStats WriteMorphsOnto(const std::string& onto, const ReadMeshOptions& read,
+                              const std::string& out, const Rig& target, const RetargetResult& r,
+                              const std::vector<MotionHeadPose>& poses, const GltfOntoOptions& o) {
+  std::vector<RowMatrixX3d> frames;
+  const RigEvaluator eval(target);
+  for (const auto& d : r.feature_displacements) frames.push_back(eval.Apply(d));
+  return WriteAnimationOnto(onto, read, out, target.rest.V, frames, r.frame_names, poses, o);
+}
+
+std::string DescribeOnto(const GltfOntoStats& st, bool skin) {
+  std::string s = skin ? std::to_string(st.joints_added) + " joints added under '" + st.host_node +
+                             "' to the skin of '" + st.face_node + "'"
+                       : std::to_string(st.new_targets) + " morph targets on '" + st.face_node +
+                             "' (" + std::to_string(st.primitives) + " primitives)";
+  if (!st.head_node.empty()) s += ", head pose on '" + st.head_node + "'";
+  if (skin && st.negative_weights > 0)
+    s += "; " + std::to_string(st.negative_weights) +
+         " negative rig weights left out (skins hold none): --as morphs is exact";
+  if (skin && st.truncated_vertices > 0)
+    s += "; " + std::to_string(st.truncated_vertices) + " vertices kept their 8 largest influences";
+  return s;
+}
+
 }  // namespace
 
 int RunCorrespond(int argc, char** argv) {
@@ -72,7 +97,7 @@ int RunCorrespond(int argc, char** argv) {
       ->capture_default_str();
   AddVerbosityFlags(app);
   return RunCommand("correspond", app, argc, argv, [&] {
-    const Mesh actor = ReadMesh(source);
+    const Mesh actor = ReadMesh(source, FaceReadOptions());
     CheckFaceSize(actor, 1.0, source);
     Features features = ReadFeatures(source_features);
     ValidateFeatures(features, actor, source_features);
@@ -134,7 +159,8 @@ int RunRetarget(int argc, char** argv) {
   app.add_option("--fps", gltf.fps, "Frames per second")->capture_default_str();
   app.add_option("--onto", onto,
                  "The character's own .glb/.gltf (the target rig fitted on its face mesh): "
-                 "--out is that file with the animation added as morph targets, all else kept");
+                 "--out is that file with the animation added as morph targets (or, with --as "
+                 "skin, as feature joints in the face mesh's skin), all else kept");
   AddGltfMeshOption(app, gltf_mesh);
   app.add_option("--name", gltf.name, "Name of the animation (and of the exported mesh node)")
       ->capture_default_str();
@@ -142,16 +168,23 @@ int RunRetarget(int argc, char** argv) {
                  "--onto: the node that takes the motion's head pose (default: a skin joint "
                  "named *head*, else the face mesh's node)");
   app.add_flag("--no-head-pose", no_head_pose, "--onto: leave the head pose out");
+  std::string preview;
+  app.add_option("--preview", preview,
+                 "PNG: the target at rest and at the frame that moves most (--onto: the "
+                 "character's face mesh, textured)");
   app.add_option("--format", format, "Mesh sequence format: ply | obj")
       ->check(CLI::IsMember({"ply", "obj"}))
       ->capture_default_str();
   AddVerbosityFlags(app);
+  ReadMeshOptions read;  // the character's, picked once (--onto)
+  Mesh face;             // its face mesh as read
   return RunCommand("retarget", app, argc, argv, [&] {
     const Rig source = ReadRig(source_rig_path);
     const Rig target = ReadRig(target_rig_path);
     const Features source_features = RigFeatures(source);
     if (!onto.empty()) {  // before any work: the rig must be fitted on the character's face
-      const Mesh face = ReadMesh(onto, CliReadOptions(gltf_mesh, app));
+      read = CliReadOptions(gltf_mesh, app);
+      face = ReadMesh(onto, read);
       if (!IsGltfPath(onto)) throw InvalidInput("--onto " + onto + " is not a .glb/.gltf; give the character's glTF");
       if (face.num_vertices() != target.rest.num_vertices())
         throw InvalidInput("the target rig has " + std::to_string(target.rest.num_vertices()) +
@@ -190,18 +223,18 @@ int RunRetarget(int argc, char** argv) {
     const RetargetResult result = RetargetMotion(ft, motion, source_features);
 
     if (!onto.empty()) {
-      std::vector<RowMatrixX3d> frames;
-      const RigEvaluator eval(target);
-      for (const auto& d : result.feature_displacements) frames.push_back(eval.Apply(d));
       onto_options.fps = gltf.fps;
       onto_options.name = gltf.name;
       onto_options.head_pose = !no_head_pose;
-      const GltfOntoStats stats =
-          WriteAnimationOnto(onto, CliReadOptions(gltf_mesh, app), out, target.rest.V, frames,
-                             result.frame_names, motion.head_poses, onto_options);
-      LogInfo("retarget: " + std::to_string(stats.new_targets) + " morph targets on '" +
-              stats.face_node + "' (" + std::to_string(stats.primitives) + " primitives)" +
-              (stats.head_node.empty() ? std::string() : ", head pose on '" + stats.head_node + "'"));
+      const bool skin = app.get_option("--as")->count() > 0 &&
+                        FromName(GltfAnimationNames(), as, "--as") == GltfAnimation::kSkin;
+      LogInfo("retarget: " + DescribeOnto(skin ? WriteSkinOnto(onto, read, out, target,
+                                                               result.feature_displacements,
+                                                               result.frame_names,
+                                                               motion.head_poses, onto_options)
+                                               : WriteMorphsOnto(onto, read, out, target, result,
+                                                                 motion.head_poses, onto_options),
+                                          skin));
     } else if (to_dir) {
       ExportMeshSequence(out, target, result.feature_displacements, result.frame_names, format);
     } else if (blendshapes) {
@@ -219,6 +252,14 @@ int RunRetarget(int argc, char** argv) {
                 " influences (largest dropped weight " + std::to_string(stats.max_dropped_weight) +
                 "); use --as morphs for an exact animation");
       }
+    }
+    if (!preview.empty()) {
+      const int shown = MostMovingFrame(result.feature_displacements);
+      Mesh moved = onto.empty() ? target.rest : face;
+      const Mesh rest = moved;
+      moved.V = RigEvaluator(target).Apply(result.feature_displacements[shown]);
+      WriteImageAtomically(preview, SideBySide({RenderPreview(rest), RenderPreview(moved)},
+                                               {"rest", result.frame_names[shown]}));
     }
     LogInfo("retarget: " + std::to_string(result.frame_names.size()) + " frames (" + transfer +
             ") -> " + out);

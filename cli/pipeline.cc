@@ -84,6 +84,7 @@ struct TargetResult {
 struct RetargetOutcome {
   std::vector<Eigen::VectorXd> errors;  // per frame, against the truth (when given)
   std::vector<bool> mask;
+  std::string onto_file, onto_face_node;  // the character written back ("target.onto")
 };
 
 void CheckFitMethod(const PipelineConfig& config) {
@@ -394,16 +395,6 @@ TargetResult RunTargetStages(RunContext& ctx, const ActorResult& actor) {
   return r;
 }
 
-// The index of the frame whose features move most (the preview's frame).
-int MostMovingFrame(const std::vector<RowMatrixX3d>& displacements) {
-  int shown = 0;
-  double most = -1;
-  for (size_t f = 0; f < displacements.size(); ++f) {
-    const double m = displacements[f].rowwise().norm().mean();
-    if (m > most) most = m, shown = static_cast<int>(f);
-  }
-  return shown;
-}
 
 // The retargeted frames against the target's truth (meshes or its own shapes).
 RetargetOutcome ScoreRetargeted(const PipelineConfig& config, const RunPlan& plan,
@@ -433,13 +424,15 @@ RetargetOutcome ScoreRetargeted(const PipelineConfig& config, const RunPlan& pla
 
 // The retargeted frames written back into a copy of the character's glTF (target.onto).
 void WriteOnto(RunContext& ctx, const Rig& rig, const RetargetResult& retargeted,
-               const std::vector<MotionHeadPose>& poses) {
+               const std::vector<MotionHeadPose>& poses, RetargetOutcome* outcome) {
   const PipelineTarget& T = ctx.config.target;
   const auto t0 = Clock::now();
-  const RigEvaluator eval(rig);
   std::vector<RowMatrixX3d> frames;
-  for (const auto& d : retargeted.feature_displacements) frames.push_back(eval.Apply(d));
-  ReadMeshOptions ro;  // as ReadFaceInput read it
+  if (!T.onto_skin) {
+    const RigEvaluator eval(rig);
+    for (const auto& d : retargeted.feature_displacements) frames.push_back(eval.Apply(d));
+  }
+  ReadMeshOptions ro = FaceReadOptions();  // as ReadFaceInput read it
   if (T.units != "mm") ro.gltf_mm_per_unit = 1.0, ro.scale = UnitsToMillimetres(T.units);
   GltfOntoOptions o;
   o.fps = ctx.config.stages.fps;
@@ -447,10 +440,23 @@ void WriteOnto(RunContext& ctx, const Rig& rig, const RetargetResult& retargeted
   const std::string file =
       JoinPath(ctx.config.out, mesh.stem().string() + "_animated" + mesh.extension().string());
   const GltfOntoStats st =
-      WriteAnimationOnto(T.mesh, ro, file, rig.rest.V, frames, retargeted.frame_names, poses, o);
-  ctx.log.Done("retarget onto the character", t0,
-               {{"out", file}, {"morph_targets", st.new_targets}, {"primitives", st.primitives},
-                {"face_node", st.face_node}, {"head_node", st.head_node}});
+      T.onto_skin
+          ? WriteSkinOnto(T.mesh, ro, file, rig, retargeted.feature_displacements,
+                          retargeted.frame_names, poses, o)
+          : WriteAnimationOnto(T.mesh, ro, file, rig.rest.V, frames, retargeted.frame_names, poses, o);
+  json d = {{"out", file},          {"as", T.onto_skin ? "skin" : "morphs"},
+            {"primitives", st.primitives}, {"face_node", st.face_node},
+            {"head_node", st.head_node}};
+  if (T.onto_skin) {
+    d["joints_added"] = st.joints_added;
+    d["host_node"] = st.host_node;
+    d["negative_weights"] = st.negative_weights;
+  } else {
+    d["morph_targets"] = st.new_targets;
+  }
+  ctx.log.Done("retarget onto the character", t0, d);
+  outcome->onto_file = file;
+  outcome->onto_face_node = st.face_node;
 }
 
 // The actor's motion onto the target -> animation.glb, scored against the truth, retarget.png.
@@ -496,7 +502,7 @@ RetargetOutcome RunRetargetStage(RunContext& ctx, const RunPlan& plan, const Act
   ctx.previews.push_back({"retarget.png", "retarget: target, retargeted " + retargeted.frame_names[shown] +
                                               (shown_truth.num_vertices() ? ", truth" : "")});
   ctx.log.Done("retarget + export", t0, d);
-  if (ctx.config.target.onto) WriteOnto(ctx, *target.rig, retargeted, motion.motion.head_poses);
+  if (ctx.config.target.onto) WriteOnto(ctx, *target.rig, retargeted, motion.motion.head_poses, &out);
   return out;
 }
 
@@ -537,11 +543,16 @@ void WriteReports(RunContext& ctx, const RunPlan& plan, const PipelineRunOptions
     ViewerInputs vi;
     vi.title = run.title.empty() ? "facerig run: " + fs::path(ctx.config.where).filename().string()
                                  : run.title;
-    vi.models.push_back({"actor: its rig's reconstruction", "actor.glb", models.actor_rig,
+    vi.models.push_back({"actor: its rig's reconstruction", "actor.glb", {}, {}, models.actor_rig,
                          models.actor_errors, models.actor_mask});
     if (models.target_rig)
-      vi.models.push_back({"target: retargeted", "animation.glb", models.target_rig,
+      vi.models.push_back({"target: retargeted", "animation.glb", {}, {}, models.target_rig,
                            models.target.errors, models.target.mask});
+    const std::string& onto = models.target.onto_file;
+    if (!onto.empty() && fs::path(onto).extension() == ".glb")  // a .gltf may refer to files beside it
+      vi.models.push_back({"character: " + fs::path(onto).filename().string(),
+                           fs::path(onto).filename().string(), "facerig",
+                           models.target.onto_face_node, nullptr, {}, {}});
     for (const auto& [file, caption] : ctx.previews) vi.previews.push_back({file, caption});
     report["viewer"] = WriteViewerReport(ctx.config.out, report, vi);
     report["viewer"]["seconds"] = SecondsSince(tv);

@@ -63,6 +63,9 @@ struct PipelineTarget {
   /// The mesh is a character's glTF: its face mesh is rigged as read (not cleaned) and the
   /// animation is also written back into a copy of the file, `<stem>_animated.glb|gltf`.
   bool onto = false;
+  /// How: morph targets (`"onto": true` or "morphs") or feature joints in the face mesh's skin
+  /// (`"onto": "skin"`), retarget/gltf_onto.h.
+  bool onto_skin = false;
   /// Ground truth of the retargeted frames: kMeshes = a folder of target-topology meshes
   /// named like the motion frames; kShapes = `<shape>.ply` of the target's topology, with
   /// the actor's blendshape weights applied (the same linear rule).

@@ -234,7 +234,14 @@ void ParseTarget(const Ctx& c, const json& v, const PipelineActor& actor, Pipeli
   if (!v.contains("mesh")) c.Bad("target", "has no \"mesh\"", "give the target's mesh");
   t.mesh = c.File(v["mesh"], "target.mesh");
   if (v.contains("units")) t.units = c.OneOf(v["units"], "target.units", kUnits);
-  if (v.contains("onto")) t.onto = c.Bool(v["onto"], "target.onto");
+  if (v.contains("onto")) {
+    if (v["onto"].is_string()) {
+      t.onto_skin = c.OneOf(v["onto"], "target.onto", {"morphs", "skin"}) == "skin";
+      t.onto = true;
+    } else {
+      t.onto = c.Bool(v["onto"], "target.onto");
+    }
+  }
   if (t.onto && !IsGltfPath(t.mesh))
     c.Bad("target.onto", "needs a .glb or .gltf \"target.mesh\"", "give the character's glTF or drop \"onto\"");
   if (v.contains("landmarks")) t.landmarks = c.File(v["landmarks"], "target.landmarks");

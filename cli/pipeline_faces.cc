@@ -107,7 +107,7 @@ RowMatrixX3d ToCleanTopology(const CleanedFace& c, const RowMatrixX3d& frame) {
 
 Mesh ReadFaceInput(const std::string& path, const std::string& units, const std::string& landmarks,
                    LandmarkSet* given) {
-  ReadMeshOptions ro;
+  ReadMeshOptions ro = FaceReadOptions();
   if (units != "mm") ro.gltf_mm_per_unit = 1.0;  // a glTF's numbers in `units`, not metres
   Mesh mesh = ReadMesh(path, ro);
   if (!landmarks.empty()) {
@@ -187,7 +187,7 @@ std::string FrameFile(const std::string& dir, const std::string& name, const std
 }
 
 Mesh ReadScaledMesh(const std::string& path, const std::string& units) {
-  ReadMeshOptions ro;
+  ReadMeshOptions ro = FaceReadOptions();
   ro.scale = UnitsToMillimetres(units);
   if (units != "mm") ro.gltf_mm_per_unit = 1.0;  // as ReadFaceInput
   ro.load_texture = false;

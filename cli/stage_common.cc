@@ -69,4 +69,14 @@ nlohmann::json CleanStageDetails(const CleanReport& report, const Mesh& cleaned,
           {"islands_removed", report.islands_removed}};
 }
 
+int MostMovingFrame(const std::vector<RowMatrixX3d>& displacements) {
+  int shown = 0;
+  double most = -1;
+  for (size_t f = 0; f < displacements.size(); ++f) {
+    const double m = displacements[f].rowwise().norm().mean();
+    if (m > most) most = m, shown = static_cast<int>(f);
+  }
+  return shown;
+}
+
 }  // namespace facerig

@@ -24,6 +24,9 @@ std::string JoinPath(const std::string& dir, const std::string& name);
 /// `v` with `digits` decimals ("%.*f").
 std::string FixedDecimals(double v, int digits);
 
+/// The frame whose feature displacements (#F by 3 each) are largest on average.
+int MostMovingFrame(const std::vector<RowMatrixX3d>& displacements);
+
 /// The list of stages of a report: each Done() appends {"stage", "seconds", details...} to
 /// `stages` (a JSON array) and logs "<prefix>: <name> (1.23 s)".
 struct StageLog {

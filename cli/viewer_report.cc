@@ -113,7 +113,7 @@ struct GlbInfo {
 
 // Counts of a facerig glb, from its JSON chunk: POSITION count of mesh 0, key count of
 // animation 0, joints of skin 0.
-GlbInfo ReadGlbInfo(const std::string& path, const std::string& bytes) {
+GlbInfo ReadGlbInfo(const std::string& path, const std::string& bytes, const ViewerModel& m) {
   const auto bad = [&](const std::string& why) {
     return InvalidInput("not a glTF 2.0 binary (" + why + "), " + path +
                         "; write it with ExportAnimationGltf (.glb)");
@@ -131,14 +131,30 @@ GlbInfo ReadGlbInfo(const std::string& path, const std::string& bytes) {
   GlbInfo info;
   try {
     const auto& accessors = j.at("accessors");
-    const int pos = j.at("meshes").at(0).at("primitives").at(0).at("attributes").at("POSITION");
+    int mesh = 0, skin = 0;
+    if (!m.focus.empty()) {  // a character's file: its face node
+      int node = -1;
+      for (size_t n = 0; n < j.at("nodes").size(); ++n)
+        if (j["nodes"][n].value("name", "") == m.focus && j["nodes"][n].contains("mesh")) node = static_cast<int>(n);
+      if (node < 0)
+        throw InvalidInput("the model has no mesh node named '" + m.focus + "', " + path +
+                           "; name the face mesh's node");
+      mesh = j["nodes"][node].at("mesh");
+      skin = j["nodes"][node].value("skin", -1);
+    }
+    const int pos = j.at("meshes").at(mesh).at("primitives").at(0).at("attributes").at("POSITION");
     info.vertices = accessors.at(pos).at("count");
-    if (!j.contains("animations") || j["animations"].empty())
-      throw InvalidInput("the model has no animation, " + path +
-                         "; export the animation (ExportAnimationGltf) for the viewer");
-    const int input = j["animations"].at(0).at("samplers").at(0).at("input");
+    const nlohmann::json* anim = nullptr;
+    if (j.contains("animations") && j["animations"].is_array())
+      for (const auto& a : j["animations"])
+        if (!anim && (m.animation.empty() || a.value("name", "") == m.animation)) anim = &a;
+    if (!anim)
+      throw InvalidInput("the model has no animation" + (m.animation.empty() ? "" : " named '" + m.animation + "'") +
+                         ", " + path + "; export the animation (ExportAnimationGltf) for the viewer");
+    const int input = anim->at("samplers").at(0).at("input");
     info.frames = accessors.at(input).at("count");
-    if (j.contains("skins") && !j["skins"].empty()) info.joints = static_cast<int>(j["skins"][0].at("joints").size());
+    if (skin >= 0 && j.contains("skins") && skin < static_cast<int>(j["skins"].size()))
+      info.joints = static_cast<int>(j["skins"][skin].at("joints").size());
   } catch (const nlohmann::json::exception& e) {
     throw bad(std::string("structure: ") + e.what());
   }
@@ -305,10 +321,12 @@ nlohmann::json WriteViewerReport(const std::string& out_dir, const nlohmann::jso
     const std::string what = "model " + std::to_string(i) + " (" + m.label + ")";
     const std::string rel = InsideOut(out, m.glb, what);
     std::string bytes = ReadFileToString((out / rel).string());
-    const GlbInfo info = ReadGlbInfo((out / rel).string(), bytes);
+    const GlbInfo info = ReadGlbInfo((out / rel).string(), bytes, m);
     nlohmann::json jm = {{"label", m.label}, {"glb", rel}, {"vertices", info.vertices},
                          {"frames", info.frames}, {"joints", info.joints},
                          {"features", nullptr}, {"error", nullptr}};
+    if (!m.animation.empty()) jm["animation"] = m.animation;
+    if (!m.focus.empty()) jm["focus"] = m.focus;
     if (m.rig) {
       if (m.rig->num_vertices() != info.vertices)
         throw InvalidInput(what + ": the rig has " + std::to_string(m.rig->num_vertices()) +

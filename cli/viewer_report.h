@@ -15,6 +15,7 @@
 //                               "folder","folder_abs" (OUT as given and absolute),
 //                               "error_scale_mm","offline":"viewer/offline.js",
 //                               "models":[{"label","glb","vertices","frames","joints",
+//                                 "animation","focus" (when given),
 //                                 "features":{"ids","vertices","segments"}|null,
 //                                 "error":{"file","frames","vertices","unit_mm","not_evaluated"}|null}],
 //                               "previews":[{"file","caption"}]}
@@ -43,9 +44,14 @@ namespace facerig {
 struct ViewerModel {
   /// Shown above the view.
   std::string label;
-  /// glTF 2.0 binary written by ExportAnimationGltf in skin mode, relative to the output folder
-  /// (or absolute inside it). Must have an animation.
+  /// glTF 2.0 binary written by ExportAnimationGltf (or a character written back by
+  /// WriteAnimationOnto / WriteSkinOnto), relative to the output folder (or absolute inside
+  /// it). Must have an animation.
   std::string glb;
+  /// The animation to play ("" = the file's first) and the node whose mesh the view frames
+  /// ("" = the first mesh): a character's own file written back by retarget --onto has its own
+  /// nodes and animations beside facerig's.
+  std::string animation, focus;
   /// Optional: the rig the glb was written from; gives the feature points (joints
   /// "feature_<id>") and the segmentation triangles of the overlays. Must match the glb's
   /// vertex and joint counts.

@@ -289,6 +289,14 @@ long long MeshVertexCount(const tinygltf::Model& m, int mesh) {
   return total;
 }
 
+// Node `n` when it is a mesh instance of the default scene.
+int CheckedInstance(const tinygltf::Model& m, const GltfScene& s, int n, const std::string& path) {
+  if (n < 0 || n >= static_cast<int>(m.nodes.size()) || m.nodes[n].mesh < 0 ||
+      m.nodes[n].mesh >= static_cast<int>(m.meshes.size()) || s.node_parent[n] == -2)
+    Fail("node " + std::to_string(n) + " is not a mesh instance of the scene", path);
+  return n;
+}
+
 // The node to read: the named node or mesh, else the largest mesh instance.
 int PickNode(const tinygltf::Model& m, const GltfScene& s, const std::string& name,
              const std::string& path, std::vector<std::string>* candidates) {
@@ -428,17 +436,19 @@ void AddPrimitive(const tinygltf::Model& m, const tinygltf::Primitive& prim, int
 
 bool IsGltfPath(const std::string& path) { return FormatFromPath(path) == MeshFormat::kGltf; }
 
-GltfScene ReadGltfScene(const std::string& path, const ReadMeshOptions& options) {
-  if (!options.Check()) Fail("invalid mesh read options", path, "fix the options");
-  const tinygltf::Model m = LoadModel(path, options.max_bytes);
-  GltfScene s;
-  WalkScene(m, path, &s);
-  GltfFaceMesh& face = s.face;
-  face.node = PickNode(m, s, options.gltf_mesh, path, &s.candidates);
+namespace {
+
+// The mesh instance at `node` as the face: s->face and s->mesh.
+void ReadNodeMesh(const tinygltf::Model& m, int node, const ReadMeshOptions& options,
+                  const std::string& path, GltfScene* s) {
+  GltfFaceMesh& face = s->face;
+  face = GltfFaceMesh();
+  s->mesh = Mesh();
+  face.node = node;
   face.mesh = m.nodes[face.node].mesh;
   face.node_name = m.nodes[face.node].name;
   face.mesh_name = m.meshes[face.mesh].name;
-  face.world = s.node_world[face.node];
+  face.world = s->node_world[face.node];
   face.mm_per_unit = options.gltf_mm_per_unit * options.scale;
   const auto& prims = m.meshes[face.mesh].primitives;
   if (prims.empty() || static_cast<int>(prims.size()) > kGltfMaxPrimitives)
@@ -453,10 +463,10 @@ GltfScene ReadGltfScene(const std::string& path, const ReadMeshOptions& options)
       Fail("the primitives of mesh '" + PrintableName(face.mesh_name) +
                "' have different morph target counts", path);
     face.primitives.emplace_back();
-    AddPrimitive(m, prims[p], p, face.world, face.mm_per_unit, path, &s.mesh, &uv, &all_uvs,
+    AddPrimitive(m, prims[p], p, face.world, face.mm_per_unit, path, &s->mesh, &uv, &all_uvs,
                  &face.primitives.back(), &by_position);
   }
-  Mesh& mesh = s.mesh;
+  Mesh& mesh = s->mesh;
   if (mesh.V.rows() == 0) Fail("mesh has no vertices", path, "give a file that contains a mesh");
   if (all_uvs && static_cast<long long>(uv.size()) == 2 * mesh.V.rows()) {
     mesh.UV = Eigen::Map<const RowMatrixX2d>(uv.data(), mesh.V.rows(), 2);
@@ -468,7 +478,42 @@ GltfScene ReadGltfScene(const std::string& path, const ReadMeshOptions& options)
       }
   }
   ValidateMesh(mesh, path);
+}
+
+}  // namespace
+
+GltfScene ReadGltfScene(const std::string& path, const ReadMeshOptions& options) {
+  if (!options.Check()) Fail("invalid mesh read options", path, "fix the options");
+  const tinygltf::Model m = LoadModel(path, options.max_bytes);
+  GltfScene s;
+  WalkScene(m, path, &s);
+  int node = PickNode(m, s, options.gltf_mesh, path, &s.candidates);
+  if (options.gltf_node >= 0) {
+    node = options.gltf_node;
+  } else if (options.gltf_mesh.empty() && options.gltf_face_picker && s.candidates.size() > 1) {
+    ReadMeshOptions plain = options;
+    plain.gltf_face_picker = nullptr;
+    node = options.gltf_face_picker(path, plain);
+  }
+  ReadNodeMesh(m, CheckedInstance(m, s, node, path), options, path, &s);
   return s;
+}
+
+std::vector<GltfInstance> ReadGltfInstances(const std::string& path, const ReadMeshOptions& options) {
+  if (!options.Check()) Fail("invalid mesh read options", path, "fix the options");
+  const tinygltf::Model m = LoadModel(path, options.max_bytes);
+  GltfScene s;
+  WalkScene(m, path, &s);
+  ReadMeshOptions geometry = options;
+  geometry.load_texture = false;
+  std::vector<GltfInstance> out;
+  for (int n = 0; n < static_cast<int>(m.nodes.size()); ++n) {
+    if (m.nodes[n].mesh < 0 || s.node_parent[n] == -2) continue;
+    ReadNodeMesh(m, CheckedInstance(m, s, n, path), geometry, path, &s);
+    out.push_back({n, s.face.node_name, s.face.mesh_name, std::move(s.mesh)});
+  }
+  if (out.empty()) Fail("the glTF has no mesh", path, "give a file that contains a mesh");
+  return out;
 }
 
 std::vector<double> ReadGltfScalars(const std::string& path, const ReadMeshOptions& options,
@@ -478,6 +523,27 @@ std::vector<double> ReadGltfScalars(const std::string& path, const ReadMeshOptio
                       {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
                        TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT},
                       kGltfMaxVertices, "animation output", path);
+}
+
+std::vector<std::vector<double>> ReadGltfAccessors(const std::string& path,
+                                                   const ReadMeshOptions& options,
+                                                   const std::vector<std::pair<int, int>>& wanted) {
+  const tinygltf::Model m = LoadModel(path, options.max_bytes);
+  std::vector<std::vector<double>> out;
+  for (const auto& [index, comps] : wanted) {
+    const int type = comps == 1    ? TINYGLTF_TYPE_SCALAR
+                     : comps == 2  ? TINYGLTF_TYPE_VEC2
+                     : comps == 3  ? TINYGLTF_TYPE_VEC3
+                     : comps == 4  ? TINYGLTF_TYPE_VEC4
+                     : comps == 16 ? TINYGLTF_TYPE_MAT4
+                                   : -1;
+    if (type < 0) throw InvalidInput("ReadGltfAccessors: unsupported component count");
+    out.push_back(ReadAccessor(m, index, type,
+                               {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
+                                TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT},
+                               kGltfMaxVertices, "accessor", path));
+  }
+  return out;
 }
 
 }  // namespace facerig

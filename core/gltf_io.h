@@ -1,8 +1,10 @@
 // glTF 2.0 reader (.glb binary or .gltf JSON, through tinygltf): the face mesh of a character.
 //
-// Which mesh: `ReadMeshOptions::gltf_mesh` names a node or a mesh; without a name, the mesh
-// instance (a node with a mesh, in the default scene) with the most vertices, ties broken by
-// node name then node index. Its triangle primitives are joined in primitive order, each
+// Which mesh: `ReadMeshOptions::gltf_mesh` names a node or a mesh (or `gltf_node` gives its
+// index); without either, the node `gltf_face_picker` picks when the scene has more than one
+// mesh instance (the facerig commands: the mesh that holds the detected face,
+// landmarks/gltf_face.h), else the mesh instance (a node with a mesh, in the default scene)
+// with the most vertices, ties broken by node name then node index. Its triangle primitives are joined in primitive order, each
 // primitive's vertices in accessor order (a primitive that shares its POSITION accessor with
 // an earlier one reuses those vertices), so vertex i of the mesh is a fixed vertex of one
 // primitive: the write-back (retarget --onto) relies on this.
@@ -20,6 +22,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/mesh.h"
@@ -64,6 +67,14 @@ struct GltfScene {
   std::vector<int> skin_joints;
 };
 
+/// One mesh instance of the scene (ReadGltfInstances).
+struct GltfInstance {
+  int node = -1;
+  std::string node_name, mesh_name;
+  /// Its primitives joined, world transform and units applied (no texture).
+  Mesh mesh;
+};
+
 /// True for a .glb or .gltf path (case-insensitive).
 bool IsGltfPath(const std::string& path);
 
@@ -74,6 +85,18 @@ GltfScene ReadGltfScene(const std::string& path, const ReadMeshOptions& options 
 /// bounds-checked like the mesh's: the write-back extends existing morph-weight animations.
 std::vector<double> ReadGltfScalars(const std::string& path, const ReadMeshOptions& options,
                                     int index);
+
+/// Every mesh instance of the default scene, node order (landmarks/gltf_face.h picks the face
+/// among them). Throws as ReadGltfScene.
+std::vector<GltfInstance> ReadGltfInstances(const std::string& path,
+                                            const ReadMeshOptions& options = {});
+
+/// Accessors of a glTF file by (index, components: 1, 2, 3, 4 or 16), each flattened, FLOAT or
+/// UNSIGNED_BYTE/SHORT (normalized or not), bounds-checked like the mesh's: the skin write-back
+/// reads a face mesh's JOINTS_n, WEIGHTS_n and its skin's inverse bind matrices.
+std::vector<std::vector<double>> ReadGltfAccessors(const std::string& path,
+                                                   const ReadMeshOptions& options,
+                                                   const std::vector<std::pair<int, int>>& wanted);
 
 /// Bounds on what a glTF file may ask for (docs/hardening.md).
 inline constexpr long long kGltfMaxVertices = 1LL << 24;

@@ -40,7 +40,7 @@ MeshFormat ResolveFormat(const std::string& path, MeshFormat format, const char*
 
 bool ReadMeshOptions::Check() const {
   return std::isfinite(scale) && scale > 0.0 && max_bytes > 0 && std::isfinite(gltf_mm_per_unit) &&
-         gltf_mm_per_unit > 0.0;
+         gltf_mm_per_unit > 0.0 && gltf_node >= -1;
 }
 
 MeshFormat FormatFromPath(const std::string& path) {

@@ -24,8 +24,13 @@ struct ReadMeshOptions {
   double scale = 1.0;
   /// Refuse files larger than this many bytes (guards against loading a 2 GB file blindly).
   long long max_bytes = 1LL << 30;
-  /// glTF: the node or mesh to read ("" = the largest mesh instance, core/gltf_io.h).
+  /// glTF: the node or mesh to read ("" = gltf_face_picker's, else the largest, core/gltf_io.h).
   std::string gltf_mesh;
+  /// glTF: the node index to read (>= 0 overrides gltf_mesh).
+  int gltf_node = -1;
+  /// glTF without gltf_mesh or gltf_node: picks the face's node (e.g. PickGltfFaceNode,
+  /// landmarks/gltf_face.h, which the facerig commands set); null = the largest mesh instance.
+  int (*gltf_face_picker)(const std::string& path, const ReadMeshOptions& options) = nullptr;
   /// glTF: millimetres per file unit (1000: glTF is in metres), applied before `scale`.
   double gltf_mm_per_unit = 1000.0;
   bool Check() const;

@@ -5,6 +5,7 @@ facerig_add_library(NAME landmarks
     sample_features.cc
     expressive_region.cc
     face_frame.cc
+    gltf_face.cc
     curvature.cc
     detect_fiducials.cc
     fiducials/envelope_search.cc

@@ -8,6 +8,8 @@ facerig_add_library(NAME retarget
     motion_io.cc
     motion_join.cc
     export_gltf.cc
+    gltf_edit.cc
     gltf_onto.cc
+    gltf_onto_skin.cc
   DEPS
     facerig::rig facerig::landmarks facerig::register facerig::core nlohmann_json::nlohmann_json)

@@ -20,6 +20,20 @@
 // GLB's BIN chunk (or, when the file has no GLB-stored buffer or is a .gltf, put in a new buffer
 // with a base64 data URI). The head node's `matrix`, when it has one, becomes the same
 // translation/rotation/scale (glTF forbids animating a node with a matrix).
+//
+// Skin mode (WriteSkinOnto, retarget --onto --as skin): the features become joints of the face
+// mesh's skin instead (eq. (6) as linear blend skinning with translation-only joints, as
+// export_gltf.h's skin mode). Nodes "feature_<id>" are added as children of the host joint: the
+// head joint (as for the head pose) when it is a joint of the face mesh's skin, else that
+// skin's joint with the largest weight over the face; for an unskinned face mesh, a new node
+// "facerig_face" under the face mesh's node. Each feature joint rests at its feature, with the
+// inverse bind matrix T(-rest) times the host's. A new skin (the face skin's joints, then the
+// added ones) goes onto the face mesh's node; the old skin stays in the file. Per vertex, the
+// host's share of the old weights is split over the rig row's non-negative weights
+// (renormalised; negative weights cannot be skin weights and are counted), other joints keep
+// theirs; the largest `max_influences` are kept and renormalised (JOINTS_0/1 unsigned short,
+// WEIGHTS_0/1 float, new accessors). The animation has one translation channel per feature
+// joint and the head pose as in morph mode.
 #pragma once
 
 #include <string>
@@ -28,6 +42,7 @@
 #include "core/mesh.h"
 #include "core/mesh_io.h"
 #include "retarget/motion_io.h"
+#include "rig/rig.h"
 
 namespace facerig {
 
@@ -42,6 +57,8 @@ struct GltfOntoOptions {
   bool head_pose = true;
   /// A vertex that moves at most this (mm) is left out of a frame's sparse target.
   double epsilon_mm = 1e-4;
+  /// Skin mode: influences kept per vertex (1..8).
+  int max_influences = 8;
   bool Check() const;
 };
 
@@ -53,6 +70,11 @@ struct GltfOntoStats {
   std::string face_node;     ///< name of the animated face node
   std::string head_node;     ///< name of the node given the head pose ("" = none)
   long long bytes = 0;       ///< output file size
+  // Skin mode:
+  int joints_added = 0;         ///< feature joints (and the host, for an unskinned face)
+  std::string host_node;        ///< the node the feature joints hang from
+  int negative_weights = 0;     ///< negative rig weights left out
+  int truncated_vertices = 0;   ///< vertices that had more than max_influences weights
 };
 
 /// Writes `out` (.glb for a .glb character, .gltf for a .gltf one): the character with the
@@ -66,5 +88,15 @@ GltfOntoStats WriteAnimationOnto(const std::string& character, const ReadMeshOpt
                                  const std::vector<std::string>& frame_names,
                                  const std::vector<MotionHeadPose>& head_poses,
                                  const GltfOntoOptions& options = {});
+
+/// Skin mode (see the header comment): the target rig `rig` (fitted on the character's face
+/// mesh) driven by `feature_displacements` (per frame #F by 3, mm, rig feature order). Atomic.
+/// Throws as WriteAnimationOnto.
+GltfOntoStats WriteSkinOnto(const std::string& character, const ReadMeshOptions& read,
+                            const std::string& out, const Rig& rig,
+                            const std::vector<RowMatrixX3d>& feature_displacements,
+                            const std::vector<std::string>& frame_names,
+                            const std::vector<MotionHeadPose>& head_poses,
+                            const GltfOntoOptions& options = {});
 
 }  // namespace facerig

@@ -9,205 +9,25 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/errors.h"
 #include "core/gltf_io.h"
 #include "core/mesh_io.h"
+#include "gltf_character.h"
 #include "gltf_test_util.h"
+#include "landmarks/gltf_face.h"
 #include "retarget/gltf_onto.h"
 #include "retarget_test_util.h"
+#include "rig/fit_rig.h"
 
 namespace facerig {
 namespace {
 
 namespace fs = std::filesystem;
 const std::string kTmp = std::string(FACERIG_TEST_TMP) + "/gltf_onto";
-
-class ModelBuilder {
- public:
-  tinygltf::Model m;
-  ModelBuilder() {
-    m.asset.version = "2.0";
-    m.buffers.emplace_back();
-  }
-  int View(const void* p, size_t n) {
-    auto& b = m.buffers[0].data;
-    while (b.size() % 4) b.push_back(0);
-    tinygltf::BufferView v;
-    v.buffer = 0;
-    v.byteOffset = b.size();
-    v.byteLength = n;
-    b.insert(b.end(), static_cast<const unsigned char*>(p), static_cast<const unsigned char*>(p) + n);
-    m.bufferViews.push_back(v);
-    return static_cast<int>(m.bufferViews.size()) - 1;
-  }
-  template <typename T>
-  int Acc(const std::vector<T>& d, int ctype, int type, int comps, bool minmax = false) {
-    tinygltf::Accessor a;
-    a.bufferView = View(d.data(), d.size() * sizeof(T));
-    a.componentType = ctype;
-    a.type = type;
-    a.count = d.size() / comps;
-    if (minmax) {
-      a.minValues.assign(comps, 1e30);
-      a.maxValues.assign(comps, -1e30);
-      for (size_t i = 0; i < d.size(); ++i) {
-        a.minValues[i % comps] = std::min<double>(a.minValues[i % comps], d[i]);
-        a.maxValues[i % comps] = std::max<double>(a.maxValues[i % comps], d[i]);
-      }
-    }
-    m.accessors.push_back(a);
-    return static_cast<int>(m.accessors.size()) - 1;
-  }
-};
-
-struct Character {
-  std::string path;
-  Mesh face;            // the head as the reader should give it (mm, world)
-  int prim_vertices[2] = {0, 0};
-};
-
-tinygltf::Node MakeNode(const std::string& name, std::vector<double> t) {
-  tinygltf::Node n;
-  n.name = name;
-  n.translation = std::move(t);
-  return n;
-}
-
-// Head: the synthetic face split at x = 0 into two primitives (metres, 1.6 m up), skinned to
-// joint "Head"; eyes: an octahedron mesh used by two nodes under "Head".
-Character BuildCharacter(const std::string& path) {
-  Character c;
-  c.path = path;
-  const SynthFace synth = GenerateSynthFace(BuiltinIdentity(0), {}, testing::SynthOptions(2000, 0));
-  ModelBuilder b;
-  tinygltf::Mesh head;
-  head.name = "HeadMesh";
-  head.weights = {0.25};
-  tinygltf::Value::Object extras;
-  extras["targetNames"] = tinygltf::Value(tinygltf::Value::Array{tinygltf::Value(std::string("own_smile"))});
-  head.extras = tinygltf::Value(extras);
-  const Eigen::RowVector3d lo = synth.mesh.V.colwise().minCoeff(), hi = synth.mesh.V.colwise().maxCoeff();
-  for (int side = 0; side < 2; ++side) {
-    std::vector<bool> keep(synth.mesh.num_faces());
-    for (int f = 0; f < synth.mesh.num_faces(); ++f) {
-      double x = 0;
-      for (int k = 0; k < 3; ++k) x += synth.mesh.V(synth.mesh.F(f, k), 0);
-      keep[f] = (x < 0) == (side == 0);
-    }
-    const Mesh part = SubMesh(synth.mesh, keep);
-    std::vector<float> pos, uv, own, weights;
-    std::vector<uint8_t> joints;
-    for (int v = 0; v < part.num_vertices(); ++v) {
-      const Eigen::RowVector3d x = part.V.row(v);
-      for (int k = 0; k < 3; ++k) pos.push_back(static_cast<float>(x(k) / 1000.0 + (k == 1 ? 1.6 : 0.0)));
-      uv.push_back(static_cast<float>((x(0) - lo(0)) / (hi(0) - lo(0))));
-      uv.push_back(static_cast<float>(1.0 - (x(1) - lo(1)) / (hi(1) - lo(1))));
-      for (float d : {0.0f, x(1) < 0 ? 0.002f : 0.0f, 0.0f}) own.push_back(d);
-      for (int k = 0; k < 4; ++k) joints.push_back(k == 0 ? 1 : 0), weights.push_back(k == 0 ? 1.0f : 0.0f);
-    }
-    std::vector<uint32_t> idx(part.F.data(), part.F.data() + part.F.size());
-    tinygltf::Primitive p;
-    p.mode = TINYGLTF_MODE_TRIANGLES;
-    p.material = 0;
-    p.attributes["POSITION"] = b.Acc(pos, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, 3, true);
-    p.attributes["TEXCOORD_0"] = b.Acc(uv, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, 2);
-    p.attributes["JOINTS_0"] = b.Acc(joints, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_TYPE_VEC4, 4);
-    p.attributes["WEIGHTS_0"] = b.Acc(weights, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC4, 4);
-    p.indices = b.Acc(idx, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, 1);
-    p.targets.push_back({{"POSITION", b.Acc(own, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, 3, true)}});
-    head.primitives.push_back(p);
-    c.prim_vertices[side] = part.num_vertices();
-    Mesh world = part;
-    world.V.col(1).array() += 1600.0;
-    const int base = c.face.num_vertices();
-    c.face.V.conservativeResize(base + world.num_vertices(), 3);
-    c.face.V.bottomRows(world.num_vertices()) = world.V;
-    const int fb = c.face.num_faces();
-    c.face.F.conservativeResize(fb + world.num_faces(), 3);
-    c.face.F.bottomRows(world.num_faces()) = world.F.array() + base;
-  }
-  b.m.meshes.push_back(head);
-  // Eyes: one octahedron (radius 12 mm), no texture.
-  std::vector<float> eye = {0.012f, 0, 0, -0.012f, 0, 0, 0, 0.012f, 0, 0, -0.012f, 0, 0, 0, 0.012f, 0, 0, -0.012f};
-  std::vector<uint16_t> eye_f = {0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5};
-  tinygltf::Mesh eyes;
-  eyes.name = "Eye";
-  tinygltf::Primitive ep;
-  ep.mode = TINYGLTF_MODE_TRIANGLES;
-  ep.attributes["POSITION"] = b.Acc(eye, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, 3, true);
-  ep.indices = b.Acc(eye_f, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_SCALAR, 1);
-  eyes.primitives.push_back(ep);
-  b.m.meshes.push_back(eyes);
-  // Material with an embedded 16 x 16 PNG.
-  std::vector<unsigned char> png;
-  cv::imencode(".png", cv::Mat(16, 16, CV_8UC3, cv::Scalar(60, 110, 200)), png);
-  tinygltf::Image image;
-  image.mimeType = "image/png";
-  image.bufferView = b.View(png.data(), png.size());
-  b.m.images.push_back(image);
-  tinygltf::Texture tex;
-  tex.source = 0;
-  b.m.textures.push_back(tex);
-  tinygltf::Material mat;
-  mat.name = "skin";
-  mat.pbrMetallicRoughness.baseColorTexture.index = 0;
-  b.m.materials.push_back(mat);
-  // Nodes: 0 Armature > 1 Neck > 2 Head > 4 EyeL, 5 EyeR; 3 HeadMesh (skinned, scene root).
-  b.m.nodes.push_back(MakeNode("Armature", {}));
-  b.m.nodes.push_back(MakeNode("Neck", {0, 1.45, 0}));
-  b.m.nodes.push_back(MakeNode("Head", {0, 0.15, 0}));
-  b.m.nodes[0].children = {1};
-  b.m.nodes[1].children = {2};
-  b.m.nodes[2].children = {4, 5};
-  tinygltf::Node hm;
-  hm.name = "HeadMesh";
-  hm.mesh = 0;
-  hm.skin = 0;
-  b.m.nodes.push_back(hm);
-  for (double x : {0.032, -0.032}) {
-    b.m.nodes.push_back(MakeNode(x > 0 ? "EyeL" : "EyeR", {x, 0.03, 0.07}));
-    b.m.nodes.back().mesh = 1;
-  }
-  tinygltf::Skin skin;
-  skin.joints = {1, 2};
-  skin.skeleton = 0;
-  std::vector<float> ibm;
-  for (double y : {1.45, 1.6})
-    for (int k = 0; k < 16; ++k) ibm.push_back(k % 5 == 0 ? 1.0f : k == 13 ? static_cast<float>(-y) : 0.0f);
-  skin.inverseBindMatrices = b.Acc(ibm, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_MAT4, 16);
-  b.m.skins.push_back(skin);
-  // Its own animation: the neck nods.
-  tinygltf::Animation idle;
-  idle.name = "idle";
-  tinygltf::AnimationSampler s;
-  s.input = b.Acc(std::vector<float>{0, 1}, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_SCALAR, 1, true);
-  s.output = b.Acc(std::vector<float>{0, 0, 0, 1, 0.0871557f, 0, 0, 0.9961947f},
-                   TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC4, 4);
-  idle.samplers.push_back(s);
-  tinygltf::AnimationChannel ch;
-  ch.sampler = 0;
-  ch.target_node = 1;
-  ch.target_path = "rotation";
-  idle.channels.push_back(ch);
-  s.output = b.Acc(std::vector<float>{0, 1}, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_SCALAR, 1);
-  idle.samplers.push_back(s);  // and smiles with its own morph target
-  ch.sampler = 1;
-  ch.target_node = 3;
-  ch.target_path = "weights";
-  idle.channels.push_back(ch);
-  b.m.animations.push_back(idle);
-  tinygltf::Scene scene;
-  scene.nodes = {0, 3};
-  b.m.scenes.push_back(scene);
-  b.m.defaultScene = 0;
-  b.m.buffers[0].data.resize((b.m.buffers[0].data.size() + 3) / 4 * 4, 0);
-  tinygltf::TinyGLTF writer;
-  EXPECT_TRUE(writer.WriteGltfSceneToFile(&b.m, path, true, true, false, true));
-  return c;
-}
 
 const Character& GetCharacter() {
   static const Character c = [] {
@@ -334,6 +154,145 @@ TEST(GltfOnto, CharacterKeepsEverythingElseAndTheFaceMoves) {
   EXPECT_EQ(Read<float>(m, grown, 1), std::vector<float>({0, 0, 0, 0, 1, 0, 0, 0}));
   // The Khronos validator: no errors in the input or the output.
   for (const std::string& f : {c.path, out}) {
+    int rc = -1;
+    std::string why;
+    if (!Validate(f, &rc, &why)) GTEST_SKIP() << "glTF-Validator unavailable: " << why;
+    EXPECT_EQ(rc, 0) << f;
+  }
+}
+
+
+// The face among a character's meshes: a torso with more vertices than the head is the
+// largest mesh, the detected face is on the head.
+TEST(GltfRead, FaceIsTheMeshThatHoldsTheDetectedFace) {
+  fs::create_directories(kTmp);
+  const std::string path = kTmp + "/character_torso.glb";
+  BuildCharacter(path, 2000, true);
+  EXPECT_EQ(ReadGltfScene(path).face.node_name, "Body");  // no picker: the largest
+  const GltfFacePick pick = PickGltfFace(path, {});
+  EXPECT_TRUE(pick.detected);
+  EXPECT_EQ(pick.node_name, "HeadMesh");
+  EXPECT_EQ(pick.instances, 4);
+  EXPECT_NEAR(pick.nose_tip_mm.y(), 1600.0, 40.0);
+  ReadMeshOptions ro;
+  ro.gltf_face_picker = &PickGltfFaceNode;
+  EXPECT_EQ(ReadGltfScene(path, ro).face.node_name, "HeadMesh");
+  ro.gltf_mesh = "Torso";  // a name wins over the picker
+  EXPECT_EQ(ReadGltfScene(path, ro).face.node_name, "Body");
+}
+
+// Linear blend skinning of the face mesh at key `k` of animation `anim` (metres, world): node
+// transforms from the scene roots with the animation's translation/rotation keys applied.
+std::vector<Eigen::Vector3d> SkinnedFace(const tinygltf::Model& m, int face_node, int anim, int k) {
+  std::vector<Eigen::Matrix4d> local(m.nodes.size());
+  for (size_t n = 0; n < m.nodes.size(); ++n) {
+    Eigen::Affine3d T = Eigen::Affine3d::Identity();
+    const auto& nd = m.nodes[n];
+    if (nd.translation.size() == 3) T.translate(Eigen::Vector3d(nd.translation.data()));
+    if (nd.rotation.size() == 4) T.rotate(Eigen::Quaterniond(nd.rotation[3], nd.rotation[0], nd.rotation[1], nd.rotation[2]));
+    local[n] = T.matrix();
+  }
+  for (const auto& ch : m.animations[anim].channels) {
+    const auto& smp = m.animations[anim].samplers[ch.sampler];
+    Eigen::Affine3d T = Eigen::Affine3d::Identity();
+    const auto& nd = m.nodes[ch.target_node];
+    Eigen::Vector3d t = nd.translation.size() == 3 ? Eigen::Vector3d(nd.translation.data()) : Eigen::Vector3d::Zero();
+    Eigen::Quaterniond q = nd.rotation.size() == 4 ? Eigen::Quaterniond(nd.rotation[3], nd.rotation[0], nd.rotation[1], nd.rotation[2])
+                                                   : Eigen::Quaterniond::Identity();
+    if (ch.target_path == "translation") {
+      const auto v = Read<float>(m, smp.output, 3);
+      t = Eigen::Vector3d(v[3 * k], v[3 * k + 1], v[3 * k + 2]);
+    } else if (ch.target_path == "rotation") {
+      const auto v = Read<float>(m, smp.output, 4);
+      q = Eigen::Quaterniond(v[4 * k + 3], v[4 * k], v[4 * k + 1], v[4 * k + 2]);
+    } else {
+      continue;
+    }
+    T.translate(t);
+    T.rotate(q.normalized());
+    local[ch.target_node] = T.matrix();
+  }
+  std::vector<Eigen::Matrix4d> world(m.nodes.size(), Eigen::Matrix4d::Identity());
+  std::function<void(int, const Eigen::Matrix4d&)> walk = [&](int n, const Eigen::Matrix4d& parent) {
+    world[n] = parent * local[n];
+    for (int c : m.nodes[n].children) walk(c, world[n]);
+  };
+  for (int r : m.scenes[0].nodes) walk(r, Eigen::Matrix4d::Identity());
+  const tinygltf::Skin& skin = m.skins[m.nodes[face_node].skin];
+  const auto ibm = Read<float>(m, skin.inverseBindMatrices, 16);
+  std::vector<Eigen::Vector3d> out;
+  for (const auto& prim : m.meshes[m.nodes[face_node].mesh].primitives) {
+    const auto pos = Read<float>(m, prim.attributes.at("POSITION"), 3);
+    const auto j0 = Read<uint16_t>(m, prim.attributes.at("JOINTS_0"), 4), j1 = Read<uint16_t>(m, prim.attributes.at("JOINTS_1"), 4);
+    const auto w0 = Read<float>(m, prim.attributes.at("WEIGHTS_0"), 4), w1 = Read<float>(m, prim.attributes.at("WEIGHTS_1"), 4);
+    for (size_t v = 0; v < pos.size() / 3; ++v) {
+      Eigen::Vector4d x = Eigen::Vector4d::Zero();
+      const Eigen::Vector4d p(pos[3 * v], pos[3 * v + 1], pos[3 * v + 2], 1.0);
+      for (int i = 0; i < 8; ++i) {
+        const int slot = i < 4 ? j0[4 * v + i] : j1[4 * v + i - 4];
+        const double w = i < 4 ? w0[4 * v + i] : w1[4 * v + i - 4];
+        Eigen::Matrix4d B;
+        for (int e = 0; e < 16; ++e) B(e % 4, e / 4) = ibm[16 * slot + e];
+        x += w * world[skin.joints[slot]] * B * p;
+      }
+      out.push_back(x.head<3>());
+    }
+  }
+  return out;
+}
+
+// --as skin: the features become joints under the head joint; skinning the written file gives
+// eq. (6) of a non-negative rig at every frame, and everything else is kept.
+TEST(GltfOnto, SkinModeAddsFeatureJointsUnderTheHead) {
+  const Character& c = GetCharacter();
+  const GltfScene s = ReadGltfScene(c.path);
+  SampleFeaturesOptions so;
+  so.count = 30;
+  FitOptions fo;
+  fo.method = "barycentric";  // non-negative weights: the skin is exact
+  const Rig rig = FitRig(s.mesh, SampleFeatures(s.mesh, {}, {}, {}, so), nullptr, fo);
+  const Take t = MakeTake(s.mesh);
+  std::vector<RowMatrixX3d> disp;
+  for (const auto& f : t.frames) {
+    RowMatrixX3d d(rig.num_features(), 3);
+    for (int k = 0; k < rig.num_features(); ++k) d.row(k) = f.row(rig.feature_vertices[k]) - s.mesh.V.row(rig.feature_vertices[k]);
+    disp.push_back(d);
+  }
+  const std::string out = kTmp + "/character_skinned.glb";
+  GltfOntoOptions o;
+  o.name = "retargeted";
+  GltfOntoStats st = WriteSkinOnto(c.path, {}, out, rig, disp, t.names, {}, o);
+  EXPECT_EQ(st.host_node, "Head");
+  EXPECT_EQ(st.joints_added, rig.num_features());
+  EXPECT_EQ(st.negative_weights, 0);
+  const auto [j0, b0] = SplitGlb(c.path);
+  const auto [j1, b1] = SplitGlb(out);
+  EXPECT_TRUE(b1.compare(0, b0.size(), b0) == 0);
+  for (size_t i = 0; i < j0["accessors"].size(); ++i) EXPECT_EQ(j0["accessors"][i], j1["accessors"][i]);
+  for (const char* key : {"materials", "textures", "images", "scenes"}) EXPECT_EQ(j0[key], j1[key]) << key;
+  EXPECT_EQ(j0["skins"][0], j1["skins"][0]);  // the old skin stays; the face gets a new one
+  EXPECT_EQ(j0["animations"][0], j1["animations"][0]);  // its own animation, untouched
+  ASSERT_EQ(j1["skins"].size(), 2u);
+  EXPECT_EQ(j1["nodes"][3]["skin"], 1);
+  EXPECT_EQ(j1["skins"][1]["joints"].size(), 2u + rig.num_features());
+  EXPECT_EQ(j1["nodes"][2]["children"].size(), 2u + rig.num_features());  // eyes + features
+  EXPECT_EQ(j0["meshes"][0]["primitives"][0]["targets"], j1["meshes"][0]["primitives"][0]["targets"]);
+  const tinygltf::Model m = Load(out);
+  ASSERT_EQ(m.animations.size(), 2u);
+  EXPECT_EQ(m.animations[1].channels.size(), static_cast<size_t>(rig.num_features()));
+  double worst = 0;
+  for (int k = 0; k < 3; ++k) {
+    const std::vector<Eigen::Vector3d> x = SkinnedFace(m, 3, 1, k);
+    const RowMatrixX3d want = rig.Apply(disp[k]);
+    ASSERT_EQ(static_cast<int>(x.size()), s.mesh.num_vertices());
+    for (int v = 0; v < s.mesh.num_vertices(); ++v)
+      worst = std::max(worst, (1000.0 * x[v] - want.row(v).transpose()).norm());
+  }
+  EXPECT_LT(worst, 1e-2);  // mm; float metres
+  // With the head pose: on the head joint, as in morph mode; an unskinned face gets a host.
+  st = WriteSkinOnto(c.path, {}, out, rig, disp, t.names, t.poses, o);
+  EXPECT_EQ(st.head_node, "Head");
+  for (const std::string& f : {out}) {
     int rc = -1;
     std::string why;
     if (!Validate(f, &rc, &why)) GTEST_SKIP() << "glTF-Validator unavailable: " << why;

@@ -4,7 +4,8 @@
 //                        [--chromium /usr/bin/chromium] [--result FILE]
 //
 // Serves OUT on 127.0.0.1 (a free port, node's http module), opens report.html, waits for the
-// models to load and the frame counter to advance, pauses, scrubs to frame 15 (slider, keyboard),
+// models to load and the frame counter to advance, pauses, scrubs to frame 15 (slider, keyboard)
+// and to frame 0 and back,
 // switches the feature points, the segmentation mesh and the error heatmap on, changes the
 // speed, drags one view (the other must follow), then opens the same page from disk (file://).
 // Saves a screenshot after each step into DIR and writes a JSON result (console messages,
@@ -194,6 +195,11 @@ try {
   await rendered(page, () => page.keyboard.press('ArrowRight'));
   result.steps.scrub = await viewer(page);
   await shot(page, 'frame15');
+  // The first frame, for comparison (then back to frame 15 for the toggles).
+  await rendered(page, () => page.fill('#scrubber', '0'));
+  result.steps.scrub0 = await viewer(page);
+  await shot(page, 'frame0');
+  await rendered(page, () => page.fill('#scrubber', '15'));
 
   await rendered(page, () => page.check('#toggle-features'));
   await shot(page, 'features');

@@ -23,6 +23,7 @@
 #include "landmarks/sample_features.h"
 #include "retarget/export_gltf.h"
 #include "rig/fit_rig.h"
+#include "../retarget/gltf_character.h"
 
 namespace fs = std::filesystem;
 
@@ -132,7 +133,7 @@ ViewerInputs WriteFixtureModel(const fs::path& dir) {
   WriteImageAtomically((dir / "shot.png").string(), cv::Mat(8, 8, CV_8UC3, cv::Scalar(10, 200, 30)));
   ViewerInputs in;
   in.title = "fixture";
-  ViewerModel m{"face", "anim.glb", &f.rig, f.errors, {}};
+  ViewerModel m{"face", "anim.glb", {}, {}, &f.rig, f.errors, {}};
   m.error_mask.assign(f.rig.num_vertices(), true);
   m.error_mask[0] = false;
   in.models = {m};
@@ -506,6 +507,81 @@ TEST(ViewerBrowser, DemoReportPlaysInHeadlessChromium) {
     fs::remove_all(out / "inputs");
     fs::remove_all(dir / "profile");
   }
+}
+
+
+// A character's own glTF written back by `facerig run` ("target": {"onto": "skin"}): the report
+// plays it beside the two rigs, textured, with its eyes, and its face moves from frame 0 to 15.
+TEST(ViewerBrowser, CharacterWrittenBackPlays) {
+  const std::string chromium = "/usr/bin/chromium";
+  const fs::path modules = FACERIG_VIEWER_NODE_MODULES;
+  if (!fs::exists(chromium) || !fs::exists(modules / "playwright-core/index.mjs")) {
+    if (std::getenv("CI")) FAIL() << "chromium or playwright-core missing in CI; run scripts/install-deps";
+    GTEST_SKIP() << "chromium or playwright-core is not installed (scripts/install-deps)";
+  }
+  const fs::path dir = TempDir("character");
+  ASSERT_EQ(Shell(std::string(FACERIG_BINARY) + " synth --out '" + (dir / "a").string() +
+                  "' --resolution 8000 --no-captures --no-obj --texture-size 256 --expressions jaw_open > '" +
+                  (dir / "synth.log").string() + "' 2>&1"), 0) << Slurp(dir / "synth.log");
+  BuildCharacter((dir / "character.glb").string(), 8000, false, false);  // one primitive
+  nlohmann::json frames = nlohmann::json::array();
+  for (int k = 0; k < 20; ++k)
+    frames.push_back({{"name", "f" + std::to_string(k)}, {"weights", {{"jaw_open", k / 19.0}}}});
+  const nlohmann::json config = {
+      {"format", "facerig.pipeline"}, {"version", 1}, {"out", "out"},
+      {"actor", {{"mesh", "a/neutral.ply"}, {"landmarks_truth", "a/landmarks_gt.json"},
+                 {"motion", {{"shapes", "a/expressions"}, {"frames", frames}}}}},
+      {"target", {{"mesh", "character.glb"}, {"onto", "skin"}}},
+      {"stages", {{"landmarks", {{"dlib", false}}}, {"sample", {{"count", 150}}}}}};
+  std::ofstream(dir / "run.json") << config.dump(2);
+  ASSERT_EQ(Shell("cd '" + dir.string() + "' && " + FACERIG_BINARY + " run --quiet --config run.json > run.log 2>&1"), 0)
+      << Slurp(dir / "run.log");
+  const fs::path out = dir / "out";
+  const nlohmann::json report = nlohmann::json::parse(Slurp(out / "report.json"));
+  const nlohmann::json* onto = nullptr;
+  for (const auto& st : report["stages"])
+    if (st["stage"] == "retarget onto the character") onto = &st;
+  ASSERT_NE(onto, nullptr);
+  EXPECT_EQ((*onto)["as"], "skin");
+  EXPECT_EQ((*onto)["host_node"], "Head");
+  const std::string glb = (out / "character_animated.glb").string();
+  if (fs::exists(modules / "gltf-validator")) {
+    const std::string log = glb + ".validator.txt";
+    EXPECT_EQ(Shell("NODE_PATH='" + modules.string() + "' node '" + FACERIG_GLTF_VALIDATOR_JS + "' '" + glb +
+                    "' > '" + log + "' 2>&1"), 0) << Slurp(log);
+    EXPECT_NE(Slurp(log).find("errors=0"), std::string::npos) << Slurp(log);
+  }
+  const fs::path shots = dir / "shots", result_file = dir / "browser.json";
+  ASSERT_EQ(Shell("timeout 450 node '" + std::string(FACERIG_BROWSER_CHECK_JS) + "' --dir '" + out.string() +
+                  "' --shots '" + shots.string() + "' --profile '" + (dir / "profile").string() +
+                  "' --modules '" + modules.string() + "' --chromium " + chromium + " --result '" +
+                  result_file.string() + "' > '" + (dir / "browser.log").string() + "' 2>&1"), 0)
+      << Slurp(dir / "browser.log");
+  const nlohmann::json r = nlohmann::json::parse(Slurp(result_file));
+  ASSERT_TRUE(r.value("completed", false)) << r.value("failure", std::string());
+  for (const auto& m : r["console"]) EXPECT_NE(m["type"], "error") << m.dump();
+  EXPECT_TRUE(r["page_errors"].empty()) << r["page_errors"].dump(1);
+  for (const char* mode : {"http_ready", "file_ready"}) {
+    const auto& st = r["steps"][mode];
+    ASSERT_TRUE(st["ready"].get<bool>()) << mode << ": " << st.dump();
+    ASSERT_EQ(st["models"].size(), 3u) << mode;
+    EXPECT_EQ(st["models"][2]["frames"], 20) << st["models"][2].dump();
+    EXPECT_TRUE(st["models"][2]["eightInfluences"].get<bool>()) << st["models"][2].dump();
+  }
+  EXPECT_TRUE(r["steps"]["http_advance"]["advanced"].get<bool>());
+  ASSERT_EQ(r["rects"].size(), 3u);
+  const cv::Mat f0 = cv::imread((shots / "frame0.png").string()), f15 = cv::imread((shots / "frame15.png").string());
+  ASSERT_FALSE(f0.empty() || f15.empty());
+  const ViewStats v = Analyse(f15, r["rects"][2]);
+  std::printf("%s\n", Describe("frame15", 2, v).c_str());
+  EXPECT_GT(v.coverage, 0.1) << Describe("frame15", 2, v);
+  EXPECT_GT(v.luma_sd, 8.0) << Describe("frame15", 2, v);
+  // The character's texture (orange, BGR 60 110 200) on its face, not the untextured grey.
+  EXPECT_GT(v.mean_bgr[2], v.mean_bgr[0] + 20) << Describe("frame15", 2, v);
+  const double moved = Changed(f0, f15, r["rects"][2]);
+  std::printf("character view: %.4f of the pixels changed from frame 0 to 15\n", moved);
+  EXPECT_GT(moved, 0.003) << "the character's face did not move";
+  if (!HasFailure()) fs::remove_all(dir / "profile");
 }
 
 }  // namespace

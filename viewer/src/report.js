@@ -394,17 +394,29 @@ class View {
     const gltf = await new Promise((resolve, reject) => loader.parse(buffer, '', resolve, reject));
     this.gltf = gltf;
     this.scene.add(gltf.scene);
+    // A character's own file: the face node the model names, among the character's other parts.
+    let root = gltf.scene;
+    if (this.model.focus) {
+      root = gltf.scene.getObjectByName(THREE.PropertyBinding.sanitizeNodeName(this.model.focus));
+      if (!root) throw new Error(`${this.model.glb} has no node ${this.model.focus}`);
+    }
+    this.root = root;
     let mesh = null;
-    gltf.scene.traverse((o) => { if (!mesh && (o.isSkinnedMesh || o.isMesh)) mesh = o; });
+    root.traverse((o) => { if (!mesh && (o.isSkinnedMesh || o.isMesh)) mesh = o; });
     if (!mesh) throw new Error(`${this.model.glb} has no mesh`);
     this.mesh = mesh;
-    mesh.frustumCulled = false;
     this.eight = useEightInfluences(mesh);
     this.baseMaterial = mesh.material;
     prepareMaterial(this.baseMaterial, this.eight);
+    gltf.scene.traverse((o) => {
+      if (!o.isMesh) return;
+      o.frustumCulled = false;
+      if (o !== mesh && useEightInfluences(o) && o.material !== this.baseMaterial) patchEightInfluences(o.material);
+    });
 
-    const clip = gltf.animations[0];
-    if (!clip) throw new Error(`${this.model.glb} has no animation`);
+    const clip = this.model.animation
+      ? gltf.animations.find((a) => a.name === this.model.animation) : gltf.animations[0];
+    if (!clip) throw new Error(`${this.model.glb} has no animation ${this.model.animation || ''}`);
     this.mixer = new THREE.AnimationMixer(gltf.scene);
     this.action = this.mixer.clipAction(clip);
     this.action.play();
@@ -434,9 +446,15 @@ class View {
   }
 
   frameCamera() {
-    const box = new THREE.Box3().setFromBufferAttribute(this.mesh.geometry.getAttribute('position'));
-    this.mesh.updateWorldMatrix(true, false);
-    box.applyMatrix4(this.mesh.matrixWorld);
+    let box;
+    if (this.model.focus) {  // the face node with all its primitives, as the character places it
+      this.root.updateWorldMatrix(true, true);
+      box = new THREE.Box3().setFromObject(this.root);
+    } else {
+      box = new THREE.Box3().setFromBufferAttribute(this.mesh.geometry.getAttribute('position'));
+      this.mesh.updateWorldMatrix(true, false);
+      box.applyMatrix4(this.mesh.matrixWorld);
+    }
     this.centre = box.getCenter(new THREE.Vector3());
     const size = box.getSize(new THREE.Vector3());
     this.radius = Math.max(size.x, size.y, size.z) / 2;
