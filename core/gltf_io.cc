@@ -9,6 +9,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cstring>
 #include <filesystem>
@@ -289,6 +290,37 @@ long long MeshVertexCount(const tinygltf::Model& m, int mesh) {
   return total;
 }
 
+// Merges the copies exporters make where primitives or UV islands meet: a vertex at exactly
+// the position of an earlier one is welded to it when the two lie in different primitives or
+// have different UVs (`uv`: 2 per vertex, or empty). Copies in one primitive with the same UV
+// are the surface's own (e.g. lips that touch along a slit) and stay apart. `vertex_of` maps
+// each joined vertex to its row in the welded mesh, first occurrences keeping their order.
+void WeldCoincident(Mesh* mesh, const std::vector<int>& primitive_of, const std::vector<double>& uv,
+                    std::vector<int>* vertex_of) {
+  const int n = static_cast<int>(mesh->V.rows());
+  const bool uvs = uv.size() == 2u * n;
+  std::map<std::array<double, 3>, std::vector<int>> at;  // position -> joined vertices kept
+  vertex_of->assign(n, -1);
+  int kept = 0;
+  for (int v = 0; v < n; ++v) {
+    std::vector<int>& group = at[{mesh->V(v, 0), mesh->V(v, 1), mesh->V(v, 2)}];
+    for (int u : group) {
+      const bool other_uv = uvs && (uv[2 * u] != uv[2 * v] || uv[2 * u + 1] != uv[2 * v + 1]);
+      if (primitive_of[u] != primitive_of[v] || other_uv) {
+        (*vertex_of)[v] = (*vertex_of)[u];
+        break;
+      }
+    }
+    if ((*vertex_of)[v] >= 0) continue;
+    group.push_back(v);
+    (*vertex_of)[v] = kept;
+    mesh->V.row(kept++) = mesh->V.row(v);
+  }
+  mesh->V.conservativeResize(kept, 3);
+  for (int f = 0; f < mesh->F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) mesh->F(f, c) = (*vertex_of)[mesh->F(f, c)];
+}
+
 // Node `n` when it is a mesh instance of the default scene.
 int CheckedInstance(const tinygltf::Model& m, const GltfScene& s, int n, const std::string& path) {
   if (n < 0 || n >= static_cast<int>(m.nodes.size()) || m.nodes[n].mesh < 0 ||
@@ -468,9 +500,18 @@ void ReadNodeMesh(const tinygltf::Model& m, int node, const ReadMeshOptions& opt
   }
   Mesh& mesh = s->mesh;
   if (mesh.V.rows() == 0) Fail("mesh has no vertices", path, "give a file that contains a mesh");
-  if (all_uvs && static_cast<long long>(uv.size()) == 2 * mesh.V.rows()) {
-    mesh.UV = Eigen::Map<const RowMatrixX2d>(uv.data(), mesh.V.rows(), 2);
-    mesh.FUV = mesh.F;
+  face.joined_vertices = static_cast<int>(mesh.V.rows());
+  const RowMatrixX3i corners = mesh.F;  // joined (unwelded) vertex per corner
+  if (options.gltf_weld) {
+    std::vector<int> primitive_of(face.joined_vertices, 0);
+    for (const GltfPrimitiveRange& r : face.primitives)
+      if (!r.shared)
+        for (int i = 0; i < r.num_vertices; ++i) primitive_of[r.first_vertex + i] = r.primitive;
+    WeldCoincident(&mesh, primitive_of, all_uvs ? uv : std::vector<double>(), &face.vertex_of);
+  }
+  if (all_uvs && static_cast<long long>(uv.size()) == 2 * face.joined_vertices) {
+    mesh.UV = Eigen::Map<const RowMatrixX2d>(uv.data(), face.joined_vertices, 2);
+    mesh.FUV = corners;
     if (options.load_texture)
       for (const auto& prim : prims) {
         mesh.texture = DecodeTexture(m, prim.material, path, &mesh.texture_path);

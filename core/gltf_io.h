@@ -4,10 +4,13 @@
 // index); without either, the node `gltf_face_picker` picks when the scene has more than one
 // mesh instance (the facerig commands: the mesh that holds the detected face,
 // landmarks/gltf_face.h), else the mesh instance (a node with a mesh, in the default scene)
-// with the most vertices, ties broken by node name then node index. Its triangle primitives are joined in primitive order, each
-// primitive's vertices in accessor order (a primitive that shares its POSITION accessor with
-// an earlier one reuses those vertices), so vertex i of the mesh is a fixed vertex of one
-// primitive: the write-back (retarget --onto) relies on this.
+// with the most vertices, ties broken by node name then node index. Its triangle primitives
+// are joined in primitive order, each primitive's vertices in accessor order (a primitive that
+// shares its POSITION accessor with an earlier one reuses those vertices); then vertices at
+// exactly the same position are welded when they lie in different primitives or have
+// different UVs (`gltf_weld`, first occurrences in order), so a head split into primitives by
+// material or into UV islands is one surface, while a slit's coincident copies stay apart. GltfFaceMesh records which mesh vertex
+// each primitive vertex is: the write-back (retarget --onto) relies on this.
 //
 // Frame and units: positions are the node's world transform (its ancestors' and its own
 // matrix or TRS) applied to POSITION, times `gltf_mm_per_unit` (1000: glTF is in metres).
@@ -30,7 +33,8 @@
 
 namespace facerig {
 
-/// Where a primitive's vertices are in the joined mesh.
+/// Where a primitive's vertices are among the joined primitives' (before welding: see
+/// GltfFaceMesh::VertexRow).
 struct GltfPrimitiveRange {
   int primitive = 0;      ///< index in the glTF mesh's primitives
   int first_vertex = 0;   ///< row of its vertex 0 in Mesh::V
@@ -50,6 +54,12 @@ struct GltfFaceMesh {
   double mm_per_unit = 1000.0;
   /// Morph targets the mesh has already (same count on every primitive).
   int existing_targets = 0;
+  /// Vertices of the joined primitives before welding (GltfPrimitiveRange counts these).
+  int joined_vertices = 0;
+  /// Welded (ReadMeshOptions::gltf_weld): the Mesh row of each joined vertex; empty when not
+  /// welded (row = joined index). VertexRow() reads either.
+  std::vector<int> vertex_of;
+  int VertexRow(int joined) const { return vertex_of.empty() ? joined : vertex_of[joined]; }
 };
 
 /// A character read from glTF: its face mesh and the scene facts the write-back needs.

@@ -31,6 +31,11 @@ struct ReadMeshOptions {
   /// glTF without gltf_mesh or gltf_node: picks the face's node (e.g. PickGltfFaceNode,
   /// landmarks/gltf_face.h, which the facerig commands set); null = the largest mesh instance.
   int (*gltf_face_picker)(const std::string& path, const ReadMeshOptions& options) = nullptr;
+  /// glTF: merge vertices at exactly the same position that lie in different primitives or
+  /// have different UVs (the copies exporters write where primitives or UV islands meet), so
+  /// the face is one surface; same-UV copies in one primitive (a slit) stay apart. UVs stay
+  /// per corner.
+  bool gltf_weld = true;
   /// glTF: millimetres per file unit (1000: glTF is in metres), applied before `scale`.
   double gltf_mm_per_unit = 1000.0;
   bool Check() const;

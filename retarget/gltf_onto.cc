@@ -34,11 +34,11 @@ using namespace gltf_edit;
 
 // One frame's morph target of one primitive: sparse POSITION deltas (local frame).
 int TargetAccessor(Appender& app, const Eigen::Matrix3d& to_local, const RowMatrixX3d& delta_mm,
-                   const GltfPrimitiveRange& r, double eps, int* moved) {
+                   const GltfFaceMesh& face, const GltfPrimitiveRange& r, double eps, int* moved) {
   std::vector<uint32_t> idx;
   std::vector<float> val;
   for (int i = 0; i < r.num_vertices; ++i) {
-    const Eigen::Vector3d d = delta_mm.row(r.first_vertex + i).transpose();
+    const Eigen::Vector3d d = delta_mm.row(face.VertexRow(r.first_vertex + i)).transpose();
     if (!(d.norm() > eps)) continue;
     const Eigen::Vector3d l = to_local * d;
     idx.push_back(static_cast<uint32_t>(i));
@@ -82,7 +82,7 @@ int AddTargets(Appender& app, json& mesh, const GltfScene& s, const RowMatrixX3d
         for (size_t q = 0; q < p; ++q)
           if (!s.face.primitives[q].shared && s.face.primitives[q].first_vertex == r.first_vertex)
             acc[p] = acc[q];
-      if (acc[p] < 0) acc[p] = TargetAccessor(app, to_local, delta, r, eps, &moved);
+      if (acc[p] < 0) acc[p] = TargetAccessor(app, to_local, delta, s.face, r, eps, &moved);
       json& prim = prims[r.primitive];
       if (!prim.contains("targets")) prim["targets"] = json::array();
       prim["targets"].push_back({{"POSITION", acc[p]}});

@@ -34,7 +34,7 @@ struct FaceSkin {
   int skin = -1;
   std::vector<int> joints;  // nodes, skin order
   Mat4s ibm;                // per joint
-  std::vector<Influences> influences;  // per joined face vertex
+  std::vector<Influences> influences;  // per joined (unwelded) face vertex
 };
 
 int IntAt(const json& v, const char* what, const std::string& path) {
@@ -45,7 +45,7 @@ int IntAt(const json& v, const char* what, const std::string& path) {
 FaceSkin ReadFaceSkin(const Container& c, const GltfScene& s, const std::string& path,
                       const ReadMeshOptions& read) {
   FaceSkin fs;
-  fs.influences.resize(s.mesh.num_vertices());
+  fs.influences.resize(s.face.joined_vertices);
   const json& node = c.j["nodes"][s.face.node];
   if (!node.contains("skin")) return fs;
   fs.skin = IntAt(node["skin"], "the face node's skin", path);
@@ -250,10 +250,10 @@ GltfOntoStats WriteSkinOnto(const std::string& character, const ReadMeshOptions&
     ibm.push_back(Translation(-r) * ibm_host);
     ++st.joints_added;
   }
-  std::vector<Influences> in(s.mesh.num_vertices());
-  for (int v = 0; v < s.mesh.num_vertices(); ++v)
-    in[v] = Blend(fs.influences[v], skinned, host_slot, first_feature, rig.weights, v,
-                  options.max_influences, &st);
+  std::vector<Influences> in(s.face.joined_vertices);
+  for (int u = 0; u < s.face.joined_vertices; ++u)
+    in[u] = Blend(fs.influences[u], skinned, host_slot, first_feature, rig.weights,
+                  s.face.VertexRow(u), options.max_influences, &st);
   WriteWeights(app, j["meshes"][s.face.mesh]["primitives"], s, in, options.max_influences);
   std::vector<float> m;
   for (const Mat4& M : ibm)

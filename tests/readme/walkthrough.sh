@@ -20,7 +20,8 @@ awk '/^## Walkthrough/{on=1; next} /^## /{on=0} on && /^```sh$/{code=1; next} on
 cd "$work/run"
 PATH="$work/bin:$PATH" bash -euo pipefail "$script"
 for f in lee/clean.obj lee/clean.png lee/clean_preview.png lee/landmarks.json lee/landmarks.png \
-         actor/actor.rig lee/features.json lee/correspond.png lee/lee.rig lee/lee.glb; do
+         actor/actor.rig lee/features.json lee/correspond.png lee/lee.rig lee/lee.glb \
+         lee/character.rig lee/lee_animated.glb lee/onto.png; do
   [ -s "$f" ] || { echo "walkthrough: $f was not written"; exit 1; }
 done
 # The mesh's texture is the scan's colour map, not a preview drawn over it.

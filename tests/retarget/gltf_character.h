@@ -60,6 +60,7 @@ struct Character {
   std::string path;
   Mesh face;            // the head as the reader should give it (mm, world)
   int prim_vertices[2] = {0, 0};
+  int whole_vertices = 0;  // the synthetic face before the split
 };
 
 inline tinygltf::Node MakeNode(const std::string& name, std::vector<double> t) {
@@ -76,6 +77,7 @@ inline Character BuildCharacter(const std::string& path, int resolution = 2000, 
   Character c;
   c.path = path;
   const SynthFace synth = GenerateSynthFace(BuiltinIdentity(0), {}, testing::SynthOptions(resolution, 0));
+  c.whole_vertices = synth.mesh.num_vertices();
   ModelBuilder b;
   tinygltf::Mesh head;
   head.name = "HeadMesh";

@@ -6,6 +6,8 @@
 #include <tiny_gltf.h>
 
 #include <Eigen/Geometry>
+#include <array>
+#include <set>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -49,14 +51,25 @@ std::pair<nlohmann::json, std::string> SplitGlb(const std::string& path) {
 
 TEST(GltfRead, CharacterFaceIsTheLargestMeshJoinedInPrimitiveOrder) {
   const Character& c = GetCharacter();
+  ReadMeshOptions unwelded;
+  unwelded.gltf_weld = false;
+  const GltfScene j = ReadGltfScene(c.path, unwelded);
+  EXPECT_EQ(j.face.node_name, "HeadMesh");
+  EXPECT_EQ(j.face.existing_targets, 1);
+  ASSERT_EQ(j.face.primitives.size(), 2u);
+  EXPECT_EQ(j.face.primitives[1].first_vertex, c.prim_vertices[0]);
+  ASSERT_EQ(j.mesh.num_vertices(), c.face.num_vertices());
+  EXPECT_LT((j.mesh.V - c.face.V).cwiseAbs().maxCoeff(), 1e-3);  // float metres -> mm
+  EXPECT_TRUE((j.mesh.F.array() == c.face.F.array()).all());
+  // Welded (the default): the two halves are one surface again, the seam's copies merged.
   const GltfScene s = ReadGltfScene(c.path);
-  EXPECT_EQ(s.face.node_name, "HeadMesh");
-  EXPECT_EQ(s.face.existing_targets, 1);
-  ASSERT_EQ(s.face.primitives.size(), 2u);
-  EXPECT_EQ(s.face.primitives[1].first_vertex, c.prim_vertices[0]);
-  ASSERT_EQ(s.mesh.num_vertices(), c.face.num_vertices());
-  EXPECT_LT((s.mesh.V - c.face.V).cwiseAbs().maxCoeff(), 1e-3);  // float metres -> mm
-  EXPECT_TRUE((s.mesh.F.array() == c.face.F.array()).all());
+  EXPECT_EQ(s.face.joined_vertices, c.face.num_vertices());
+  EXPECT_EQ(s.mesh.num_vertices(), c.whole_vertices);
+  ASSERT_EQ(s.face.vertex_of.size(), static_cast<size_t>(c.face.num_vertices()));
+  for (int u = 0; u < c.face.num_vertices(); ++u)
+    ASSERT_LT((s.mesh.V.row(s.face.VertexRow(u)) - c.face.V.row(u)).cwiseAbs().maxCoeff(), 1e-3) << u;
+  for (int f = 0; f < c.face.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) ASSERT_EQ(s.mesh.F(f, k), s.face.VertexRow(c.face.F(f, k)));
   EXPECT_TRUE(s.mesh.has_texture());
   EXPECT_EQ(s.mesh.texture.cols, 16);
   EXPECT_EQ(s.candidates.size(), 3u);
@@ -136,8 +149,9 @@ TEST(GltfOnto, CharacterKeepsEverythingElseAndTheFaceMoves) {
       const auto d = Read<float>(m, m.meshes[0].primitives[r.primitive].targets[1 + k].at("POSITION"), 3);
       for (int v = 0; v < r.num_vertices; ++v)
         for (int a = 0; a < 3; ++a)
-          worst = std::max(worst, std::abs(s.mesh.V(r.first_vertex + v, a) + 1000.0 * d[3 * v + a] -
-                                           t.frames[k](r.first_vertex + v, a)));
+          worst = std::max(worst, std::abs(s.mesh.V(s.face.VertexRow(r.first_vertex + v), a) +
+                                           1000.0 * d[3 * v + a] -
+                                           t.frames[k](s.face.VertexRow(r.first_vertex + v), a)));
     }
   EXPECT_LT(worst, 1e-3);
   // The head turns about its joint: frame 2's rotation is 10 degrees about y.
@@ -284,9 +298,9 @@ TEST(GltfOnto, SkinModeAddsFeatureJointsUnderTheHead) {
   for (int k = 0; k < 3; ++k) {
     const std::vector<Eigen::Vector3d> x = SkinnedFace(m, 3, 1, k);
     const RowMatrixX3d want = rig.Apply(disp[k]);
-    ASSERT_EQ(static_cast<int>(x.size()), s.mesh.num_vertices());
-    for (int v = 0; v < s.mesh.num_vertices(); ++v)
-      worst = std::max(worst, (1000.0 * x[v] - want.row(v).transpose()).norm());
+    ASSERT_EQ(static_cast<int>(x.size()), s.face.joined_vertices);  // per primitive vertex
+    for (int u = 0; u < s.face.joined_vertices; ++u)
+      worst = std::max(worst, (1000.0 * x[u] - want.row(s.face.VertexRow(u)).transpose()).norm());
   }
   EXPECT_LT(worst, 1e-2);  // mm; float metres
   // With the head pose: on the head joint, as in morph mode; an unskinned face gets a host.
@@ -330,12 +344,24 @@ TEST(GltfRead, LeePerrySmithFromObj2gltf) {
   obj_dm.scale = 100.0;
   const GltfScene s = ReadGltfScene(glb, dm);
   const Mesh ref = ReadMesh(obj, obj_dm);
-  ASSERT_EQ(s.mesh.num_vertices(), ref.num_vertices());
+  ASSERT_EQ(s.face.joined_vertices, ref.num_vertices());
   EXPECT_EQ(s.mesh.num_faces(), ref.num_faces());
+  // Welded where obj2gltf split a vertex between UV islands; the scan's own coincident
+  // vertices (its lips and eyelids, same UV) stay apart.
+  std::set<std::array<float, 3>> distinct;
+  for (int v = 0; v < ref.num_vertices(); ++v)
+    distinct.insert({static_cast<float>(ref.V(v, 0) / 100.0), static_cast<float>(ref.V(v, 1) / 100.0),
+                     static_cast<float>(ref.V(v, 2) / 100.0)});
+  std::printf("Lee Perry-Smith via obj2gltf: %d joined vertices, %d welded, %zu distinct positions\n",
+              s.face.joined_vertices, s.mesh.num_vertices(), distinct.size());
+  EXPECT_GT(s.mesh.num_vertices(), static_cast<int>(distinct.size()));
+  EXPECT_LE(s.mesh.num_vertices(), s.face.joined_vertices);
   // obj2gltf orders vertices its own way: compare the box and the centroid.
   EXPECT_LT((s.mesh.V.colwise().minCoeff() - ref.V.colwise().minCoeff()).cwiseAbs().maxCoeff(), 1e-3);
   EXPECT_LT((s.mesh.V.colwise().maxCoeff() - ref.V.colwise().maxCoeff()).cwiseAbs().maxCoeff(), 1e-3);
-  EXPECT_LT((s.mesh.V.colwise().mean() - ref.V.colwise().mean()).cwiseAbs().maxCoeff(), 1e-3);
+  RowMatrixX3d joined(s.face.joined_vertices, 3);
+  for (int u = 0; u < s.face.joined_vertices; ++u) joined.row(u) = s.mesh.V.row(s.face.VertexRow(u));
+  EXPECT_LT((joined.colwise().mean() - ref.V.colwise().mean()).cwiseAbs().maxCoeff(), 1e-3);
   ASSERT_TRUE(s.mesh.has_texture());
   EXPECT_EQ(s.mesh.texture.cols, ref.texture.cols);
   const Take t = MakeTake(s.mesh);

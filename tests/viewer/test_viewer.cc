@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <string>
@@ -523,7 +524,7 @@ TEST(ViewerBrowser, CharacterWrittenBackPlays) {
   ASSERT_EQ(Shell(std::string(FACERIG_BINARY) + " synth --out '" + (dir / "a").string() +
                   "' --resolution 8000 --no-captures --no-obj --texture-size 256 --expressions jaw_open > '" +
                   (dir / "synth.log").string() + "' 2>&1"), 0) << Slurp(dir / "synth.log");
-  BuildCharacter((dir / "character.glb").string(), 8000, false, false);  // one primitive
+  BuildCharacter((dir / "character.glb").string(), 8000);  // a head of two primitives
   nlohmann::json frames = nlohmann::json::array();
   for (int k = 0; k < 20; ++k)
     frames.push_back({{"name", "f" + std::to_string(k)}, {"weights", {{"jaw_open", k / 19.0}}}});
@@ -581,6 +582,14 @@ TEST(ViewerBrowser, CharacterWrittenBackPlays) {
   const double moved = Changed(f0, f15, r["rects"][2]);
   std::printf("character view: %.4f of the pixels changed from frame 0 to 15\n", moved);
   EXPECT_GT(moved, 0.003) << "the character's face did not move";
+  // The character's view at frames 0 and 15 side by side: the README's picture.
+  const nlohmann::json& rect = r["rects"][2];
+  const cv::Rect box(static_cast<int>(rect["x"].get<double>()), static_cast<int>(rect["y"].get<double>()),
+                     static_cast<int>(rect["width"].get<double>()), static_cast<int>(rect["height"].get<double>()));
+  cv::Mat pair;
+  cv::hconcat(f0(box & cv::Rect(0, 0, f0.cols, f0.rows)), f15(box & cv::Rect(0, 0, f15.cols, f15.rows)), pair);
+  cv::imwrite((dir / "character_frames.png").string(), pair);
+  std::printf("character view, frames 0 and 15: %s\n", (dir / "character_frames.png").c_str());
   if (!HasFailure()) fs::remove_all(dir / "profile");
 }
 

@@ -438,8 +438,14 @@ class View {
       this.heatMaterial = new THREE.MeshStandardMaterial({ vertexColors: true, roughness: 0.85, metalness: 0 });
       prepareMaterial(this.heatMaterial, this.eight);
     }
-    const v = mesh.geometry.getAttribute('position').count;
-    const f = mesh.geometry.index ? mesh.geometry.index.count / 3 : v / 3;
+    let v = 0;
+    let f = 0;
+    (this.model.focus ? root : mesh).traverse((o) => {  // a face node's primitives together
+      if (!o.isMesh) return;
+      const n = o.geometry.getAttribute('position').count;
+      v += n;
+      f += o.geometry.index ? o.geometry.index.count / 3 : n / 3;
+    });
     const joints = mesh.isSkinnedMesh ? mesh.skeleton.bones.length : 0;
     this.info.textContent = `${fmt(v)} vertices · ${fmt(f)} triangles · ${fmt(joints)} joints` +
       (this.eight ? ' · 8 influences' : '');
