@@ -17,6 +17,7 @@ facerig_add_test(NAME retarget
 target_compile_definitions(test_retarget PRIVATE
   FACERIG_NPM_DIR="${CMAKE_BINARY_DIR}/npm"
   FACERIG_GLTF_VALIDATOR_JS="${CMAKE_CURRENT_SOURCE_DIR}/validate_gltf.js"
+  FACERIG_BLENDER_CHECK_PY="${CMAKE_CURRENT_SOURCE_DIR}/blender_check.py"
   FACERIG_VIEWER_NODE_MODULES="${PROJECT_SOURCE_DIR}/viewer/node_modules")
 
 # The ICT-FaceKit identity -> identity retargeting table (scripts/ict-retarget-table runs it;

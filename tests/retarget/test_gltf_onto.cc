@@ -39,6 +39,11 @@ const Character& GetCharacter() {
   return c;
 }
 
+std::string Slurp(const std::string& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
 // The JSON chunk and BIN chunk of a GLB.
 std::pair<nlohmann::json, std::string> SplitGlb(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -312,6 +317,70 @@ TEST(GltfOnto, SkinModeAddsFeatureJointsUnderTheHead) {
     if (!Validate(f, &rc, &why)) GTEST_SKIP() << "glTF-Validator unavailable: " << why;
     EXPECT_EQ(rc, 0) << f;
   }
+}
+
+
+// Blender (where installed) imports the write-back as a user would and plays it: the face moves
+// as the frames say, in morph and in skin mode; the eyes keep their place on the head (still
+// without a head pose, 64 mm apart while the head turns with one).
+nlohmann::json BlenderPlay(const std::string& glb, const std::string& animation) {
+  const std::string out = glb + ".blender.json", log = glb + ".blender.log";
+  const std::string cmd = "timeout 300 blender -b --factory-startup --python-exit-code 1 --python '" +
+                          std::string(FACERIG_BLENDER_CHECK_PY) + "' -- '" + glb + "' HeadMesh " + animation +
+                          " '" + out + "' > '" + log + "' 2>&1";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd << "\n" << Slurp(log);
+  std::ifstream in(out);
+  return nlohmann::json::parse(in, nullptr, false);
+}
+
+TEST(GltfOnto, BlenderPlaysTheWriteBack) {
+  if (std::system("command -v blender > /dev/null 2>&1") != 0) GTEST_SKIP() << "Blender is not installed";
+  const Character& c = GetCharacter();
+  const GltfScene s = ReadGltfScene(c.path);
+  const Take t = MakeTake(s.mesh);
+  SampleFeaturesOptions so;
+  so.count = 30;
+  FitOptions fo;
+  fo.method = "barycentric";
+  const Rig rig = FitRig(s.mesh, SampleFeatures(s.mesh, {}, {}, {}, so), nullptr, fo);
+  std::vector<RowMatrixX3d> disp, frames;
+  for (const auto& f : t.frames) {
+    RowMatrixX3d d(rig.num_features(), 3);
+    for (int k = 0; k < rig.num_features(); ++k) d.row(k) = f.row(rig.feature_vertices[k]) - s.mesh.V.row(rig.feature_vertices[k]);
+    disp.push_back(d);
+    frames.push_back(rig.Apply(d));
+  }
+  GltfOntoOptions o;
+  o.name = "retargeted";
+  const std::string morphs = kTmp + "/blender_morphs.glb", skin = kTmp + "/blender_skin.glb",
+                    turning = kTmp + "/blender_turning.glb";
+  WriteAnimationOnto(c.path, {}, morphs, s.mesh.V, frames, t.names, {}, o);
+  WriteSkinOnto(c.path, {}, skin, rig, disp, t.names, {}, o);
+  WriteSkinOnto(c.path, {}, turning, rig, disp, t.names, t.poses, o);
+  for (const std::string& glb : {morphs, skin}) {
+    const nlohmann::json b = BlenderPlay(glb, "retargeted");
+    ASSERT_TRUE(b.is_object() && b["frames"].size() == 3u) << glb << ": " << b.dump();
+    for (int k = 0; k < 3; ++k) {
+      const double want = (frames[k] - frames[0]).rowwise().norm().maxCoeff() / 1000.0;
+      const double got = b["frames"][k]["face_max_m"].get<double>();
+      std::printf("Blender %s frame %d: face moves %.3f mm (eq. 6: %.3f mm)\n", fs::path(glb).filename().c_str(), k,
+                  1000 * got, 1000 * want);
+      EXPECT_NEAR(got, want, 0.01 * want + 2e-6) << glb << " frame " << k;
+      for (const char* eye : {"EyeL", "EyeR"})
+        for (int a = 0; a < 3; ++a)
+          EXPECT_NEAR(b["frames"][k]["others"][eye][a].get<double>(), b["frames"][0]["others"][eye][a].get<double>(), 1e-6);
+    }
+  }
+  const nlohmann::json b = BlenderPlay(turning, "retargeted");
+  ASSERT_TRUE(b.is_object() && b["frames"].size() == 3u) << b.dump();
+  for (int k = 0; k < 3; ++k) {
+    const auto& e = b["frames"][k]["others"];
+    double gap = 0;
+    for (int a = 0; a < 3; ++a) gap += std::pow(e["EyeL"][a].get<double>() - e["EyeR"][a].get<double>(), 2);
+    EXPECT_NEAR(std::sqrt(gap), 0.064, 1e-5) << "frame " << k;
+  }
+  EXPECT_GT(std::abs(b["frames"][2]["others"]["EyeL"][0].get<double>() - b["frames"][0]["others"]["EyeL"][0].get<double>()), 0.005)
+      << "the eyes did not turn with the head";
 }
 
 TEST(GltfOnto, RefusesARigFittedOnAnotherMesh) {
