@@ -261,6 +261,9 @@ const fs::path& Fixture() {
         const nlohmann::json onto = {{"format", "facerig.pipeline"}, {"version", 1}, {"actor", actor},
                                      {"target", {{"mesh", "face.ply"}, {"onto", true}}}};
         Write(tmp / "run_onto_ply.json", onto.dump());
+        nlohmann::json mode = onto;
+        mode["target"] = {{"mesh", "tri.glb"}, {"onto", "blend"}};
+        Write(tmp / "run_onto_mode.json", mode.dump());
       }
       fs::create_directories(tmp / "frames_other_topology");
       Write(tmp / "frames_other_topology" / "f0.obj", "v 0 0 0\nv 10 0 0\nv 0 10 0\nf 1 2 3\n");
@@ -440,6 +443,7 @@ const std::vector<Case>& Catalogue() {
       {"GltfNoSuchMesh", "fit", "--in {F}/tri.glb --mesh head --features {F}/features.json --out {O}", "out.rig", "no node or mesh is named 'head'"},
       {"GltfWriteAsMesh", "clean", "--in {F}/face.ply --out {O}", "out.glb", "cannot write mesh"},
       {"OntoNeedsGltfRun", "run", "--config {F}/run_onto_ply.json --out {O}", "out", "needs a .glb or .gltf"},
+      {"OntoUnknownMode", "run", "--config {F}/run_onto_mode.json --out {O}", "out", "target.onto"},
       {"OntoRigNotFittedOnCharacter", "retarget", "--source-rig {F}/face.rig --target-rig {F}/face.rig --motion {F}/synth/expressions --onto {F}/tri.glb --out {O}", "out.glb", "the target rig has"},
       {"EmptyMesh", "clean", "--in {F}/empty.ply --out {O}", "out.ply", "empty.ply"},
       {"AllNonManifoldFins", "clean", "--in {F}/fins.obj --out {O}", "out.ply", "non-manifold"},
