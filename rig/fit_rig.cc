@@ -15,9 +15,9 @@ namespace facerig {
 const char kDefaultFitMethod[] = "bezier2";
 
 std::vector<std::string> FitMethods() {
-  return {"sparse-biharmonic", "bezier2",        "bezier2-smooth", "bezier3",
-          "nearest",           "barycentric",    "rbf",            "biharmonic",
-          "biharmonic-fem",    "triharmonic",    "hessian"};
+  return {"sparse-biharmonic-skin", "sparse-biharmonic", "bezier2",     "bezier2-smooth",
+          "bezier3",               "nearest",           "barycentric", "rbf",
+          "biharmonic",            "biharmonic-fem",    "triharmonic", "hessian"};
 }
 
 bool FitOptions::Check() const {
@@ -82,8 +82,10 @@ Rig FitRig(const Mesh& mesh, const Features& features, const Segmentation* given
                         {"fitted_vertices", surf.fitted_vertices},
                         {"edges", surf.edges.size()},
                         {"iterations", surf.summary.iterations.size()}};
-  } else if (m == "sparse-biharmonic") {
-    const SparseBiharmonicResult sb = SparseBiharmonicWeights(mesh, fv, options.sparse);
+  } else if (m == "sparse-biharmonic" || m == "sparse-biharmonic-skin") {
+    SparseBiharmonicOptions so = options.sparse;
+    so.nonnegative = m == "sparse-biharmonic-skin";
+    const SparseBiharmonicResult sb = SparseBiharmonicWeights(mesh, fv, so);
     W = sb.weights;
     report["sparse_biharmonic"] = {{"influences", options.sparse.influences},
                                    {"negative_weights", sb.negative_weights}};

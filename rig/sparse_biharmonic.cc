@@ -373,6 +373,75 @@ void KrigeRow(const RowMatrix& W, int row, const Eigen::MatrixXd& C, int k, int 
     if (x[a] != 0.0) out->emplace_back(idx[sel[a]], x[a]);
 }
 
+// Non-negative kriging on one vertex: argmin (w - W_v)^T C (w - W_v) over the `m` candidates with
+// w >= 0, sum(w) = 1 and at most `k` non-zero, by a primal active set (Lawson-Hanson style):
+// solve the equality-constrained problem on the active set, step back to feasibility when a
+// weight turns negative, else add the candidate with the most negative reduced gradient.
+void KrigeRowNonNegative(const RowMatrix& W, int row, const Eigen::MatrixXd& C, int k, int m,
+                         std::vector<std::pair<int, double>>* out) {
+  std::vector<std::pair<double, int>> entries;
+  for (int f = 0; f < W.cols(); ++f)
+    if (W(row, f) != 0.0) entries.push_back({-std::abs(W(row, f)), f});
+  m = std::min<int>(std::max(m, k), static_cast<int>(entries.size()));
+  if (m == 0) return;
+  std::partial_sort(entries.begin(), entries.begin() + m, entries.end());
+  std::vector<int> idx(m);
+  for (int i = 0; i < m; ++i) idx[i] = entries[i].second;
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(m + 1, m + 1);  // KKT layout as KrigeRow
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(m + 1);
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j < m; ++j) G(i, j) = C(idx[i], idx[j]);
+    G(i, m) = G(m, i) = 1.0;
+    rhs[i] = C.col(idx[i]).dot(W.row(row).transpose());
+  }
+  rhs[m] = 1.0;
+  const Eigen::MatrixXd A = G.topLeftCorner(m, m);
+  const Eigen::VectorXd b = rhs.head(m);
+  int start = 0;  // the best single candidate: error A_ii - 2 b_i
+  for (int i = 1; i < m; ++i)
+    if (A(i, i) - 2 * b[i] < A(start, start) - 2 * b[start]) start = i;
+  std::vector<int> P = {start};
+  Eigen::VectorXd w = Eigen::VectorXd::Zero(m);
+  w[start] = 1.0;
+  for (int iter = 0; iter < 4 * m; ++iter) {
+    Eigen::VectorXd x;
+    if (!std::isfinite(KrigeOnSupport(G, rhs, P, &x))) break;
+    bool feasible = true;
+    for (double v : x) feasible = feasible && v >= 0.0;
+    if (!feasible) {  // step from w toward x until the first weight reaches zero
+      double alpha = 1.0;
+      for (size_t a = 0; a < P.size(); ++a)
+        if (x[a] < 0.0) alpha = std::min(alpha, w[P[a]] / (w[P[a]] - x[a]));
+      for (size_t a = 0; a < P.size(); ++a) w[P[a]] += alpha * (x[a] - w[P[a]]);
+      std::vector<int> keep;
+      for (int i : P)
+        if (w[i] > 1e-12) keep.push_back(i);
+        else w[i] = 0.0;
+      P = keep;
+      continue;
+    }
+    for (size_t a = 0; a < P.size(); ++a) w[P[a]] = x[a];
+    if (static_cast<int>(P.size()) >= k) break;
+    const Eigen::VectorXd g = A * w - b;  // optimal when g_j >= g_P for every j outside P
+    const double gp = g[P[0]];
+    int add = -1;
+    double most = -1e-12 * (std::abs(gp) + 1e-300);
+    for (int j = 0; j < m; ++j)
+      if (w[j] == 0.0 && std::find(P.begin(), P.end(), j) == P.end() && g[j] - gp < most)
+        most = g[j] - gp, add = j;
+    if (add < 0) break;
+    P.push_back(add);
+  }
+  double sum = 0.0;
+  for (int i : P) sum += w[i];
+  if (!(sum > 0.0)) {
+    out->emplace_back(idx[0], 1.0);
+    return;
+  }
+  for (int i : P)
+    if (w[i] > 0.0) out->emplace_back(idx[i], w[i] / sum);
+}
+
 }  // namespace
 
 SparseBiharmonicResult SparseBiharmonicWeights(const Mesh& mesh, const std::vector<int>& features,
@@ -398,8 +467,12 @@ SparseBiharmonicResult SparseBiharmonicWeights(const Mesh& mesh, const std::vect
   const int nu = static_cast<int>(p.unknown.size());
   std::vector<std::vector<std::pair<int, double>>> rows(nu);
   ParallelChunks(nu, options.num_threads, [&](int b, int e) {
-    for (int i = b; i < e; ++i)
-      KrigeRow(W, i, C, options.influences, options.candidates, options.swap_passes, &rows[i]);
+    for (int i = b; i < e; ++i) {
+      if (options.nonnegative)
+        KrigeRowNonNegative(W, i, C, options.influences, options.candidates, &rows[i]);
+      else
+        KrigeRow(W, i, C, options.influences, options.candidates, options.swap_passes, &rows[i]);
+    }
   });
   SparseBiharmonicResult result;
   std::vector<WeightTriplet> t;

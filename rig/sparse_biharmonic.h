@@ -31,6 +31,10 @@ struct SparseBiharmonicOptions {
   /// Sweeps of single swaps (support feature <-> other candidate) after the elimination.
   static constexpr int kDefaultSwapPasses = 2;
   int swap_passes = kDefaultSwapPasses;
+  /// Weights >= 0 (`sparse-biharmonic-skin`: a glTF skin plays them exactly): the kriging error
+  /// minimised over the candidates on the simplex (w >= 0, sum one) by a primal active set, at
+  /// most `influences` of them non-zero; instead of backward elimination and swaps.
+  bool nonnegative = false;
   /// Threads for the dense biharmonic solve and the per-vertex fits.
   int num_threads = 1;
   bool Check() const;

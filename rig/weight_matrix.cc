@@ -326,4 +326,37 @@ void ApplyPackedWeights(const PackedWeights& p, const double* rest, const double
   }
 }
 
+WeightMatrix SkinWeights(const WeightMatrix& weights, int max_influences, SkinWeightStats* stats) {
+  SkinWeightStats st;
+  std::vector<WeightTriplet> out;
+  for (int v = 0; v < weights.rows(); ++v) {
+    std::vector<std::pair<double, int>> inf;  // (weight, feature); feature -1 = the root
+    double sum = 0.0;
+    for (WeightMatrix::InnerIterator it(weights, v); it; ++it) {
+      if (it.value() < 0) {
+        ++st.negative_weights;
+        st.max_dropped_weight = std::max(st.max_dropped_weight, -it.value());
+      } else if (it.value() > 0) {
+        inf.emplace_back(it.value(), static_cast<int>(it.col()));
+        sum += it.value();
+      }
+    }
+    if (1.0 - sum > 1e-6) inf.emplace_back(1.0 - sum, -1);
+    std::sort(inf.begin(), inf.end(), [](const auto& a, const auto& b) {
+      return a.first > b.first || (a.first == b.first && a.second < b.second);
+    });
+    if (static_cast<int>(inf.size()) > max_influences) {
+      ++st.truncated_rows;
+      st.max_dropped_weight = std::max(st.max_dropped_weight, inf[max_influences].first);
+      inf.resize(max_influences);
+    }
+    double total = 0.0;
+    for (const auto& p : inf) total += p.first;
+    for (const auto& [w, f] : inf)
+      if (f >= 0) out.emplace_back(v, f, w / total);
+  }
+  if (stats) *stats = st;
+  return WeightsFromTriplets(static_cast<int>(weights.rows()), static_cast<int>(weights.cols()), out);
+}
+
 }  // namespace facerig

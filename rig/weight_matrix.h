@@ -22,6 +22,20 @@ WeightMatrix PruneAndNormalize(const WeightMatrix& weights, double threshold);
 /// (`feature_vertices[f]` is the vertex of column f).
 WeightMatrix PinFeatures(const WeightMatrix& weights, const std::vector<int>& feature_vertices);
 
+struct SkinWeightStats {
+  int negative_weights = 0;     ///< negative weights dropped
+  int truncated_rows = 0;       ///< rows that had more than max_influences influences
+  double max_dropped_weight = 0.0;  ///< largest |weight| dropped (negative or truncated)
+};
+
+/// The weights a glTF skin of the rig applies (retarget/export_gltf.h, skin mode): per row the
+/// non-negative weights, a static root joint taking 1 - their sum when positive, the
+/// `max_influences` largest of those kept (the root counts as one) and renormalised to sum to
+/// one. Returned without the root (its joint does not move), so eq. (6) with these weights is
+/// what the exported skin plays.
+WeightMatrix SkinWeights(const WeightMatrix& weights, int max_influences,
+                         SkinWeightStats* stats = nullptr);
+
 struct InfluenceStats {
   /// Non-zero weights per non-empty row: mean and maximum; rows with no weight.
   double mean = 0.0;

@@ -189,13 +189,22 @@ TEST_P(EveryMethod, TranslationExactFeaturesExactRowsSumToOne) {
     EXPECT_LE(is.max, 3);
   } else if (GetParam() == "sparse-biharmonic") {
     EXPECT_LE(is.max, SparseBiharmonicOptions::kMaxInfluences);
+  } else if (GetParam() == "sparse-biharmonic-skin") {
+    EXPECT_LE(is.max, SparseBiharmonicOptions::kMaxInfluences);
+    EXPECT_GE(is.min_weight, 0.0);  // a glTF skin plays it exactly
+    SkinWeightStats st;
+    const WeightMatrix skin = SkinWeights(rig.weights, 8, &st);
+    EXPECT_EQ(st.negative_weights, 0);
+    EXPECT_EQ(st.truncated_rows, 0);
+    EXPECT_LT((RowMatrixX3d(skin * d) - RowMatrixX3d(rig.weights * d)).cwiseAbs().maxCoeff(), 1e-9);
   } else if (GetParam() == "nearest") {
     EXPECT_EQ(is.max, 1);
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, EveryMethod,
-                         ::testing::Values("sparse-biharmonic", "bezier2", "bezier2-smooth",
+                         ::testing::Values("sparse-biharmonic-skin", "sparse-biharmonic", "bezier2",
+                                           "bezier2-smooth",
                                            "bezier3", "nearest", "barycentric", "rbf",
                                            "biharmonic", "biharmonic-fem", "triharmonic",
                                            "hessian"));

@@ -192,6 +192,25 @@ TEST(Ict, AccuracyTable) {
   EXPECT_LT(at1000["sparse-biharmonic"].mean_mm, 0.0425);
   EXPECT_LT(at1000["sparse-biharmonic"].p95_mm, 0.1905);
   EXPECT_LT(at1000["sparse-biharmonic"].max_mm, 9.40);
+  // The skin-exact sparse rig, sparse-biharmonic-skin (non-negative weights): better than bezier2
+  // at every count in mean, p95 and max (measured 0.189 / 1.020 / 9.60, 0.102 / 0.531 / 9.60,
+  // 0.0556 / 0.280 / 8.74; bezier2 0.209 / 1.153 / 9.65, 0.115 / 0.615 / 9.76, 0.064 / 0.308 / 16.6).
+  EXPECT_LE(max_influences["sparse-biharmonic-skin"], 8);
+  for (auto* at : {&at100, &at300, &at1000}) {
+    const ErrorStats& s = (*at)["sparse-biharmonic-skin"];
+    const ErrorStats& b = (*at)["bezier2"];
+    EXPECT_LT(s.mean_mm, 0.95 * b.mean_mm);
+    EXPECT_LT(s.p95_mm, 0.95 * b.p95_mm);
+    EXPECT_LE(s.max_mm, b.max_mm);
+  }
+  EXPECT_LT(at100["sparse-biharmonic-skin"].mean_mm, 0.190);
+  EXPECT_LT(at100["sparse-biharmonic-skin"].p95_mm, 1.025);
+  EXPECT_LT(at300["sparse-biharmonic-skin"].mean_mm, 0.1025);
+  EXPECT_LT(at300["sparse-biharmonic-skin"].p95_mm, 0.534);
+  EXPECT_LT(at300["sparse-biharmonic-skin"].max_mm, 9.65);
+  EXPECT_LT(at1000["sparse-biharmonic-skin"].mean_mm, 0.056);
+  EXPECT_LT(at1000["sparse-biharmonic-skin"].p95_mm, 0.282);
+  EXPECT_LT(at1000["sparse-biharmonic-skin"].max_mm, 8.8);
   // Smooth interpolants beat the C0 ones; more features help.
   EXPECT_LT(at300["biharmonic"].p95_mm, 0.7 * at300["bezier2"].p95_mm);
 }
