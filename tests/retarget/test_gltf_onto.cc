@@ -436,10 +436,39 @@ TEST(GltfRead, LeePerrySmithFromObj2gltf) {
   const Take t = MakeTake(s.mesh);
   const std::string out = kTmp + "/lee_animated.glb";
   WriteAnimationOnto(glb, dm, out, s.mesh.V, t.frames, t.names, t.poses);
-  int rc = -1;
-  std::string why;
-  if (!Validate(out, &rc, &why)) GTEST_SKIP() << "glTF-Validator unavailable: " << why;
-  EXPECT_EQ(rc, 0);
+  // As a skin: the unskinned scan gets a skin whose joints hang from a new node under its own;
+  // skinning the file gives eq. (6) of a non-negative rig.
+  SampleFeaturesOptions so;
+  so.count = 40;
+  FitOptions fo;
+  fo.method = "barycentric";
+  const Rig rig = FitRig(s.mesh, SampleFeatures(s.mesh, {}, {}, {}, so), nullptr, fo);
+  std::vector<RowMatrixX3d> disp;
+  for (const auto& f : t.frames) {
+    RowMatrixX3d d(rig.num_features(), 3);
+    for (int k = 0; k < rig.num_features(); ++k) d.row(k) = f.row(rig.feature_vertices[k]) - s.mesh.V.row(rig.feature_vertices[k]);
+    disp.push_back(d);
+  }
+  const std::string skinned = kTmp + "/lee_skinned.glb";
+  const GltfOntoStats st = WriteSkinOnto(glb, dm, skinned, rig, disp, t.names, {}, {});
+  EXPECT_EQ(st.host_node, "facerig_face");
+  EXPECT_EQ(st.joints_added, 1 + rig.num_features());
+  const tinygltf::Model m = Load(skinned);
+  double worst = 0;
+  for (int k = 0; k < 3; ++k) {
+    const std::vector<Eigen::Vector3d> x = SkinnedFace(m, s.face.node, static_cast<int>(m.animations.size()) - 1, k);
+    const RowMatrixX3d want = rig.Apply(disp[k]);
+    ASSERT_EQ(static_cast<int>(x.size()), s.face.joined_vertices);
+    for (int u = 0; u < s.face.joined_vertices; ++u)
+      worst = std::max(worst, (100.0 * x[u] - want.row(s.face.VertexRow(u)).transpose()).norm());
+  }
+  EXPECT_LT(worst, 1e-2);  // mm
+  for (const std::string& f : {out, skinned}) {
+    int rc = -1;
+    std::string why;
+    if (!Validate(f, &rc, &why)) GTEST_SKIP() << "glTF-Validator unavailable: " << why;
+    EXPECT_EQ(rc, 0) << f;
+  }
 }
 
 }  // namespace
