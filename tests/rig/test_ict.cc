@@ -59,6 +59,7 @@ struct Row {
   int max_influences;
   double seconds;
   EvalReport report;
+  ErrorStats skin;  // as a glTF skin plays the rig (SkinWeights)
 };
 
 Row Evaluate(const Mesh& face, const Features& f, const Segmentation& seg,
@@ -70,7 +71,14 @@ Row Evaluate(const Mesh& face, const Features& f, const Segmentation& seg,
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EvalReport r = EvaluateRig(rig, d.expressions, d.names, std::vector<bool>(kFaceVertices, true));
   const InfluenceStats is = ComputeInfluenceStats(rig.weights);
-  return {method, f.size(), r.summary, is.mean, is.max, s, std::move(r)};
+  ErrorStats as_skin;  // the three rigs the README compares as skins, at 300 features
+  if (f.size() == 300 &&
+      (method == "bezier2" || method == "sparse-biharmonic" || method == "sparse-biharmonic-skin")) {
+    Rig skin = rig;
+    skin.weights = SkinWeights(rig.weights, 8);
+    as_skin = EvaluateRig(skin, d.expressions, d.names, std::vector<bool>(kFaceVertices, true)).summary;
+  }
+  return {method, f.size(), r.summary, is.mean, is.max, s, std::move(r), as_skin};
 }
 
 // The accuracy table (method x 100/300/1000 features), and the accuracy targets at 300.
@@ -131,12 +139,12 @@ TEST(Ict, AccuracyTable) {
                   r.stats.p95_mm, r.stats.max_mm);
     }
   }
-  std::map<std::string, ErrorStats> at100, at300, at1000;
+  std::map<std::string, ErrorStats> at100, at300, at1000, skin300;
   std::map<std::string, int> max_influences;
   for (const Row& r : rows) {
     max_influences[r.method] = std::max(max_influences[r.method], r.max_influences);
     if (r.features == 100) at100[r.method] = r.stats;
-    if (r.features == 300) at300[r.method] = r.stats;
+    if (r.features == 300) at300[r.method] = r.stats, skin300[r.method] = r.skin;
     if (r.features == 1000) at1000[r.method] = r.stats;
   }
   // 1000 features: keeping the lips apart (keep_openings_apart) holds the maxima at the inner
@@ -211,6 +219,13 @@ TEST(Ict, AccuracyTable) {
   EXPECT_LT(at1000["sparse-biharmonic-skin"].mean_mm, 0.056);
   EXPECT_LT(at1000["sparse-biharmonic-skin"].p95_mm, 0.282);
   EXPECT_LT(at1000["sparse-biharmonic-skin"].max_mm, 8.8);
+  // As glTF skins play them (README, limits): the skin variant exactly; bezier2 and
+  // sparse-biharmonic without their negative weights (measured 0.1140 and 0.1085 mean).
+  EXPECT_NEAR(skin300["sparse-biharmonic-skin"].mean_mm, at300["sparse-biharmonic-skin"].mean_mm, 1e-9);
+  EXPECT_LT(skin300["bezier2"].mean_mm, 0.1145);
+  EXPECT_LT(skin300["sparse-biharmonic"].mean_mm, 0.1090);
+  EXPECT_LT(skin300["sparse-biharmonic-skin"].mean_mm, skin300["sparse-biharmonic"].mean_mm);
+  EXPECT_LT(skin300["sparse-biharmonic-skin"].mean_mm, skin300["bezier2"].mean_mm);
   // Smooth interpolants beat the C0 ones; more features help.
   EXPECT_LT(at300["biharmonic"].p95_mm, 0.7 * at300["bezier2"].p95_mm);
 }
