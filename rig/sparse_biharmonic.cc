@@ -306,29 +306,40 @@ void SwapRefine(const Eigen::MatrixXd& G, const Eigen::VectorXd& rhs, int passes
   }
 }
 
+// A vertex's candidates (the `m` largest |W_v|, at least `k`) and their kriging KKT system
+// [C_SS 1; 1^T 0] [w; l] = [(C W_v)_S; 1]. False when the row has no weight.
+bool CandidateSystem(const RowMatrix& W, int row, const Eigen::MatrixXd& C, int k, int m,
+                     std::vector<int>* idx, Eigen::MatrixXd* G, Eigen::VectorXd* rhs) {
+  std::vector<std::pair<double, int>> entries;
+  for (int f = 0; f < W.cols(); ++f)
+    if (W(row, f) != 0.0) entries.push_back({-std::abs(W(row, f)), f});
+  m = std::min<int>(std::max(m, k), static_cast<int>(entries.size()));
+  if (m == 0) return false;
+  std::partial_sort(entries.begin(), entries.begin() + m, entries.end());
+  idx->resize(m);
+  for (int i = 0; i < m; ++i) (*idx)[i] = entries[i].second;
+  *G = Eigen::MatrixXd::Zero(m + 1, m + 1);
+  *rhs = Eigen::VectorXd::Zero(m + 1);
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j < m; ++j) (*G)(i, j) = C((*idx)[i], (*idx)[j]);
+    (*G)(i, m) = (*G)(m, i) = 1.0;
+    (*rhs)[i] = C.col((*idx)[i]).dot(W.row(row).transpose());
+  }
+  (*rhs)[m] = 1.0;
+  return true;
+}
+
 // One vertex (its row of W): candidates = the `m` largest |W_v|; backward elimination down to
 // `k` (drop the candidate whose removal raises the kriging error least, x_i^2 / G^-1_ii on the
 // KKT inverse, downdated in place), then swap refinement; weights = the kriging weights on what
 // is left: argmin (w - W_v)^T C (w - W_v) with sum(w) = 1. Appends (feature, weight) to `out`.
 void KrigeRow(const RowMatrix& W, int row, const Eigen::MatrixXd& C, int k, int m, int swap_passes,
               std::vector<std::pair<int, double>>* out) {
-  std::vector<std::pair<double, int>> entries;
-  for (int f = 0; f < W.cols(); ++f)
-    if (W(row, f) != 0.0) entries.push_back({-std::abs(W(row, f)), f});
-  m = std::min<int>(std::max(m, k), static_cast<int>(entries.size()));
-  if (m == 0) return;
-  std::partial_sort(entries.begin(), entries.begin() + m, entries.end());
-  std::vector<int> idx(m);
-  for (int i = 0; i < m; ++i) idx[i] = entries[i].second;
-  // KKT system [C_SS 1; 1^T 0] [w; l] = [(C W_v)_S; 1] over the candidates.
-  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(m + 1, m + 1);
-  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(m + 1);
-  for (int i = 0; i < m; ++i) {
-    for (int j = 0; j < m; ++j) G(i, j) = C(idx[i], idx[j]);
-    G(i, m) = G(m, i) = 1.0;
-    rhs[i] = C.col(idx[i]).dot(W.row(row).transpose());
-  }
-  rhs[m] = 1.0;
+  std::vector<int> idx;
+  Eigen::MatrixXd G;
+  Eigen::VectorXd rhs;
+  if (!CandidateSystem(W, row, C, k, m, &idx, &G, &rhs)) return;
+  m = static_cast<int>(idx.size());
   Eigen::FullPivLU<Eigen::MatrixXd> lu(G);
   Eigen::MatrixXd Gi = lu.inverse();
   std::vector<int> alive(m + 1);
@@ -379,22 +390,11 @@ void KrigeRow(const RowMatrix& W, int row, const Eigen::MatrixXd& C, int k, int 
 // weight turns negative, else add the candidate with the most negative reduced gradient.
 void KrigeRowNonNegative(const RowMatrix& W, int row, const Eigen::MatrixXd& C, int k, int m,
                          std::vector<std::pair<int, double>>* out) {
-  std::vector<std::pair<double, int>> entries;
-  for (int f = 0; f < W.cols(); ++f)
-    if (W(row, f) != 0.0) entries.push_back({-std::abs(W(row, f)), f});
-  m = std::min<int>(std::max(m, k), static_cast<int>(entries.size()));
-  if (m == 0) return;
-  std::partial_sort(entries.begin(), entries.begin() + m, entries.end());
-  std::vector<int> idx(m);
-  for (int i = 0; i < m; ++i) idx[i] = entries[i].second;
-  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(m + 1, m + 1);  // KKT layout as KrigeRow
-  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(m + 1);
-  for (int i = 0; i < m; ++i) {
-    for (int j = 0; j < m; ++j) G(i, j) = C(idx[i], idx[j]);
-    G(i, m) = G(m, i) = 1.0;
-    rhs[i] = C.col(idx[i]).dot(W.row(row).transpose());
-  }
-  rhs[m] = 1.0;
+  std::vector<int> idx;
+  Eigen::MatrixXd G;
+  Eigen::VectorXd rhs;
+  if (!CandidateSystem(W, row, C, k, m, &idx, &G, &rhs)) return;
+  m = static_cast<int>(idx.size());
   const Eigen::MatrixXd A = G.topLeftCorner(m, m);
   const Eigen::VectorXd b = rhs.head(m);
   int start = 0;  // the best single candidate: error A_ii - 2 b_i

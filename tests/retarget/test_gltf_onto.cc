@@ -114,6 +114,27 @@ Take MakeTake(const Mesh& rest) {
   return t;
 }
 
+// A rig with non-negative weights (`barycentric`, so a skin plays it exactly) on `count` FPS features.
+Rig NonNegativeRig(const Mesh& mesh, int count) {
+  SampleFeaturesOptions so;
+  so.count = count;
+  FitOptions fo;
+  fo.method = "barycentric";
+  return FitRig(mesh, SampleFeatures(mesh, {}, {}, {}, so), nullptr, fo);
+}
+
+// Each frame's displacement of the rig's features from its rest mesh.
+std::vector<RowMatrixX3d> FeatureDisplacements(const Rig& rig, const std::vector<RowMatrixX3d>& frames) {
+  std::vector<RowMatrixX3d> out;
+  const RowMatrixX3d rest = rig.FeatureRestPositions();
+  for (const auto& f : frames) {
+    RowMatrixX3d d(rig.num_features(), 3);
+    for (int k = 0; k < rig.num_features(); ++k) d.row(k) = f.row(rig.feature_vertices[k]) - rest.row(k);
+    out.push_back(d);
+  }
+  return out;
+}
+
 TEST(GltfOnto, CharacterKeepsEverythingElseAndTheFaceMoves) {
   const Character& c = GetCharacter();
   const GltfScene s = ReadGltfScene(c.path);
@@ -265,18 +286,9 @@ std::vector<Eigen::Vector3d> SkinnedFace(const tinygltf::Model& m, int face_node
 TEST(GltfOnto, SkinModeAddsFeatureJointsUnderTheHead) {
   const Character& c = GetCharacter();
   const GltfScene s = ReadGltfScene(c.path);
-  SampleFeaturesOptions so;
-  so.count = 30;
-  FitOptions fo;
-  fo.method = "barycentric";  // non-negative weights: the skin is exact
-  const Rig rig = FitRig(s.mesh, SampleFeatures(s.mesh, {}, {}, {}, so), nullptr, fo);
+  const Rig rig = NonNegativeRig(s.mesh, 30);
   const Take t = MakeTake(s.mesh);
-  std::vector<RowMatrixX3d> disp;
-  for (const auto& f : t.frames) {
-    RowMatrixX3d d(rig.num_features(), 3);
-    for (int k = 0; k < rig.num_features(); ++k) d.row(k) = f.row(rig.feature_vertices[k]) - s.mesh.V.row(rig.feature_vertices[k]);
-    disp.push_back(d);
-  }
+  const std::vector<RowMatrixX3d> disp = FeatureDisplacements(rig, t.frames);
   const std::string out = kTmp + "/character_skinned.glb";
   GltfOntoOptions o;
   o.name = "retargeted";
@@ -338,18 +350,10 @@ TEST(GltfOnto, BlenderPlaysTheWriteBack) {
   const Character& c = GetCharacter();
   const GltfScene s = ReadGltfScene(c.path);
   const Take t = MakeTake(s.mesh);
-  SampleFeaturesOptions so;
-  so.count = 30;
-  FitOptions fo;
-  fo.method = "barycentric";
-  const Rig rig = FitRig(s.mesh, SampleFeatures(s.mesh, {}, {}, {}, so), nullptr, fo);
-  std::vector<RowMatrixX3d> disp, frames;
-  for (const auto& f : t.frames) {
-    RowMatrixX3d d(rig.num_features(), 3);
-    for (int k = 0; k < rig.num_features(); ++k) d.row(k) = f.row(rig.feature_vertices[k]) - s.mesh.V.row(rig.feature_vertices[k]);
-    disp.push_back(d);
-    frames.push_back(rig.Apply(d));
-  }
+  const Rig rig = NonNegativeRig(s.mesh, 30);
+  const std::vector<RowMatrixX3d> disp = FeatureDisplacements(rig, t.frames);
+  std::vector<RowMatrixX3d> frames;
+  for (const RowMatrixX3d& d : disp) frames.push_back(rig.Apply(d));
   GltfOntoOptions o;
   o.name = "retargeted";
   const std::string morphs = kTmp + "/blender_morphs.glb", skin = kTmp + "/blender_skin.glb",
@@ -438,17 +442,8 @@ TEST(GltfRead, LeePerrySmithFromObj2gltf) {
   WriteAnimationOnto(glb, dm, out, s.mesh.V, t.frames, t.names, t.poses);
   // As a skin: the unskinned scan gets a skin whose joints hang from a new node under its own;
   // skinning the file gives eq. (6) of a non-negative rig.
-  SampleFeaturesOptions so;
-  so.count = 40;
-  FitOptions fo;
-  fo.method = "barycentric";
-  const Rig rig = FitRig(s.mesh, SampleFeatures(s.mesh, {}, {}, {}, so), nullptr, fo);
-  std::vector<RowMatrixX3d> disp;
-  for (const auto& f : t.frames) {
-    RowMatrixX3d d(rig.num_features(), 3);
-    for (int k = 0; k < rig.num_features(); ++k) d.row(k) = f.row(rig.feature_vertices[k]) - s.mesh.V.row(rig.feature_vertices[k]);
-    disp.push_back(d);
-  }
+  const Rig rig = NonNegativeRig(s.mesh, 40);
+  const std::vector<RowMatrixX3d> disp = FeatureDisplacements(rig, t.frames);
   const std::string skinned = kTmp + "/lee_skinned.glb";
   const GltfOntoStats st = WriteSkinOnto(glb, dm, skinned, rig, disp, t.names, {}, {});
   EXPECT_EQ(st.host_node, "facerig_face");
