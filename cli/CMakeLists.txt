@@ -11,6 +11,7 @@ facerig_add_library(NAME cli
     cmd_rig.cc
     cmd_retarget.cc
     cmd_track.cc
+    track_outputs.cc
     cmd_motion_join.cc
     cmd_batch.cc
     batch_manifest.cc

@@ -2,18 +2,20 @@
 // `facerig run` (cli/pipeline.h).
 //
 // Writes the inputs (inputs/actor: identity 0 with its expressions, ground-truth landmarks and
-// rendered captures; inputs/target: identity 3 at another resolution with its expressions),
-// two pipeline files, and runs them:
+// rendered captures; inputs/take: a performance of the same face, head moving, captured by a
+// structured-light rig frame by frame, with its truth; inputs/target: identity 3 at another
+// resolution with its expressions), two pipeline files, and runs them:
 //  - pipeline_scan.json -> scan/: the actor's structured-light capture -> clean -> landmarks ->
 //    sample -> segment -> fit, scored against the true surface and landmarks;
 //  - stereo/: the actor's stereo capture -> clean (the scan track's options, spike rule at 12
 //    median edges), and a
 //    "scan accuracy" stage scoring both captures and both cleaned scans the same way (median,
 //    p95 and coverage over the true surface seen by both cameras of each rig);
-//  - pipeline.json -> .: the actor mesh -> clean -> landmarks -> sample -> segment -> fit, a
-//    blendshape sequence of five expressions eased in and out (50 frames) -> eval; the target
-//    -> clean -> landmarks -> correspond -> fit -> retarget -> animation.glb, scored against the
-//    same weights on the target's own expression shapes; actor.glb and report.html.
+//  - pipeline.json -> .: the actor mesh -> clean -> landmarks -> sample -> segment -> fit; the
+//    take tracked with that rig (features and head pose scored against the take's truth) ->
+//    eval; the target -> clean -> landmarks -> correspond -> fit -> retarget -> animation.glb,
+//    scored against the take's weights on the target's own expression shapes; actor.glb and
+//    report.html.
 // report.json / report.md of the main run list the synth stages and the scan run's stages first.
 #include <chrono>
 #include <cmath>
@@ -34,12 +36,18 @@
 #include "core/preview.h"
 #include "core/progress.h"
 #include "fixtures/synth_dataset.h"
+#include "fixtures/synth_take.h"
+#include "fixtures/synth_take_writer.h"
 #include "fixtures/synthface.h"
 
 namespace facerig {
 namespace {
 
 using Clock = StageClock;
+
+// The demo's take: frames and the scale of its cameras (0.5: 640x480).
+constexpr int kDemoTakeFrames = 30;
+constexpr double kDemoTakeCameraScale = 0.5;
 
 // The first stage whose name is `name`, or null.
 const nlohmann::json* FindStage(const nlohmann::json& report, const std::string& name) {
@@ -92,15 +100,23 @@ void RunDemoImpl(const std::string& out) {
   WriteSynthDataset(target_dir, target);
   stage("synth (target)", t0, {{"out", target_dir}, {"identity", BuiltinIdentity(3).name}});
 
-  // A few seconds of motion: five expressions eased in and out, 10 frames each at 30 fps.
-  nlohmann::json frames = nlohmann::json::array();
-  for (const char* name : {"smile_l", "jaw_open", "brow_raise", "pucker", "blink_r"}) {
-    for (int k = 0; k < 10; ++k) {
-      const double w = std::sin(M_PI * (k + 0.5) / 10.0);
-      frames.push_back({{"name", std::string(name) + "_" + std::to_string(k)},
-                        {"weights", {{name, w}}}});
-    }
-  }
+  // The actor's performance: a take of the same face (its expressions eased in and out, the
+  // head moving), captured by a structured-light rig with half-size cameras.
+  t0 = Clock::now();
+  SynthTakeOptions take;
+  take.identity_index = actor.identity_index;
+  take.face = actor.face;
+  take.frames = kDemoTakeFrames;
+  SynthTakeWriteOptions take_write;
+  take_write.stereo = false;
+  take_write.meshes = false;
+  take_write.camera_scale = kDemoTakeCameraScale;
+  take_write.structured_light_rig.imaging.supersample = 1;
+  const std::string take_dir = JoinPath(out, "inputs/take");
+  WriteSynthTake(take_dir, MakeSynthTake(take), take_write);
+  stage("synth (take)", t0,
+        {{"out", take_dir}, {"frames", take.frames}, {"capture", "structured_light"},
+         {"camera_scale", kDemoTakeCameraScale}});
   const nlohmann::json scan_config = {
       {"format", "facerig.pipeline"},
       {"version", 1},
@@ -118,7 +134,8 @@ void RunDemoImpl(const std::string& out) {
       {"actor",
        {{"mesh", "inputs/actor/neutral.ply"},
         {"landmarks_truth", "inputs/actor/landmarks_gt.json"},
-        {"motion", {{"shapes", "inputs/actor/expressions"}, {"frames", frames}}}}},
+        {"motion",
+         {{"take", "inputs/take/structured_light"}, {"truth", "inputs/take/take.json"}}}}},
       {"target",
        {{"mesh", "inputs/target/neutral.ply"},
         {"landmarks_truth", "inputs/target/landmarks_gt.json"},
@@ -199,14 +216,20 @@ void RunDemoImpl(const std::string& out) {
 
   using P = nlohmann::json::json_pointer;
   const nlohmann::json* eval = FindStage(report, "actor: eval");
+  const nlohmann::json* track = FindStage(report, "actor: track");
   const nlohmann::json* ret = FindStage(report, "retarget + export");
   const nlohmann::json* acc = FindStage(report, "scan accuracy");
   std::printf(
-      "demo: rig error over %d frames: mean %.3f mm, p95 %.3f mm, max %.3f mm; "
+      "demo: tracked %d frames: moving features mean %.3f mm, p95 %.3f mm, head pose within "
+      "%.3f deg / %.3f mm; rig error: mean %.3f mm, p95 %.3f mm, max %.3f mm; "
       "retargeted onto '%s': mean %.3f mm, p95 %.3f mm; cleaned scans: structured light "
       "median %.3f mm, coverage %.1f%%; stereo median %.3f mm, coverage %.1f%%; "
       "%.1f s in all; report %s\n",
-      eval ? eval->value("frames", 0) : 0, At(eval, P("/summary/mean_mm")),
+      track ? track->value("frames", 0) : 0,
+      At(track, P("/error_vs_truth_mm/features_moving/mean_mm")),
+      At(track, P("/error_vs_truth_mm/features_moving/p95_mm")),
+      At(track, P("/error_vs_truth_mm/head_pose/max_deg")),
+      At(track, P("/error_vs_truth_mm/head_pose/max_mm")), At(eval, P("/summary/mean_mm")),
       At(eval, P("/summary/p95_mm")), At(eval, P("/summary/max_mm")), BuiltinIdentity(3).name.c_str(),
       At(ret, P("/error_vs_truth_mm/mean_mm")), At(ret, P("/error_vs_truth_mm/p95_mm")),
       At(acc, P("/structured_light/clean/distance_to_truth_mm/median")),

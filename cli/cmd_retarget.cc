@@ -19,6 +19,7 @@
 #include "retarget/correspond.h"
 #include "retarget/correspond_preview.h"
 #include "retarget/export_gltf.h"
+#include "retarget/head_motion.h"
 #include "retarget/gltf_onto.h"
 #include "retarget/transfer_motion.h"
 #include "rig/rig.h"
@@ -167,7 +168,9 @@ int RunRetarget(int argc, char** argv) {
   app.add_option("--head-joint", onto_options.head_joint,
                  "--onto: the node that takes the motion's head pose (default: a skin joint "
                  "named *head*, else the face mesh's node)");
-  app.add_flag("--no-head-pose", no_head_pose, "--onto: leave the head pose out");
+  app.add_flag("--no-head-pose", no_head_pose,
+               "Leave a tracked motion's head pose out of the glTF (else it moves the skin's "
+               "root joint, the mesh node in morph mode, or --onto's head joint)");
   std::string preview;
   app.add_option("--preview", preview,
                  "PNG: the target at rest and at the frame that moves most (--onto: the "
@@ -244,8 +247,12 @@ int RunRetarget(int argc, char** argv) {
       ExportBlendshapesGltf(out, target.rest, shapes, result.frame_names, gltf);
     } else {
       gltf.mode = FromName(GltfAnimationNames(), as, "--as");
+      const std::vector<MotionHeadPose> head =
+          no_head_pose ? std::vector<MotionHeadPose>()
+                       : TransferHeadMotion(motion.head_poses, BoundingBoxCentre(source.rest.V),
+                                            BoundingBoxCentre(target.rest.V));
       const GltfExportStats stats = ExportAnimationGltf(out, target, result.feature_displacements,
-                                                        result.frame_names, gltf);
+                                                        result.frame_names, gltf, head);
       if (stats.truncated_vertices > 0) {
         LogInfo("retarget: " + std::to_string(stats.truncated_vertices) +
                 " vertices had more than " + std::to_string(gltf.max_influences) +

@@ -8,6 +8,7 @@
 
 #include "cli/cli_common.h"
 #include "cli/commands.h"
+#include "cli/track_outputs.h"
 #include "core/atomic_file.h"
 #include "core/errors.h"
 #include "core/mesh_io.h"
@@ -24,18 +25,6 @@ namespace facerig {
 namespace fs = std::filesystem;
 
 namespace {
-
-FeatureMotion ToMotion(const Rig& rig, const TrackResult& r) {
-  FeatureMotion m;
-  m.ids = rig.feature_ids;
-  for (const auto& f : r.frames) {
-    m.frame_names.push_back(f.name);
-    m.frames.push_back(f.positions);
-    m.head_poses.push_back({f.pose.rotation, f.pose.translation});
-    m.fits.push_back({f.median_mm, f.p95_mm, f.coverage, f.start, f.flags});
-  }
-  return m;
-}
 
 // A mesh per frame (the rig's topology) into a fresh folder, renamed into place at the end:
 // all frames or none. `dir` must not exist or be empty.
@@ -70,68 +59,6 @@ class MeshFolderWriter {
  private:
   std::string dir_, tmp_;
 };
-
-Mesh Posed(const Rig& rig, const RowMatrixX3d& V, const HeadPose* pose) {
-  Mesh m = rig.rest;
-  m.N.resize(0, 3);
-  m.V = V;
-  if (pose)
-    for (Eigen::Index v = 0; v < V.rows(); ++v)
-      m.V.row(v) = pose->Apply(V.row(v).transpose()).transpose();
-  return m;
-}
-
-// Scan and tracked surface (residual to the scan as a heatmap, 0-2 mm) for a few frames.
-cv::Mat TrackPreview(const Rig& rig, const std::vector<TakeFrame>& frames, double mm_per_unit,
-                     const TrackResult& r) {
-  std::vector<cv::Mat> images;
-  std::vector<std::string> captions;
-  const RigEvaluator eval(rig);
-  const size_t n = r.frames.size();
-  for (size_t i : {size_t{0}, n / 2, n - 1}) {
-    if (!images.empty() && captions.back().find(r.frames[i].name) != std::string::npos) continue;
-    const Mesh scan = LoadTakeFrame(frames[i], mm_per_unit);
-    Mesh tracked = Posed(rig, eval.Apply(r.frames[i].displacements), &r.frames[i].pose);
-    const FrameSurface surface(scan);
-    Eigen::VectorXd err(tracked.num_vertices());
-    for (int v = 0; v < tracked.num_vertices(); ++v)
-      err(v) = surface.locator.Closest(tracked.V.row(v).transpose(), 1e9).distance;
-    tracked.C = HeatmapColors(err, 2.0);
-    tracked.texture = cv::Mat();
-    PreviewOptions po;
-    po.view_direction = r.frames[i].pose.rotation * Eigen::Vector3d::UnitZ();
-    po.up = r.frames[i].pose.rotation * Eigen::Vector3d::UnitY();
-    images.push_back(RenderPreview(scan, po));
-    captions.push_back("scan " + r.frames[i].name);
-    images.push_back(RenderPreview(tracked, po));
-    captions.push_back("tracked " + r.frames[i].name + " (0-2 mm)");
-  }
-  return SideBySide(images, captions);
-}
-
-nlohmann::json TrackReport(const TrackResult& r, const std::string& take, const std::string& kind) {
-  nlohmann::json frames = nlohmann::json::array();
-  for (const auto& f : r.frames)
-    frames.push_back({{"name", f.name},
-                      {"residual_median_mm", f.median_mm},
-                      {"residual_p95_mm", f.p95_mm},
-                      {"coverage", f.coverage},
-                      {"start", f.start},
-                      {"flags", f.flags}});
-  const double n = std::max<size_t>(1, r.frames.size());
-  return {{"format", "facerig.track_report"},
-          {"version", 1},
-          {"take", take},
-          {"frame_kind", kind},
-          {"frames", frames},
-          {"flagged", r.flagged},
-          {"seconds_per_frame",
-           {{"load", r.seconds.load / n},
-            {"surface", r.seconds.surface / n},
-            {"landmarks", r.seconds.landmarks / n},
-            {"fit", r.seconds.fit / n},
-            {"dense", r.seconds.dense / n}}}};
-}
 
 // --frames FIRST:COUNT: that many frames from FIRST (0-based) of the take, all inside it.
 std::vector<TakeFrame> FrameRange(const std::vector<TakeFrame>& frames, const std::string& range,
@@ -192,6 +119,9 @@ int RunTrack(int argc, char** argv) {
   app.add_option("--max-distance", options.frame.max_distance_mm,
                  "Reject correspondences farther than this (mm)")
       ->capture_default_str();
+  app.add_flag("--landmarks-every-frame", options.landmarks_every_frame,
+               "Detect the fiducials on every frame and pull the rig's onto them (else only on "
+               "frames that start afresh)");
   app.add_option("--flag-p95", options.flag_p95_mm, "Flag a frame whose residual p95 is above (mm)")
       ->capture_default_str();
   AddVerbosityFlags(app);
@@ -206,17 +136,7 @@ int RunTrack(int argc, char** argv) {
     options.dense = !dense.empty();
     const TrackResult r = TrackTake(
         rig, names,
-        [&](int i) {
-          Mesh m;
-          try {
-            m = LoadTakeFrame(frames[i], scale);
-          } catch (const Error& e) {
-            throw InvalidInput("frame '" + frames[i].name + "' could not be read (" + e.what() +
-                               ")");
-          }
-          CheckFaceSize(m, 1.0, frames[i].path);
-          return m;
-        },
+        [&](int i) { return LoadCheckedTakeFrame(frames[i], scale); },
         options);
     if (max_bad >= 0 && r.flagged > max_bad)
       throw InvalidInput(std::to_string(r.flagged) +
@@ -226,20 +146,20 @@ int RunTrack(int argc, char** argv) {
     if (!meshes.empty()) {
       MeshFolderWriter w(meshes);
       for (const auto& f : r.frames)
-        w.Write(f.name, Posed(rig, eval.Apply(f.displacements), world ? &f.pose : nullptr));
+        w.Write(f.name, PosedRigMesh(rig, eval.Apply(f.displacements), world ? &f.pose : nullptr));
       w.Commit();
     }
     if (!dense.empty()) {
       MeshFolderWriter w(dense);
       for (const auto& f : r.frames)
-        w.Write(f.name, Posed(rig, f.dense, world ? &f.pose : nullptr));
+        w.Write(f.name, PosedRigMesh(rig, f.dense, world ? &f.pose : nullptr));
       w.Commit();
     }
     if (!preview.empty()) WriteImageAtomically(preview, TrackPreview(rig, frames, scale, r));
     if (!report.empty())
       WriteTextFileAtomically(
           report, TrackReport(r, take, TakeFrameKindName(frames[0].kind)).dump(2) + "\n");
-    WriteMotion(out, ToMotion(rig, r));
+    WriteMotion(out, TrackedMotion(rig, r));
     LogInfo("track: " + std::to_string(r.frames.size()) + " frames (" + std::to_string(r.flagged) +
             " flagged) -> " + out);
   });

@@ -12,6 +12,7 @@
 #include "cli/commands.h"
 #include "cli/pipeline_faces.h"
 #include "cli/stage_common.h"
+#include "cli/track_outputs.h"
 #include "cli/train_shapes.h"
 #include "cli/viewer_report.h"
 #include "core/atomic_file.h"
@@ -26,6 +27,7 @@
 #include "retarget/correspond.h"
 #include "retarget/export_gltf.h"
 #include "retarget/gltf_onto.h"
+#include "retarget/head_motion.h"
 #include "retarget/motion_io.h"
 #include "retarget/transfer_motion.h"
 #include "rig/evaluate.h"
@@ -34,6 +36,8 @@
 #include "rig/rig.h"
 #include "rig/segment.h"
 #include "rig/segments_io.h"
+#include "track/take_truth.h"
+#include "track/track_score.h"
 
 namespace facerig {
 namespace {
@@ -48,6 +52,11 @@ using Previews = std::vector<std::pair<std::string, std::string>>;
 struct RunPlan {
   std::vector<std::string> motion_files, frame_names, truth_files;
   FeatureMotion json_motion;
+  /// A take: its frames and, with a truth, each frame's truth (in frame order).
+  std::vector<TakeFrame> take_frames;
+  std::vector<TakeTruthFrame> take_truth;
+  /// Per frame the expression weights the target's truth shapes take (blendshapes, a take's truth).
+  std::vector<std::map<std::string, double>> frame_weights;
   bool has_motion = false, mesh_motion = false;
   bool viewer = false;
   std::string viewer_note;  // why the viewer is skipped, when asked for
@@ -98,6 +107,38 @@ void CheckFitMethod(const PipelineConfig& config) {
                      " \"stages.fit.method\"; use one of " + list);
 }
 
+// A take's frames and, with its truth, each frame's truth by name (before any stage).
+void PlanTake(const PipelineConfig& config, RunPlan* plan) {
+  const PipelineMotion& M = config.actor.motion;
+  plan->take_frames = ListTakeFrames(M.take);
+  for (const auto& f : plan->take_frames) plan->frame_names.push_back(f.name);
+  if (M.take_truth.empty()) return;
+  const TakeTruth truth = ReadTakeTruth(M.take_truth);
+  std::map<std::string, const TakeTruthFrame*> by_name;
+  for (const auto& f : truth.frames) by_name[f.name] = &f;
+  for (const auto& n : plan->frame_names) {
+    const auto it = by_name.find(n);
+    if (it == by_name.end())
+      throw InvalidInput("take frame '" + PrintableName(n) + "' has no truth in " + M.take_truth +
+                         ", " + config.where + " \"actor.motion.truth\"; give the take's own take.json");
+    plan->take_truth.push_back(*it->second);
+    plan->frame_weights.push_back(it->second->weights);
+  }
+}
+
+// Every shape a frame's weights name is among the target's truth shapes.
+void CheckTruthShapes(const PipelineConfig& config, const RunPlan& plan) {
+  for (const auto& w : plan.frame_weights)
+    for (const auto& [shape, value] : w) {
+      const std::string file = PathInFolder(config.target.truth_dir, shape, ".ply", "expression name",
+                                            config.actor.motion.take_truth);
+      std::error_code ec;
+      if (!fs::is_regular_file(file, ec))
+        throw IoError("truth shape " + file + " does not exist, " + config.where +
+                      " \"target.truth.shapes\"; give the target's own shape for every weight");
+    }
+}
+
 // Everything that can be checked before the first stage: the output folder, the fit method,
 // the motion's frame names (safe file stems), each frame's truth, the viewer's assets.
 RunPlan PlanRun(const PipelineConfig& config) {
@@ -117,7 +158,12 @@ RunPlan PlanRun(const PipelineConfig& config) {
   } else if (A.motion.kind == PipelineMotion::Kind::kJson) {
     plan.json_motion = ReadMotion(A.motion.json);
     plan.frame_names = plan.json_motion.frame_names;
+  } else if (A.motion.kind == PipelineMotion::Kind::kTake) {
+    PlanTake(config, &plan);
   }
+  if (A.motion.kind == PipelineMotion::Kind::kBlendshapes)
+    for (const auto& f : A.motion.frames) plan.frame_weights.push_back(f.weights);
+  if (T.truth == PipelineTarget::Truth::kShapes) CheckTruthShapes(config, plan);
   // Frame names choose truth files and per-frame outputs: safe stems, each its own.
   CheckFileStems(plan.frame_names, "motion frame name",
                  A.motion.kind == PipelineMotion::Kind::kJson ? A.motion.json
@@ -132,7 +178,8 @@ RunPlan PlanRun(const PipelineConfig& config) {
     }
   }
   plan.has_motion = A.motion.kind != PipelineMotion::Kind::kNone;
-  plan.mesh_motion = plan.has_motion && A.motion.kind != PipelineMotion::Kind::kJson;
+  plan.mesh_motion = A.motion.kind == PipelineMotion::Kind::kMeshes ||
+                     A.motion.kind == PipelineMotion::Kind::kBlendshapes;
   const PipelineStages& S = config.stages;
   if (S.viewer) {
     if (!plan.has_motion) plan.viewer_note = "no actor motion: nothing to play";
@@ -274,11 +321,92 @@ ActorResult RunActorStages(RunContext& ctx) {
   return {std::move(face), std::move(lm), std::move(features), std::move(seg), std::move(rig)};
 }
 
+// A take's true frames in the rig's topology and frame (head pose removed).
+std::vector<Mesh> TakeTruthFrames(const RunPlan& plan, const CleanedFace& face) {
+  std::vector<Mesh> frames;
+  for (const auto& t : plan.take_truth) {
+    RowMatrixX3d V = ReadFrameVertices(t.truth_mesh, "mm", face.input, "take truth mesh",
+                                       "the actor's input mesh",
+                                       "a take's truth needs the actor given as the take's neutral");
+    for (Eigen::Index v = 0; v < V.rows(); ++v) V.row(v) = t.pose.Inverse(V.row(v).transpose()).transpose();
+    Mesh m;
+    m.F = face.mesh.F;
+    m.V = ToCleanTopology(face, V);
+    frames.push_back(std::move(m));
+  }
+  return frames;
+}
+
+json TrackScoreJson(const TrackScore& s) {
+  return {{"features_moving",
+           {{"count", s.moving}, {"mean_mm", s.moving_mean_mm}, {"p95_mm", s.moving_p95_mm}, {"max_mm", s.moving_max_mm}}},
+          {"features_left_at_rest", {{"mean_mm", s.rest_mean_mm}, {"p95_mm", s.rest_p95_mm}}},
+          {"features_all_mean_mm", s.all_mean_mm},
+          {"head_pose",
+           {{"max_deg", s.pose_max_deg}, {"mean_deg", s.pose_mean_deg}, {"max_mm", s.pose_max_mm}, {"mean_mm", s.pose_mean_mm}}},
+          {"drift", {{"first_quarter_mm", s.first_quarter_mm}, {"last_quarter_mm", s.last_quarter_mm}}},
+          {"surface_tracked", ErrorStatsJson(s.surface_tracked)},
+          {"surface_exact_features", ErrorStatsJson(s.surface_exact)}};
+}
+
+// A take tracked with the actor's rig (motion.json, actor/track_report.json, actor/track.png),
+// scored against the take's truth when given; the true frames become the actor's frames.
+MotionResult RunTrackStage(RunContext& ctx, const RunPlan& plan, const ActorResult& actor,
+                           const std::vector<bool>& mask) {
+  const PipelineMotion& M = ctx.config.actor.motion;
+  const auto t0 = Clock::now();
+  const double scale = UnitsToMillimetres(M.take_units);
+  const TrackResult tracked = TrackTake(
+      actor.rig, plan.frame_names,
+      [&](int i) { return LoadCheckedTakeFrame(plan.take_frames[i], scale); });
+  if (M.max_bad_frames >= 0 && tracked.flagged > M.max_bad_frames)
+    throw InvalidInput(std::to_string(tracked.flagged) + " frames flagged (more than " +
+                       std::to_string(M.max_bad_frames) + "), " + ctx.config.where +
+                       " \"actor.motion.max_bad_frames\"; see " + JoinPath(ctx.actor_dir, "track_report.json"));
+  MotionResult r;
+  r.motion = TrackedMotion(actor.rig, tracked);
+  const std::string path = JoinPath(ctx.config.out, "motion.json");
+  WriteMotion(path, r.motion);
+  const std::string kind = TakeFrameKindName(plan.take_frames[0].kind);
+  const std::string report = JoinPath(ctx.actor_dir, "track_report.json");
+  WriteTextFileAtomically(report, TrackReport(tracked, M.take, kind).dump(2) + "\n");
+  WriteImageAtomically(JoinPath(ctx.actor_dir, "track.png"),
+                       TrackPreview(actor.rig, plan.take_frames, scale, tracked));
+  ctx.previews.push_back({"actor/track.png", "track: scans and the tracked surface (residual 0-2 mm)"});
+  const double n = static_cast<double>(tracked.frames.size());
+  json d = {{"out", path},
+            {"take", M.take},
+            {"frame_kind", kind},
+            {"frames", static_cast<int>(tracked.frames.size())},
+            {"features", r.motion.num_features()},
+            {"flagged", tracked.flagged},
+            {"report", report},
+            {"seconds_per_frame",
+             {{"load", tracked.seconds.load / n}, {"fit", tracked.seconds.fit / n}}}};
+  if (!plan.take_truth.empty()) {
+    r.frames = TakeTruthFrames(plan, actor.face);
+    std::vector<RowMatrixX3d> positions, truth;
+    std::vector<HeadPose> poses, true_poses;
+    for (size_t k = 0; k < tracked.frames.size(); ++k) {
+      positions.push_back(tracked.frames[k].positions);
+      poses.push_back(tracked.frames[k].pose);
+      truth.push_back(r.frames[k].V);
+      true_poses.push_back(plan.take_truth[k].pose);
+    }
+    d["error_vs_truth_mm"] =
+        TrackScoreJson(ScoreTrackedTake(actor.rig, positions, poses, truth, true_poses, mask));
+  }
+  ctx.log.Done("actor: track", t0, d);
+  return r;
+}
+
 // The actor's feature motion (motion.json), and its frames (its truth) when given as meshes.
-MotionResult RunMotionStage(RunContext& ctx, const RunPlan& plan, const ActorResult& actor) {
+MotionResult RunMotionStage(RunContext& ctx, const RunPlan& plan, const ActorResult& actor,
+                            const std::vector<bool>& mask) {
   const PipelineActor& A = ctx.config.actor;
   MotionResult r;
   if (!plan.has_motion) return r;
+  if (A.motion.kind == PipelineMotion::Kind::kTake) return RunTrackStage(ctx, plan, actor, mask);
   const auto t0 = Clock::now();
   if (plan.mesh_motion) {
     BlendshapeFrames blend(actor.face.input, A.motion.shapes_dir, A.units, "actor's input");
@@ -411,7 +539,7 @@ RetargetOutcome ScoreRetargeted(const PipelineConfig& config, const RunPlan& pla
         T.truth == PipelineTarget::Truth::kMeshes
             ? ReadFrameVertices(plan.truth_files[f], T.units, target.face.input, "truth mesh",
                                 "the target mesh", "truth meshes must have the target mesh's topology")
-            : blend.Frame(config.actor.motion.frames[f].weights);
+            : blend.Frame(plan.frame_weights[f]);
     const RowMatrixX3d want = ToCleanTopology(target.face, truth);
     out.errors.push_back(VertexErrors(eval.Apply(retargeted.feature_displacements[f]), want));
     if (static_cast<int>(f) == shown) {
@@ -473,8 +601,12 @@ RetargetOutcome RunRetargetStage(RunContext& ctx, const RunPlan& plan, const Act
   gltf.mode = S.as;
   gltf.fps = S.fps;
   const std::string glb_path = JoinPath(ctx.config.out, "animation.glb");
+  const std::vector<MotionHeadPose> head =
+      S.head_pose ? TransferHeadMotion(motion.motion.head_poses, BoundingBoxCentre(actor.rig.rest.V),
+                                       BoundingBoxCentre(target.rig->rest.V))
+                  : std::vector<MotionHeadPose>();
   const GltfExportStats glb = ExportAnimationGltf(glb_path, *target.rig, retargeted.feature_displacements,
-                                                  retargeted.frame_names, gltf);
+                                                  retargeted.frame_names, gltf, head);
   json d = {{"out", glb_path},
             {"transfer", NameOf(TransferModeNames(), S.transfer)},
             {"as", NameOf(GltfAnimationNames(), S.as)},
@@ -482,7 +614,8 @@ RetargetOutcome RunRetargetStage(RunContext& ctx, const RunPlan& plan, const Act
             {"joints", glb.joints},
             {"morph_targets", glb.morph_targets},
             {"truncated_vertices", glb.truncated_vertices},
-            {"unmatched_features", transfer.unmatched.size()}};
+            {"unmatched_features", transfer.unmatched.size()},
+            {"head_pose", !head.empty()}};
   const int shown = MostMovingFrame(retargeted.feature_displacements);
   Mesh shown_truth;
   RetargetOutcome out;
@@ -516,7 +649,11 @@ std::vector<Eigen::VectorXd> ExportActor(RunContext& ctx, const ActorResult& act
   gltf.name = "actor";
   gltf.fps = ctx.config.stages.fps;
   const std::string path = JoinPath(ctx.config.out, "actor.glb");
-  const GltfExportStats glb = ExportAnimationGltf(path, actor.rig, disp, motion.motion.frame_names, gltf);
+  const Eigen::Vector3d centre = BoundingBoxCentre(actor.rig.rest.V);
+  const std::vector<MotionHeadPose> head =
+      ctx.config.stages.head_pose ? TransferHeadMotion(motion.motion.head_poses, centre, centre)
+                                  : std::vector<MotionHeadPose>();
+  const GltfExportStats glb = ExportAnimationGltf(path, actor.rig, disp, motion.motion.frame_names, gltf, head);
   std::vector<Eigen::VectorXd> errors;
   const RigEvaluator eval(actor.rig);
   for (size_t f = 0; f < motion.frames.size(); ++f)
@@ -583,12 +720,12 @@ json RunPipeline(const PipelineConfig& config, const PipelineRunOptions& run) {
   if (config.target.present) MakeDirectories(ctx.target_dir);
 
   const ActorResult actor = RunActorStages(ctx);
-  const MotionResult motion = RunMotionStage(ctx, plan, actor);
   ViewerModels models;
   models.actor_rig = &actor.rig;
   models.actor_mask = EvaluationMask(actor.rig);
   for (size_t v = 0; v < models.actor_mask.size(); ++v)
     models.actor_mask[v] = models.actor_mask[v] && actor.face.mapped[v];
+  const MotionResult motion = RunMotionStage(ctx, plan, actor, models.actor_mask);
   EvaluateActor(ctx, plan, actor, motion, models.actor_mask);
 
   TargetResult target;

@@ -25,7 +25,7 @@ struct PipelineBlendFrame {
 
 /// Actor motion ("actor.motion").
 struct PipelineMotion {
-  enum class Kind { kNone, kMeshes, kJson, kBlendshapes };
+  enum class Kind { kNone, kMeshes, kJson, kBlendshapes, kTake };
   Kind kind = Kind::kNone;
   /// kMeshes: folders (expanded at run time, sorted) and mesh files, in the actor input
   /// mesh's topology; frame names are the file names without extension.
@@ -36,6 +36,11 @@ struct PipelineMotion {
   /// (when the file gives none: every shape of the folder at weight 1, named as the shape).
   std::string shapes_dir;
   std::vector<PipelineBlendFrame> frames;
+  /// kTake: a take folder that `facerig track` reads (frame meshes or capture folders), the
+  /// units of its meshes, an optional facerig.take truth (take.json; needs the actor as a
+  /// mesh of the truth's topology) and the most frames that may be flagged (-1: any).
+  std::string take, take_units = "mm", take_truth;
+  int max_bad_frames = -1;
 };
 
 struct PipelineActor {
@@ -97,6 +102,8 @@ struct PipelineStages {
   // retarget + export
   TransferMode transfer = TransferMode::kLocal;
   GltfAnimation as = GltfAnimation::kSkin;
+  /// A tracked motion's head pose on the glTF's root joint (or mesh node).
+  bool head_pose = true;
   double fps = 30.0;
   // report.html
   bool viewer = true;

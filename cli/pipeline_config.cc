@@ -146,8 +146,18 @@ void ParseMotion(const Ctx& c, const json& v, PipelineMotion& m) {
     return;
   }
   if (!v.is_object()) {
-    c.Bad(key, "must be a folder or list of meshes, a facerig.motion file, or {\"shapes\", \"frames\"}",
+    c.Bad(key, "must be a folder or list of meshes, a facerig.motion file, {\"take\"} or {\"shapes\", \"frames\"}",
           "see docs/pipeline.md, \"Pipeline file\"");
+  }
+  if (v.contains("take")) {
+    c.Keys(v, key, {"take", "units", "truth", "max_bad_frames"});
+    m.kind = PipelineMotion::Kind::kTake;
+    m.take = c.Folder(v["take"], key + ".take");
+    if (v.contains("units")) m.take_units = c.OneOf(v["units"], key + ".units", kUnits);
+    if (v.contains("truth")) m.take_truth = c.File(v["truth"], key + ".truth");
+    if (v.contains("max_bad_frames"))
+      m.max_bad_frames = c.Int(v["max_bad_frames"], key + ".max_bad_frames", -1, 100000000);
+    return;
   }
   c.Keys(v, key, {"shapes", "frames"});
   if (!v.contains("shapes")) c.Bad(key, "has no \"shapes\" folder", "give \"shapes\": DIR of <shape>.ply");
@@ -219,7 +229,12 @@ void ParseActor(const Ctx& c, const json& v, PipelineActor& a) {
   }
   if (v.contains("motion")) {
     ParseMotion(c, v["motion"], a.motion);
-    if (a.captured && a.motion.kind != PipelineMotion::Kind::kJson) {
+    if (a.captured && a.motion.kind == PipelineMotion::Kind::kTake && !a.motion.take_truth.empty())
+      c.Bad("actor.motion.truth",
+            "scores the tracking on the truth's topology, but a captured actor has another",
+            "give the actor as \"mesh\" (the take's neutral) or drop the truth");
+    if (a.captured && a.motion.kind != PipelineMotion::Kind::kJson &&
+        a.motion.kind != PipelineMotion::Kind::kTake) {
       c.Bad("actor.motion",
             "is mesh or blendshape motion, but a captured actor has no fixed topology to read it on",
             "give the actor as \"mesh\" (the topology of its motion meshes) or its motion as a "
@@ -257,11 +272,14 @@ void ParseTarget(const Ctx& c, const json& v, const PipelineActor& actor, Pipeli
   }
   c.Keys(tr, "target.truth", {"shapes"});
   if (!tr.contains("shapes")) c.Bad("target.truth", "has no \"shapes\"", "give \"shapes\": DIR or a folder of frames");
-  if (actor.motion.kind != PipelineMotion::Kind::kBlendshapes)
-    c.Bad("target.truth.shapes", "needs the actor's motion as a blendshape sequence",
-          "give \"actor.motion\": {\"shapes\", \"frames\"}, or the truth as a folder of frames");
+  const bool take_weights =
+      actor.motion.kind == PipelineMotion::Kind::kTake && !actor.motion.take_truth.empty();
+  if (actor.motion.kind != PipelineMotion::Kind::kBlendshapes && !take_weights)
+    c.Bad("target.truth.shapes", "needs the actor's motion as a blendshape sequence or a take with its truth",
+          "give \"actor.motion\": {\"shapes\", \"frames\"} or {\"take\", \"truth\"}, or the truth as a folder of frames");
   t.truth = PipelineTarget::Truth::kShapes;
   t.truth_dir = c.Folder(tr["shapes"], "target.truth.shapes");
+  // A take's weights are in its truth file, checked against these shapes by the runner.
   const std::vector<std::string> available = ShapeNames(t.truth_dir);
   for (const auto& f : actor.motion.frames)
     for (const auto& [shape, w] : f.weights)
@@ -316,7 +334,8 @@ void ParseStages(const Ctx& c, const json& v, PipelineStages& s) {
   }
   if (v.contains("retarget")) {
     const json& o = v["retarget"];
-    c.Keys(o, "stages.retarget", {"transfer", "as", "fps"});
+    c.Keys(o, "stages.retarget", {"transfer", "as", "fps", "head_pose"});
+    if (o.contains("head_pose")) s.head_pose = c.Bool(o["head_pose"], "stages.retarget.head_pose");
     if (o.contains("transfer"))
       s.transfer = FromName(TransferModeNames(),
                             c.OneOf(o["transfer"], "stages.retarget.transfer", Names(TransferModeNames())),

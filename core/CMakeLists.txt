@@ -13,6 +13,7 @@ facerig_add_library(NAME core
     topology.cc
     adjacency.cc
     point_grid.cc
+    parallel_for.cc
     closest_point.cc
     openmesh_adapter.cc
     atomic_file.cc

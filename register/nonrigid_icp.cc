@@ -6,9 +6,9 @@
 #include <functional>
 #include <limits>
 #include <map>
-#include <thread>
 
 #include "core/errors.h"
+#include "core/parallel_for.h"
 #include "register/surface_locator.h"
 
 namespace facerig {
@@ -18,18 +18,6 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // Tiny pull towards the start, so a component without correspondences stays put.
 constexpr double kAnchorWeight = 1e-6;
-
-// Runs fn(begin, end) over [0, n) in one band per hardware thread (at most 8).
-void ParallelFor(int n, const std::function<void(int, int)>& fn) {
-  const int hw = static_cast<int>(std::max(1u, std::min(8u, std::thread::hardware_concurrency())));
-  const int threads = std::max(1, std::min(hw, n / 512));
-  if (threads == 1) return fn(0, n);
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t)
-    pool.emplace_back(fn, static_cast<int>(static_cast<long>(n) * t / threads),
-                      static_cast<int>(static_cast<long>(n) * (t + 1) / threads));
-  for (std::thread& th : pool) th.join();
-}
 
 // Border of a mesh: per face, a bit per edge (k, k+1) that only this face uses, and per
 // vertex whether it lies on such an edge.

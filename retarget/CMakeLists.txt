@@ -7,6 +7,7 @@ facerig_add_library(NAME retarget
     transfer_motion.cc
     motion_io.cc
     motion_join.cc
+    head_motion.cc
     export_gltf.cc
     gltf_edit.cc
     gltf_onto.cc

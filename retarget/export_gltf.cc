@@ -4,6 +4,8 @@
 
 #include <tiny_gltf.h>
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -284,12 +286,38 @@ std::vector<float> Times(int frames, double fps) {
   return t;
 }
 
+// Rotation and translation channels (one key per frame) of `node` from `motion` (mesh units).
+void AddRootMotion(Builder& b, tinygltf::Animation& anim, int node, int input,
+                   const std::vector<MotionHeadPose>& motion, double scale) {
+  std::vector<float> trans, rot;
+  for (const auto& p : motion) {
+    const Eigen::Quaterniond q(p.rotation);
+    for (int c = 0; c < 3; ++c) trans.push_back(static_cast<float>(p.translation(c) * scale));
+    for (double v : {q.x(), q.y(), q.z(), q.w()}) rot.push_back(static_cast<float>(v));
+  }
+  const int t_out = b.AddFloats(trans, TINYGLTF_TYPE_VEC3, 3, 0, false);
+  const int r_out = b.AddFloats(rot, TINYGLTF_TYPE_VEC4, 4, 0, false);
+  for (const auto& [out, path] : {std::pair<int, const char*>{t_out, "translation"}, {r_out, "rotation"}}) {
+    tinygltf::AnimationSampler s;
+    s.input = input;
+    s.output = out;
+    s.interpolation = "LINEAR";
+    anim.samplers.push_back(s);
+    tinygltf::AnimationChannel ch;
+    ch.sampler = static_cast<int>(anim.samplers.size()) - 1;
+    ch.target_node = node;
+    ch.target_path = path;
+    anim.channels.push_back(ch);
+  }
+}
+
 }  // namespace
 
 GltfExportStats ExportAnimationGltf(const std::string& path, const Rig& rig,
                                     const std::vector<RowMatrixX3d>& disp,
                                     const std::vector<std::string>& frame_names,
-                                    const GltfExportOptions& o) {
+                                    const GltfExportOptions& o,
+                                    const std::vector<MotionHeadPose>& root_motion) {
   if (!o.Check())
     throw InvalidInput(
         "glTF export options out of range, ExportAnimationGltf; fps > 0, "
@@ -300,6 +328,9 @@ GltfExportStats ExportAnimationGltf(const std::string& path, const Rig& rig,
   const int nv = rig.num_vertices(), nf = rig.num_features();
   CheckFrames(disp, frame_names, nf, "ExportAnimationGltf");
   const int frames = static_cast<int>(disp.size());
+  if (!root_motion.empty() && root_motion.size() != disp.size())
+    throw InvalidInput("the head motion has " + std::to_string(root_motion.size()) +
+                       " frames, the animation " + std::to_string(frames) + ", ExportAnimationGltf");
 
   Builder b;
   tinygltf::Model& m = b.model();
@@ -433,6 +464,7 @@ GltfExportStats ExportAnimationGltf(const std::string& path, const Rig& rig,
       ch.target_path = "translation";
       anim.channels.push_back(ch);
     }
+    if (!root_motion.empty()) AddRootMotion(b, anim, root_index, input, root_motion, o.scale);
     const int mesh_node = AddSceneNode(m, mesh_index, o.name);
     m.nodes[mesh_node].skin = 0;
     tinygltf::Scene scene;
@@ -464,6 +496,7 @@ GltfExportStats ExportAnimationGltf(const std::string& path, const Rig& rig,
     ch.target_node = mesh_node;
     ch.target_path = "weights";
     anim.channels.push_back(ch);
+    if (!root_motion.empty()) AddRootMotion(b, anim, mesh_node, input, root_motion, o.scale);
     tinygltf::Scene scene;
     scene.name = o.name;
     scene.nodes = {mesh_node};
@@ -509,6 +542,61 @@ GltfExportStats ExportBlendshapesGltf(const std::string& path, const Mesh& rest,
   GltfExportStats st;
   st.vertices = rest.num_vertices();
   st.morph_targets = static_cast<int>(shapes.size());
+  st.bytes = WriteModel(path, m, binary);
+  return st;
+}
+
+GltfExportStats ExportFrameMeshesGltf(const std::string& path, const std::vector<Mesh>& frames,
+                                      const std::vector<std::string>& frame_names,
+                                      const GltfExportOptions& options) {
+  if (!options.Check()) throw InvalidInput("glTF export options out of range, ExportFrameMeshesGltf");
+  bool binary = true;
+  CheckPath(path, &binary);
+  if (frames.empty()) throw InvalidInput("no frames to export, ExportFrameMeshesGltf");
+  if (frames.size() != frame_names.size())
+    throw InvalidInput("frames and frame names differ in count, ExportFrameMeshesGltf");
+  GltfExportOptions o = options;
+  o.texture = false;
+  Builder b;
+  tinygltf::Model& m = b.model();
+  const int n = static_cast<int>(frames.size());
+  tinygltf::Scene scene;
+  scene.name = o.name;
+  tinygltf::Animation anim;
+  anim.name = o.name + "_frames";
+  const int input = b.AddFloats(Times(n, o.fps), TINYGLTF_TYPE_SCALAR, 1, 0, true);
+  GltfExportStats st;
+  st.frames = n;
+  for (int f = 0; f < n; ++f) {
+    ValidateMesh(frames[f], "frame mesh '" + frame_names[f] + "'");
+    if (frames[f].num_faces() == 0)
+      throw InvalidInput("frame mesh '" + frame_names[f] + "' has no faces, ExportFrameMeshesGltf");
+    o.name = frame_names[f];
+    const int node = AddSceneNode(m, AddMeshPrimitive(b, frames[f], o), frame_names[f]);
+    if (f != 0) m.nodes[node].scale = {0.0, 0.0, 0.0};
+    scene.nodes.push_back(node);
+    st.vertices += frames[f].num_vertices();
+    std::vector<float> scale(3 * n, 0.f);
+    for (int c = 0; c < 3; ++c) scale[3 * f + c] = 1.f;
+    tinygltf::AnimationSampler s;
+    s.input = input;
+    s.output = b.AddFloats(scale, TINYGLTF_TYPE_VEC3, 3, 0, false);
+    s.interpolation = "STEP";
+    anim.samplers.push_back(s);
+    tinygltf::AnimationChannel ch;
+    ch.sampler = static_cast<int>(anim.samplers.size()) - 1;
+    ch.target_node = node;
+    ch.target_path = "scale";
+    anim.channels.push_back(ch);
+  }
+  m.scenes.push_back(scene);
+  tinygltf::Value::Array fn;
+  for (const auto& name : frame_names) fn.emplace_back(name);
+  tinygltf::Value::Object extras;
+  extras["frameNames"] = tinygltf::Value(fn);
+  anim.extras = tinygltf::Value(extras);
+  m.animations.push_back(anim);
+  m.defaultScene = 0;
   st.bytes = WriteModel(path, m, binary);
   return st;
 }

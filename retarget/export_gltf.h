@@ -22,6 +22,10 @@
 // that is one-hot per frame. Blendshape mode (ExportBlendshapesGltf): given named shapes, one
 // named morph target per shape (mesh.extras.targetNames), no animation.
 //
+// Head motion (optional `root_motion`, per frame x -> R x + t in mesh units, e.g. from
+// retarget/head_motion.h): rotation and translation channels on the skin's root joint (skin
+// mode: every joint is its child, so the whole face follows) or on the mesh node (morph mode).
+//
 // Vertex colours (COLOR_0) are written when the mesh has them; UVs (TEXCOORD_0) and the
 // texture (embedded PNG) when the mesh has one UV per vertex (FUV == F).
 #pragma once
@@ -30,6 +34,7 @@
 #include <vector>
 
 #include "core/mesh.h"
+#include "retarget/motion_io.h"
 #include "rig/rig.h"
 
 namespace facerig {
@@ -69,17 +74,28 @@ struct GltfExportStats {
 
 /// Writes the rig's rest mesh animated by `feature_displacements` (per frame #F by 3, mesh
 /// units, in rig feature order). `.glb` -> binary, `.gltf` -> JSON with an embedded
-/// base64 buffer (chosen from the extension). Atomic. Throws InvalidInput on bad options,
-/// shapes or extension, IoError on a write failure.
+/// base64 buffer (chosen from the extension). `root_motion`: empty, or one rigid motion per
+/// frame (above). Atomic. Throws InvalidInput on bad options, shapes or extension, IoError on
+/// a write failure.
 GltfExportStats ExportAnimationGltf(const std::string& path, const Rig& rig,
                                     const std::vector<RowMatrixX3d>& feature_displacements,
                                     const std::vector<std::string>& frame_names,
-                                    const GltfExportOptions& options = {});
+                                    const GltfExportOptions& options = {},
+                                    const std::vector<MotionHeadPose>& root_motion = {});
 
 /// Writes `rest` with one named morph target per shape (#V by 3 absolute positions each).
 GltfExportStats ExportBlendshapesGltf(const std::string& path, const Mesh& rest,
                                       const std::vector<RowMatrixX3d>& shapes,
                                       const std::vector<std::string>& names,
+                                      const GltfExportOptions& options = {});
+
+/// Writes a sequence of meshes of any topology (a take's scans) as one glTF: a mesh node per
+/// frame, each shown only at its own frame (a STEP scale animation, 1 at its frame and 0
+/// elsewhere; animation extras "frameNames"). Positions are mesh coordinates times
+/// `options.scale`; colours as ExportAnimationGltf, no texture. Atomic. Throws InvalidInput on
+/// bad options, no frames, names of another count or an empty mesh, IoError on a write failure.
+GltfExportStats ExportFrameMeshesGltf(const std::string& path, const std::vector<Mesh>& frames,
+                                      const std::vector<std::string>& frame_names,
                                       const GltfExportOptions& options = {});
 
 /// Writes one mesh per frame, DIR/<frame name>.<ext> (ext "ply" or "obj"), the rig's rest

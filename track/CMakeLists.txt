@@ -5,5 +5,8 @@ facerig_add_library(NAME track
     track_frame.cc
     track_take.cc
     take_frames.cc
+    take_truth.cc
+    track_score.cc
   DEPS
-    facerig::core facerig::capture facerig::landmarks facerig::rig facerig::register)
+    facerig::core facerig::capture facerig::landmarks facerig::rig facerig::register
+    nlohmann_json::nlohmann_json)

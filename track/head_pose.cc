@@ -94,7 +94,9 @@ HeadPose PoseStep(const std::vector<PlanePair>& pairs, const PoseStepOptions& op
 
 HeadPose Compose(const HeadPose& a, const HeadPose& b) {
   HeadPose p;
-  p.rotation = a.rotation * b.rotation;
+  // Re-projected onto SO(3): a take composes thousands of poses, and the velocity start
+  // (track_take.cc) amplifies any drift from orthonormality.
+  p.rotation = Eigen::Quaterniond(a.rotation * b.rotation).normalized().toRotationMatrix();
   p.translation = a.rotation * b.translation + a.translation;
   return p;
 }

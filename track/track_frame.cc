@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "core/errors.h"
+#include "core/parallel_for.h"
 #include "core/topology.h"
 
 namespace facerig {
@@ -38,8 +39,13 @@ TrackModel::TrackModel(const Rig& r, std::vector<double> s, const Eigen::Vector3
 FrameSurface::FrameSurface(const Mesh& m)
     : mesh(m), locator(m), face_normals(ComputeFaceNormals(m)), border_face(m.num_faces(), false) {
   std::vector<bool> border_vertex(m.num_vertices(), false);
-  for (const auto& loop : BoundaryLoops(m))
+  for (const auto& loop : BoundaryLoops(m)) {
+    double perimeter = 0;
+    for (size_t i = 0; i < loop.size(); ++i)
+      perimeter += (m.V.row(loop[i]) - m.V.row(loop[(i + 1) % loop.size()])).norm();
+    if (perimeter < kMinBorderLoopMm) continue;  // a pinhole of the capture, not missing surface
     for (int v : loop) border_vertex[v] = true;
+  }
   for (int f = 0; f < m.num_faces(); ++f)
     for (int c = 0; c < 3; ++c)
       if (border_vertex[m.F(f, c)]) border_face[f] = true;
@@ -65,19 +71,23 @@ void FindMatches(const FrameSurface& frame, const Mesh& posed, const TrackFrameO
   m->distance.setConstant(nv, std::numeric_limits<double>::infinity());
   m->ok.assign(nv, false);
   if (m->face.size() != static_cast<size_t>(nv)) m->face.assign(nv, -1);
-  for (int v = 0; v < nv; ++v) {
-    const Eigen::Vector3d y = posed.V.row(v).transpose();
-    const SurfaceLocator::Hit hit = frame.locator.Closest(y, o.max_distance_mm, m->face[v]);
-    m->face[v] = hit.face;
-    if (hit.face < 0) continue;
-    const Eigen::Vector3d n = frame.face_normals.row(hit.face).transpose();
-    if (o.reject_border && frame.border_face[hit.face]) continue;
-    if (n.dot(normals.row(v).transpose()) < cos_max) continue;
-    m->point.row(v) = hit.point.transpose();
-    m->normal.row(v) = n.transpose();
-    m->distance(v) = hit.distance;
-    m->ok[v] = true;
-  }
+  std::vector<char> ok(nv, 0);  // vector<bool> is not safe to write from several threads
+  ParallelFor(nv, [&](int begin, int end) {
+    for (int v = begin; v < end; ++v) {
+      const Eigen::Vector3d y = posed.V.row(v).transpose();
+      const SurfaceLocator::Hit hit = frame.locator.Closest(y, o.max_distance_mm, m->face[v]);
+      m->face[v] = hit.face;
+      if (hit.face < 0) continue;
+      const Eigen::Vector3d n = frame.face_normals.row(hit.face).transpose();
+      if (o.reject_border && frame.border_face[hit.face]) continue;
+      if (n.dot(normals.row(v).transpose()) < cos_max) continue;
+      m->point.row(v) = hit.point.transpose();
+      m->normal.row(v) = n.transpose();
+      m->distance(v) = hit.distance;
+      ok[v] = 1;
+    }
+  });
+  for (int v = 0; v < nv; ++v) m->ok[v] = ok[v] != 0;
 }
 
 double Quantile(std::vector<double> v, double q) {
@@ -145,9 +155,17 @@ FrameFit TrackFrame(const TrackModel& model, const FrameSurface& frame, const He
   }
   fit.residual = m.distance;
   std::vector<double> accepted;
-  for (int v = 0; v < nv; ++v)
+  int region = 0, covered = 0;
+  const bool segmented = std::any_of(rig.vertex_segment.begin(), rig.vertex_segment.end(),
+                                     [](int s) { return s >= 0; }) &&
+                         static_cast<int>(rig.vertex_segment.size()) == nv;
+  for (int v = 0; v < nv; ++v) {
     if (m.ok[v]) accepted.push_back(m.distance(v));
-  fit.coverage = nv > 0 ? static_cast<double>(accepted.size()) / nv : 0.0;
+    if (segmented && rig.vertex_segment[v] < 0) continue;
+    ++region;
+    covered += m.ok[v] ? 1 : 0;
+  }
+  fit.coverage = region > 0 ? static_cast<double>(covered) / region : 0.0;
   fit.median_mm = Quantile(accepted, 0.5);
   fit.p95_mm = Quantile(accepted, 0.95);
   return fit;

@@ -54,6 +54,10 @@ struct TrackModel {
 
 /// A frame ready for closest-point queries (keeps a reference to `mesh`).
 struct FrameSurface {
+  /// Borders of holes shorter than this (mm) are not borders: a capture's pinholes (pixels
+  /// that did not decode) hide no surface, and rejecting matches around each would leave
+  /// little of a raw scan.
+  static constexpr double kMinBorderLoopMm = 10.0;
   explicit FrameSurface(const Mesh& mesh);
   const Mesh& mesh;
   SurfaceLocator locator;
@@ -68,8 +72,9 @@ struct FrameFit {
   /// Per rig vertex: distance (mm) to the frame at the last round, +inf where it had no
   /// accepted correspondence.
   Eigen::VectorXd residual;
-  /// Median and 95th percentile of the accepted residuals (mm), and the share of rig vertices
-  /// with an accepted correspondence.
+  /// Median and 95th percentile of the accepted residuals (mm), and the share of the rig's
+  /// face region (its segmented vertices; every vertex of a rig without segments) with an
+  /// accepted correspondence: a scan sees the face, not the back of the head.
   double median_mm = 0, p95_mm = 0, coverage = 0;
 };
 

@@ -12,7 +12,8 @@ namespace facerig {
 
 bool TrackOptions::Check() const {
   return frame.Check() && solve.Check() && landmarks.Check() && flag_p95_mm > 0 &&
-         flag_coverage >= 0 && flag_coverage <= 1 && dense_options.Check();
+         flag_coverage >= 0 && flag_coverage <= 1 && fresh_pose_rounds >= 0 &&
+         fresh_pose_rounds <= 1000 && dense_options.Check();
 }
 
 namespace {
@@ -160,8 +161,13 @@ TrackResult TrackTake(const Rig& rig, const std::vector<std::string>& names,
     result.seconds.surface += Seconds(t0);
     t0 = std::chrono::steady_clock::now();
     const RowMatrixX3d previous = disp;
+    TrackFrameOptions frame_options = o.frame;
+    if (fresh) {
+      frame_options.iterations += o.fresh_pose_rounds;
+      frame_options.pose_rounds += o.fresh_pose_rounds;
+    }
     const FrameFit fit = TrackFrame(model, surface, start, disp, fresh ? nullptr : &previous,
-                                    LandmarkPulls(result.rest_landmarks, lm), o.frame);
+                                    LandmarkPulls(result.rest_landmarks, lm), frame_options);
     result.seconds.fit += Seconds(t0);
     tf.pose = fit.pose;
     tf.displacements = fit.displacements;

@@ -28,11 +28,14 @@ struct TrackOptions {
     return l;
   }();
   /// A frame is flagged when its residual p95 (mm) is above this or its coverage (share of
-  /// rig vertices with an accepted correspondence) below `flag_coverage`.
+  /// the rig's face region with an accepted correspondence, FrameFit) below `flag_coverage`.
   double flag_p95_mm = 2.0;
   /// Find landmarks on every frame and pull the rig's landmarks onto them (else only on
   /// frames that start afresh, for the pose).
   bool landmarks_every_frame = false;
+  /// Extra pose-only closest-point rounds on a frame that starts afresh (the first, or after a
+  /// flagged one): its start pose comes from landmarks, a few degrees off (>= 0).
+  int fresh_pose_rounds = 30;
   double flag_coverage = 0.5;
   /// Also register the rest mesh densely onto each frame beyond eq. (6) (TrackedFrame::dense),
   /// starting from the tracked surface.

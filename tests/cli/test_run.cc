@@ -199,6 +199,87 @@ TEST(Run, MeshFolderMotionWithTruthFolder) {
   EXPECT_TRUE(fs::exists(dir / "onto" / "character_animated.glb"));
 }
 
+// Motion as a take (`"motion": {"take", "truth"}`): the actor's rig tracks the take's re-meshed
+// frames (head moving), scored against take.json; the target's truth takes the take's weights,
+// and the glTFs carry the head pose.
+TEST(Run, TakeIsTrackedAndScoredAgainstItsTruth) {
+  const fs::path dir = TempDir();
+  Synth(dir);
+  if (HasFatalFailure()) return;
+  ASSERT_EQ(Facerig(dir, "synth --out " + dir.string() +
+                             " --take t --frames 12 --resolution 8000 --texture-size 256 --captures none "
+                             "--expressions jaw_open,smile_l")
+                .exit_code,
+            0);
+  json j = BaseConfig();
+  j["actor"] = {{"mesh", "takes/t/neutral.ply"},
+                {"motion", {{"take", "takes/t/meshes"}, {"truth", "takes/t/take.json"}}}};
+  j["stages"]["viewer"] = false;
+  WriteJson(dir / "pipeline.json", j);
+  const Result r = Facerig(dir, "run --quiet --config " + (dir / "pipeline.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const fs::path out = dir / "out";
+  for (const char* f : {"motion.json", "actor/track_report.json", "actor/track.png", "actor/eval.json",
+                        "animation.glb", "actor.glb"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  const json report = json::parse(Slurp(out / "report.json"));
+  const json* track = Stage(report, "actor: track");
+  ASSERT_NE(track, nullptr);
+  EXPECT_EQ((*track)["frames"], 12);
+  EXPECT_EQ((*track)["frame_kind"], "mesh");
+  const json& e = (*track)["error_vs_truth_mm"];
+  const double mean = e["features_moving"]["mean_mm"], rest = e["features_left_at_rest"]["mean_mm"];
+  std::printf("run take: moving features %.3f mm (left at rest %.3f), pose %.3f deg %.3f mm, "
+              "surface %.3f mm (exact features %.3f)\n",
+              mean, rest, e["head_pose"]["max_deg"].get<double>(), e["head_pose"]["max_mm"].get<double>(),
+              e["surface_tracked"]["mean_mm"].get<double>(), e["surface_exact_features"]["mean_mm"].get<double>());
+  // Bounds a little above what the tracker measures here (an open jaw is only partly tracked,
+  // docs/method/track.md); the head pose meets its target.
+  EXPECT_GT(e["features_moving"]["count"].get<int>(), 0);
+  EXPECT_LE(mean, 7.6);
+  EXPECT_LE(mean, 0.85 * rest);
+  EXPECT_LE(e["head_pose"]["max_deg"].get<double>(), 0.3);
+  EXPECT_LE(e["head_pose"]["max_mm"].get<double>(), 0.3);
+  const json motion = json::parse(Slurp(out / "motion.json"));
+  ASSERT_EQ(motion["frames"].size(), 12u);
+  EXPECT_TRUE(motion["frames"][3].contains("head_pose"));
+  const json* ret = Stage(report, "retarget + export");
+  ASSERT_NE(ret, nullptr);
+  EXPECT_TRUE((*ret)["head_pose"].get<bool>());
+  EXPECT_LT((*ret)["error_vs_truth_mm"]["mean_mm"].get<double>(), 1.2);
+  const json* eval = Stage(report, "actor: eval");
+  ASSERT_NE(eval, nullptr);
+  EXPECT_EQ((*eval)["frames"], 12);
+
+  // A truth of other frames, and a captured actor with a truth: one error line, before any stage.
+  ASSERT_EQ(Facerig(dir, "synth --out " + dir.string() +
+                             " --take short --frames 8 --resolution 8000 --texture-size 256 --captures none")
+                .exit_code,
+            0);
+  fs::create_directories(dir / "captures");
+  std::vector<std::pair<json, std::string>> bad;
+  json b = j;
+  b["actor"]["motion"]["truth"] = "takes/short/take.json";
+  bad.push_back({b, "take frame 'f0008' has no truth"});
+  b = j;
+  b["actor"].erase("mesh");
+  b["actor"]["capture"] = {{"structured_light", "captures"}};
+  bad.push_back({b, "\"actor.motion.truth\""});
+  b = j;
+  b["actor"]["motion"]["take"] = "a";  // the actor's dataset: a folder of other files
+  b["actor"]["motion"].erase("truth");
+  bad.push_back({b, "take"});
+  for (size_t i = 0; i < bad.size(); ++i) {
+    bad[i].first["out"] = "bad_" + std::to_string(i);
+    WriteJson(dir / "bad.json", bad[i].first);
+    const Result e1 = Facerig(dir, "run --config " + (dir / "bad.json").string());
+    EXPECT_EQ(e1.exit_code, 1) << i << ": " << e1.err;
+    EXPECT_EQ(Lines(e1.err), 1) << i << ": " << e1.err;
+    EXPECT_NE(e1.err.find(bad[i].second), std::string::npos) << i << ": " << e1.err;
+    EXPECT_FALSE(fs::exists(dir / ("bad_" + std::to_string(i)) / "report.json")) << i;
+  }
+}
+
 // Bad pipeline files: exit 1, one line naming the problem, no report.json.
 TEST(Run, BadConfigsGiveOneErrorLine) {
   const fs::path dir = TempDir();
@@ -303,15 +384,28 @@ TEST(Run, DemoScoresStructuredLightAndStereoScans) {
   EXPECT_EQ(err["missing"].get<int>(), 0);
   EXPECT_LE(err["mean_mm"].get<double>(), 1.1);  // target 2 mm on scans
   EXPECT_LE(err["max_mm"].get<double>(), 3.6);   // target 5 mm on scans
-  // The rig on the actor's 50 frames and the animation retargeted onto the target, as the
-  // README's table states them.
+  // The take tracked with the rig, the rig on its 30 frames, and the tracked motion retargeted
+  // onto the target (tracking error included), as the README's table states them.
+  const json& track = (*Stage(report, "actor: track"))["error_vs_truth_mm"];
   const json& eval = (*Stage(report, "actor: eval"))["summary"];
   const json& ret = (*Stage(report, "retarget + export"))["error_vs_truth_mm"];
-  std::printf("[demo] rig mean %.3f p95 %.3f mm; retarget mean %.3f p95 %.3f mm\n",
+  std::printf("[demo] track: moving features mean %.3f p95 %.3f mm (left at rest %.3f), head pose "
+              "%.3f deg %.3f mm; rig mean %.3f p95 %.3f mm; retarget mean %.3f p95 %.3f mm\n",
+              track["features_moving"]["mean_mm"].get<double>(),
+              track["features_moving"]["p95_mm"].get<double>(),
+              track["features_left_at_rest"]["mean_mm"].get<double>(),
+              track["head_pose"]["max_deg"].get<double>(), track["head_pose"]["max_mm"].get<double>(),
               eval["mean_mm"].get<double>(), eval["p95_mm"].get<double>(),
               ret["mean_mm"].get<double>(), ret["p95_mm"].get<double>());
+  EXPECT_EQ((*Stage(report, "actor: track"))["frames"].get<int>(), 30);
+  EXPECT_LE(track["features_moving"]["mean_mm"].get<double>(), 5.4);
+  EXPECT_LE(track["features_moving"]["p95_mm"].get<double>(), 17.0);
+  EXPECT_LE(track["features_moving"]["mean_mm"].get<double>(),
+            0.8 * track["features_left_at_rest"]["mean_mm"].get<double>());
+  EXPECT_LE(track["head_pose"]["max_deg"].get<double>(), 1.3);
+  EXPECT_LE(track["head_pose"]["max_mm"].get<double>(), 1.45);
   EXPECT_LE(eval["mean_mm"].get<double>(), 0.05);
   EXPECT_LE(eval["p95_mm"].get<double>(), 0.25);
-  EXPECT_LE(ret["mean_mm"].get<double>(), 0.11);
-  EXPECT_LE(ret["p95_mm"].get<double>(), 0.75);
+  EXPECT_LE(ret["mean_mm"].get<double>(), 1.25);
+  EXPECT_LE(ret["p95_mm"].get<double>(), 5.5);
 }

@@ -3,6 +3,7 @@
 // The implementation and its configuration macros come from facerig::retarget.
 #include <tiny_gltf.h>
 
+#include <Eigen/Geometry>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -11,6 +12,7 @@
 #include "core/errors.h"
 #include "core/mesh_io.h"
 #include "retarget/export_gltf.h"
+#include "retarget/head_motion.h"
 #include "gltf_test_util.h"
 #include "retarget_test_util.h"
 #include "rig/fit_rig.h"
@@ -167,6 +169,112 @@ TEST(ExportGltf, MorphGltfWithSparseTargetsAndWeightsAnimation) {
   EXPECT_LT(worst, 1e-3);
   ASSERT_TRUE(m.meshes[0].extras.Has("targetNames"));
   EXPECT_EQ(m.meshes[0].extras.Get("targetNames").Get(2).Get<std::string>(), "frame_2");
+}
+
+// A tracked motion's head pose: relative to frame 0, carried about each mesh's own pivot
+// (retarget/head_motion.h), played by the skin's root joint and, in morph mode, the mesh node.
+TEST(ExportGltf, HeadMotionMovesTheRootJointOrTheMeshNode) {
+  const TestRig& t = GetTestRig();
+  std::vector<MotionHeadPose> poses;
+  for (int f = 0; f < 4; ++f) {
+    MotionHeadPose p;
+    p.rotation = Eigen::AngleAxisd(0.05 * f + 0.1, Eigen::Vector3d(0.2, 1, 0.1).normalized()).toRotationMatrix();
+    p.translation = Eigen::Vector3d(3.0 * f, -2.0 * f + 40, 600 + f);
+    poses.push_back(p);
+  }
+  const Eigen::Vector3d a(1, 2, 3), b = BoundingBoxCentre(t.rig.rest.V);
+  const std::vector<MotionHeadPose> motion = TransferHeadMotion(poses, a, b);
+  ASSERT_EQ(motion.size(), 4u);
+  EXPECT_LT((motion[0].rotation - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  EXPECT_LT(motion[0].translation.norm(), 1e-9);
+  for (int f = 0; f < 4; ++f) {  // the pivots move alike; the rotation is the actor's relative one
+    const Eigen::Vector3d actor_step = poses[0].rotation.transpose() *
+                                       (poses[f].rotation * a + poses[f].translation - poses[0].rotation * a -
+                                        poses[0].translation);
+    EXPECT_LT((motion[f].rotation * b + motion[f].translation - b - actor_step).norm(), 1e-9);
+    EXPECT_LT((motion[f].rotation - poses[0].rotation.transpose() * poses[f].rotation).norm(), 1e-12);
+  }
+  std::filesystem::create_directories(kTmp);
+  const std::string path = kTmp + "/skin_head.glb";
+  ExportAnimationGltf(path, t.rig, t.disp, t.names, {}, motion);
+  const tinygltf::Model m = Load(path);
+  const tinygltf::Skin& skin = m.skins.at(0);
+  const tinygltf::Primitive& p = m.meshes[0].primitives.at(0);
+  const auto pos = Read<float>(m, p.attributes.at("POSITION"), 3);
+  const auto j0 = Read<uint16_t>(m, p.attributes.at("JOINTS_0"), 4);
+  const auto j1 = Read<uint16_t>(m, p.attributes.at("JOINTS_1"), 4);
+  const auto w0 = Read<float>(m, p.attributes.at("WEIGHTS_0"), 4);
+  const auto w1 = Read<float>(m, p.attributes.at("WEIGHTS_1"), 4);
+  const auto ibm = Read<float>(m, skin.inverseBindMatrices, 16);
+  const int frame = 3, root = skin.joints[0];
+  // The animated local transforms at `frame`, then world = root * joint (features are its children).
+  std::vector<Eigen::Affine3d> local(m.nodes.size(), Eigen::Affine3d::Identity());
+  for (size_t n = 0; n < m.nodes.size(); ++n)
+    if (m.nodes[n].translation.size() == 3)
+      local[n].translation() << m.nodes[n].translation[0], m.nodes[n].translation[1], m.nodes[n].translation[2];
+  Eigen::Vector3d root_t = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond root_q = Eigen::Quaterniond::Identity();
+  int root_channels = 0;
+  for (const auto& ch : m.animations[0].channels) {
+    const auto& s = m.animations[0].samplers[ch.sampler];
+    if (ch.target_path == "rotation") {
+      ASSERT_EQ(ch.target_node, root);
+      const auto q = Read<float>(m, s.output, 4);
+      root_q = Eigen::Quaterniond(q[4 * frame + 3], q[4 * frame], q[4 * frame + 1], q[4 * frame + 2]);
+      ++root_channels;
+      continue;
+    }
+    const auto out = Read<float>(m, s.output, 3);
+    const Eigen::Vector3d v(out[3 * frame], out[3 * frame + 1], out[3 * frame + 2]);
+    if (ch.target_node == root) {
+      root_t = v;
+      ++root_channels;
+    } else {
+      local[ch.target_node] = Eigen::Translation3d(v) * Eigen::Affine3d::Identity();
+    }
+  }
+  EXPECT_EQ(root_channels, 2);
+  const Eigen::Affine3d root_world = Eigen::Translation3d(root_t) * root_q;
+  const RowMatrixX3d truth = t.rig.Apply(t.disp[frame]);
+  double worst = 0;
+  for (int v = 0; v < t.rig.num_vertices(); ++v) {
+    if (v % 7 == 0) continue;  // truncated rows
+    const Eigen::Vector3d x(pos[3 * v], pos[3 * v + 1], pos[3 * v + 2]);
+    Eigen::Vector3d y = Eigen::Vector3d::Zero();
+    for (int i = 0; i < 8; ++i) {
+      const int j = i < 4 ? j0[4 * v + i] : j1[4 * v + i - 4];
+      const double w = i < 4 ? w0[4 * v + i] : w1[4 * v + i - 4];
+      const Eigen::Vector3d bind(ibm[16 * j + 12], ibm[16 * j + 13], ibm[16 * j + 14]);
+      const Eigen::Affine3d world = j == 0 ? root_world : root_world * local[skin.joints[j]];
+      y += w * (world * (x + bind));
+    }
+    const Eigen::Vector3d want = motion[frame].rotation * truth.row(v).transpose() + motion[frame].translation;
+    worst = std::max(worst, (y / 0.001 - want).norm());
+  }
+  EXPECT_LT(worst, 2e-3);  // mm, float precision
+  // Morph mode: the mesh node carries the same rotation and translation.
+  GltfExportOptions o;
+  o.mode = GltfAnimation::kMorphs;
+  ExportAnimationGltf(kTmp + "/morph_head.glb", t.rig, t.disp, t.names, o, motion);
+  const tinygltf::Model mm = Load(kTmp + "/morph_head.glb");
+  int node_channels = 0;
+  for (const auto& ch : mm.animations[0].channels) {
+    if (ch.target_path == "weights") continue;
+    ++node_channels;
+    EXPECT_EQ(mm.nodes[ch.target_node].mesh, 0);
+    if (ch.target_path == "translation") {
+      const auto out = Read<float>(mm, mm.animations[0].samplers[ch.sampler].output, 3);
+      EXPECT_NEAR(out[3 * frame + 2] / 0.001, motion[frame].translation.z(), 1e-3);
+    }
+  }
+  EXPECT_EQ(node_channels, 2);
+  EXPECT_THROW(ExportAnimationGltf(kTmp + "/bad.glb", t.rig, t.disp, t.names, {}, {motion[0]}), InvalidInput);
+  for (const std::string f : {"/skin_head.glb", "/morph_head.glb"}) {
+    int rc = -1;
+    std::string why;
+    if (!Validate(kTmp + f, &rc, &why)) GTEST_SKIP() << "glTF-Validator unavailable: " << why;
+    EXPECT_EQ(rc, 0) << f << " has validator errors (see " << kTmp + f << ".validator.txt)";
+  }
 }
 
 TEST(ExportGltf, NamedBlendshapesAndValidator) {

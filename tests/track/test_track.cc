@@ -57,6 +57,27 @@ TEST(HeadPose, PointsAndSteps) {
   EXPECT_LT((d.Apply(pairs[0].model) - pairs[0].target).norm(), 1e-6);
 }
 
+// The tracker's velocity start, pose * before^-1 * pose, repeated over a long take: the
+// composed rotation stays a rotation (an unprojected product drifts off SO(3) geometrically).
+TEST(HeadPose, ComposeStaysARotationOverALongTake) {
+  HeadPose before, pose;
+  pose.rotation = Eigen::AngleAxisd(0.01, Eigen::Vector3d(0.2, 1, 0.1).normalized()).toRotationMatrix();
+  pose.rotation(0, 1) += 1e-12;  // the rounding a long chain of products leaves
+  pose.translation = Eigen::Vector3d(0.5, -0.2, 0.1);
+  for (int frame = 0; frame < 500; ++frame) {
+    HeadPose inverse;
+    inverse.rotation = before.rotation.transpose();
+    inverse.translation = -(inverse.rotation * before.translation);
+    const HeadPose next = Compose(Compose(pose, inverse), pose);
+    before = pose;
+    pose = next;
+  }
+  const Eigen::Matrix3d R = pose.rotation;
+  EXPECT_LT((R.transpose() * R - Eigen::Matrix3d::Identity()).norm(), 1e-9);
+  EXPECT_NEAR(R.determinant(), 1.0, 1e-9);
+  EXPECT_NEAR(Eigen::AngleAxisd(R).angle(), 2 * M_PI - 501 * 0.01, 1e-6);  // angle() is in [0, pi]
+}
+
 // Upper bounds of what the tracker measures on the ICT take (features that move > 1 mm,
 // rig frame; head pose at the face's centre).
 constexpr double kIctTakeFeatureMean = 2.3, kIctTakeFeatureP95 = 5.5;

@@ -417,7 +417,7 @@ TEST(ViewerBrowser, DemoReportPlaysInHeadlessChromium) {
     const auto& s = r["steps"][mode];
     ASSERT_TRUE(s["ready"].get<bool>()) << mode << ": " << s.dump();
     EXPECT_TRUE(s["error"].is_null()) << mode << ": " << s["error"];
-    EXPECT_EQ(s["frameCount"], 50) << mode;
+    EXPECT_EQ(s["frameCount"], 30) << mode;
     EXPECT_NEAR(s["fps"].get<double>(), 30.0, 1e-3) << mode;
     ASSERT_EQ(s["models"].size(), 2u) << mode;
     for (const auto& m : s["models"]) {
@@ -428,7 +428,7 @@ TEST(ViewerBrowser, DemoReportPlaysInHeadlessChromium) {
       EXPECT_GT(m["beyondFour"].get<int>(), 1000) << m.dump();
       EXPECT_TRUE(m["overlays"].get<bool>()) << m.dump();
       EXPECT_TRUE(m["heatmap"].get<bool>()) << m.dump();
-      EXPECT_EQ(m["frames"], 50) << m.dump();
+      EXPECT_EQ(m["frames"], 30) << m.dump();
     }
     std::printf("viewer %s: ready %lld ms after navigation start (page clock), %lld ms waiting\n", mode,
                 s["loadMs"].get<long long>(), s["wall_ms"].get<long long>());
@@ -442,14 +442,14 @@ TEST(ViewerBrowser, DemoReportPlaysInHeadlessChromium) {
     std::printf("viewer %s: frame %d -> %d in %lld ms\n", step, a["before"].get<int>(), a["after"].get<int>(),
                 a["ms"].get<long long>());
   }
-  // Pause stops the clock; the scrubber (keyboard) lands on frame 15 = jaw_open at full weight.
+  // Pause stops the clock; the scrubber (keyboard) lands on frame 15, named as the take's frame.
   const auto& pause = r["steps"]["pause"];
   EXPECT_FALSE(pause["playing"].get<bool>());
   EXPECT_EQ(pause["label"], "play");
   EXPECT_EQ(pause["frame_at_pause"], pause["frame_after_800ms"]);
   EXPECT_EQ(r["steps"]["scrub"]["counter"], "15");
-  EXPECT_EQ(r["steps"]["scrub"]["frameName"], "jaw_open_5");
-  EXPECT_EQ(r["steps"]["scrub"]["counterText"], "16 / 50");
+  EXPECT_EQ(r["steps"]["scrub"]["frameName"], "f0015");
+  EXPECT_EQ(r["steps"]["scrub"]["counterText"], "16 / 30");
   EXPECT_TRUE(r["steps"]["heatmap"]["toggles"]["heatmap"].get<bool>());
   EXPECT_EQ(r["steps"]["speed"]["speed"].get<double>(), 2.0);
   EXPECT_TRUE(r["steps"]["speed"]["playing"].get<bool>());
