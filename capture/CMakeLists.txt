@@ -11,6 +11,7 @@ facerig_add_library(NAME capture
     fill_holes.cc
     denoise.cc
     decimate.cc
+    cluster_vertices.cc
     # capture stage (reconstruction from cameras, COLMAP and point clouds)
     organized_mesh.cc
     surface_distance.cc

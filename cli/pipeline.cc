@@ -82,6 +82,7 @@ struct ActorResult {
 struct MotionResult {
   FeatureMotion motion;
   std::vector<Mesh> frames;  // the actor's frames (cleaned topology) when given as meshes
+  std::string take_glb;      // the take's scans for the viewer, when tracked with it on
 };
 
 struct TargetResult {
@@ -351,14 +352,21 @@ json TrackScoreJson(const TrackScore& s) {
 
 // A take tracked with the actor's rig (motion.json, actor/track_report.json, actor/track.png),
 // scored against the take's truth when given; the true frames become the actor's frames.
+// Grid cell (mm) of the scans in take.glb: fine enough to read the expression, coarse enough
+// that 30 frames stay a few megabytes.
+constexpr double kViewerScanCellMm = 3.0;
+
 MotionResult RunTrackStage(RunContext& ctx, const RunPlan& plan, const ActorResult& actor,
                            const std::vector<bool>& mask) {
   const PipelineMotion& M = ctx.config.actor.motion;
   const auto t0 = Clock::now();
   const double scale = UnitsToMillimetres(M.take_units);
-  const TrackResult tracked = TrackTake(
-      actor.rig, plan.frame_names,
-      [&](int i) { return LoadCheckedTakeFrame(plan.take_frames[i], scale); });
+  std::vector<Mesh> scans(plan.viewer ? plan.frame_names.size() : 0);
+  const TrackResult tracked = TrackTake(actor.rig, plan.frame_names, [&](int i) {
+    Mesh frame = LoadCheckedTakeFrame(plan.take_frames[i], scale);
+    if (plan.viewer) scans[i] = frame;
+    return frame;
+  });
   if (M.max_bad_frames >= 0 && tracked.flagged > M.max_bad_frames)
     throw InvalidInput(std::to_string(tracked.flagged) + " frames flagged (more than " +
                        std::to_string(M.max_bad_frames) + "), " + ctx.config.where +
@@ -373,6 +381,11 @@ MotionResult RunTrackStage(RunContext& ctx, const RunPlan& plan, const ActorResu
   WriteImageAtomically(JoinPath(ctx.actor_dir, "track.png"),
                        TrackPreview(actor.rig, plan.take_frames, scale, tracked));
   ctx.previews.push_back({"actor/track.png", "track: scans and the tracked surface (residual 0-2 mm)"});
+  if (plan.viewer) {
+    r.take_glb = "take.glb";
+    ExportTakeScans(JoinPath(ctx.config.out, r.take_glb), std::move(scans), plan.frame_names,
+                    tracked.frames[0].pose, ctx.config.stages.fps, kViewerScanCellMm);
+  }
   const double n = static_cast<double>(tracked.frames.size());
   json d = {{"out", path},
             {"take", M.take},
@@ -383,6 +396,7 @@ MotionResult RunTrackStage(RunContext& ctx, const RunPlan& plan, const ActorResu
             {"report", report},
             {"seconds_per_frame",
              {{"load", tracked.seconds.load / n}, {"fit", tracked.seconds.fit / n}}}};
+  if (!r.take_glb.empty()) d["viewer_scans"] = JoinPath(ctx.config.out, r.take_glb);
   if (!plan.take_truth.empty()) {
     r.frames = TakeTruthFrames(plan, actor.face);
     std::vector<RowMatrixX3d> positions, truth;
@@ -664,6 +678,7 @@ std::vector<Eigen::VectorXd> ExportActor(RunContext& ctx, const ActorResult& act
 
 // What report.html shows: the two rigs playing, their errors, the previews.
 struct ViewerModels {
+  std::string take_glb;  // the take's scans ("" = none)
   const Rig* actor_rig = nullptr;
   std::vector<Eigen::VectorXd> actor_errors;
   std::vector<bool> actor_mask;
@@ -690,6 +705,8 @@ void WriteReports(RunContext& ctx, const RunPlan& plan, const PipelineRunOptions
       vi.models.push_back({"character: " + fs::path(onto).filename().string(),
                            fs::path(onto).filename().string(), "facerig",
                            models.target.onto_face_node, nullptr, {}, {}});
+    if (!models.take_glb.empty())  // the scans the actor was tracked on, beside it
+      vi.models.push_back({"take: its scans", models.take_glb, {}, {}, nullptr, {}, {}});
     for (const auto& [file, caption] : ctx.previews) vi.previews.push_back({file, caption});
     report["viewer"] = WriteViewerReport(ctx.config.out, report, vi);
     report["viewer"]["seconds"] = SecondsSince(tv);
@@ -727,6 +744,7 @@ json RunPipeline(const PipelineConfig& config, const PipelineRunOptions& run) {
     models.actor_mask[v] = models.actor_mask[v] && actor.face.mapped[v];
   const MotionResult motion = RunMotionStage(ctx, plan, actor, models.actor_mask);
   EvaluateActor(ctx, plan, actor, motion, models.actor_mask);
+  models.take_glb = motion.take_glb;
 
   TargetResult target;
   if (config.target.present) {

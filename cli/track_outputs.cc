@@ -1,7 +1,9 @@
 #include "cli/track_outputs.h"
 
+#include "capture/cluster_vertices.h"
 #include "cli/cli_common.h"
 #include "core/errors.h"
+#include "core/parallel_for.h"
 #include "core/preview.h"
 #include "rig/evaluate.h"
 
@@ -90,6 +92,25 @@ nlohmann::json TrackReport(const TrackResult& r, const std::string& take, const 
             {"landmarks", r.seconds.landmarks / n},
             {"fit", r.seconds.fit / n},
             {"dense", r.seconds.dense / n}}}};
+}
+
+GltfExportStats ExportTakeScans(const std::string& path, std::vector<Mesh> scans,
+                                const std::vector<std::string>& names, const HeadPose& first_pose,
+                                double fps, double cell_mm) {
+  ClusterVerticesOptions c;
+  c.cell_mm = cell_mm;
+  ParallelFor(static_cast<int>(scans.size()), [&](int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      Mesh m = ClusterVertices(scans[i], c).mesh;
+      for (Eigen::Index v = 0; v < m.V.rows(); ++v)
+        m.V.row(v) = first_pose.Inverse(m.V.row(v).transpose()).transpose();
+      scans[i] = std::move(m);
+    }
+  }, 1);
+  GltfExportOptions o;
+  o.name = "take";
+  o.fps = fps;
+  return ExportFrameMeshesGltf(path, scans, names, o);
 }
 
 }  // namespace facerig

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "retarget/export_gltf.h"
 #include "retarget/motion_io.h"
 #include "rig/rig.h"
 #include "track/take_frames.h"
@@ -28,6 +29,14 @@ Mesh PosedRigMesh(const Rig& rig, const RowMatrixX3d& V, const HeadPose* pose);
 /// and last frames, each seen as the head faces.
 cv::Mat TrackPreview(const Rig& rig, const std::vector<TakeFrame>& frames, double mm_per_unit,
                      const TrackResult& result);
+
+/// The take's scans for the viewer (take.glb, ExportFrameMeshesGltf): each reduced by vertex
+/// clustering on a grid of `cell_mm` (capture/cluster_vertices.h), then moved by the inverse of
+/// `first_pose` (frame 0's tracked head pose), so that frame 0 lies on the rig's rest and the
+/// scans move as actor.glb's root does (TransferHeadMotion about frame 0). Atomic.
+GltfExportStats ExportTakeScans(const std::string& path, std::vector<Mesh> scans,
+                                const std::vector<std::string>& names, const HeadPose& first_pose,
+                                double fps, double cell_mm);
 
 /// facerig.track_report: per-frame residuals, coverage, start and flags; seconds per part.
 nlohmann::json TrackReport(const TrackResult& result, const std::string& take,

@@ -376,3 +376,50 @@ TEST(ExportGltf, PackedProductMatchesTheCsrProduct) {
 
 }  // namespace
 }  // namespace facerig
+
+namespace facerig {
+namespace {
+
+// A take's scans as one glTF: a node per frame, each at scale 1 only at its own frame (STEP),
+// positions in metres, colours kept, frame names in the animation's extras; bad input refused.
+TEST(ExportGltf, FrameMeshesShowOneNodePerFrame) {
+  const TestRig& t = GetTestRig();
+  std::vector<Mesh> frames(3, t.rig.rest);
+  frames[1].V.array() += 5.0;
+  frames[2].F.conservativeResize(frames[2].num_faces() / 2, 3);  // frames need not share topology
+  if (frames[2].FUV.rows() > 0) frames[2].FUV.conservativeResize(frames[2].F.rows(), 3);
+  const std::vector<std::string> names = {"f0", "f1", "f2"};
+  std::filesystem::create_directories(kTmp);
+  const std::string path = kTmp + "/take.glb";
+  const GltfExportStats st = ExportFrameMeshesGltf(path, frames, names);
+  EXPECT_EQ(st.frames, 3);
+  const tinygltf::Model m = Load(path);
+  ASSERT_EQ(m.scenes.at(0).nodes.size(), 3u);
+  ASSERT_EQ(m.animations.size(), 1u);
+  const tinygltf::Animation& a = m.animations[0];
+  ASSERT_EQ(a.channels.size(), 3u);
+  for (int f = 0; f < 3; ++f) {
+    const tinygltf::Node& node = m.nodes.at(m.scenes[0].nodes[f]);
+    EXPECT_EQ(node.name, names[f]);
+    const tinygltf::Primitive& p = m.meshes.at(node.mesh).primitives.at(0);
+    const auto pos = Read<float>(m, p.attributes.at("POSITION"), 3);
+    ASSERT_EQ(pos.size(), 3u * frames[f].num_vertices());
+    EXPECT_NEAR(pos[0], 0.001 * frames[f].V(0, 0), 1e-6);
+    EXPECT_EQ(m.accessors.at(p.indices).count, 3u * frames[f].num_faces());
+    const tinygltf::AnimationChannel& ch = a.channels[f];
+    EXPECT_EQ(ch.target_node, m.scenes[0].nodes[f]);
+    EXPECT_EQ(ch.target_path, "scale");
+    EXPECT_EQ(a.samplers.at(ch.sampler).interpolation, "STEP");
+    const auto scale = Read<float>(m, a.samplers[ch.sampler].output, 3);
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(scale.at(3 * k), k == f ? 1.f : 0.f) << f << " " << k;
+  }
+  EXPECT_EQ(a.extras.Get("frameNames").Get(2).Get<std::string>(), "f2");
+  EXPECT_THROW(ExportFrameMeshesGltf(kTmp + "/none.glb", {}, {}), InvalidInput);
+  EXPECT_THROW(ExportFrameMeshesGltf(kTmp + "/two.glb", frames, {"a", "b"}), InvalidInput);
+  std::vector<Mesh> empty = {Mesh()};
+  EXPECT_THROW(ExportFrameMeshesGltf(kTmp + "/empty.glb", empty, {"e"}), InvalidInput);
+  EXPECT_FALSE(std::filesystem::exists(kTmp + "/two.glb"));
+}
+
+}  // namespace
+}  // namespace facerig

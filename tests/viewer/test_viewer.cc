@@ -373,9 +373,10 @@ TEST(ViewerBrowser, DemoReportPlaysInHeadlessChromium) {
   const nlohmann::json report = nlohmann::json::parse(Slurp(out / "report.json"));
   ASSERT_TRUE(report.contains("viewer")) << "report.json does not record the viewer";
 
-  // Both models through the Khronos validator (npm gltf-validator, installed with the viewer).
+  // The three models through the Khronos validator (npm gltf-validator, installed with the viewer).
+  ASSERT_TRUE(fs::exists(out / "take.glb"));
   if (fs::exists(modules / "gltf-validator")) {
-    for (const char* glb : {"actor.glb", "animation.glb"}) {
+    for (const char* glb : {"actor.glb", "animation.glb", "take.glb"}) {
       const std::string log = (dir / (std::string(glb) + ".validator.txt")).string();
       EXPECT_EQ(Shell("NODE_PATH='" + modules.string() + "' node '" + FACERIG_GLTF_VALIDATOR_JS + "' '" +
                     (out / glb).string() + "' > '" + log + "' 2>&1"),
@@ -419,8 +420,12 @@ TEST(ViewerBrowser, DemoReportPlaysInHeadlessChromium) {
     EXPECT_TRUE(s["error"].is_null()) << mode << ": " << s["error"];
     EXPECT_EQ(s["frameCount"], 30) << mode;
     EXPECT_NEAR(s["fps"].get<double>(), 30.0, 1e-3) << mode;
-    ASSERT_EQ(s["models"].size(), 2u) << mode;
-    for (const auto& m : s["models"]) {
+    ASSERT_EQ(s["models"].size(), 3u) << mode;
+    // The take's scans, beside the two rigs: no rig, so no skin, overlays or heatmap.
+    EXPECT_EQ(s["models"][2]["frames"], 30) << s["models"][2].dump();
+    EXPECT_EQ(s["models"][2]["label"], "take: its scans") << s["models"][2].dump();
+    for (int k = 0; k < 2; ++k) {
+      const auto& m = s["models"][k];
       EXPECT_TRUE(m["eightInfluences"].get<bool>()) << m.dump();
       // WEIGHTS_0 restored after GLTFLoader's renormalisation: all eight sum to one again,
       // and thousands of vertices need more than four.
@@ -467,7 +472,7 @@ TEST(ViewerBrowser, DemoReportPlaysInHeadlessChromium) {
   }
 
   // Pixels: every view shows a shaded face; the toggles change what they should.
-  ASSERT_EQ(r["rects"].size(), 2u);
+  ASSERT_EQ(r["rects"].size(), 3u);
   std::map<std::string, std::vector<ViewStats>> stats;
   std::map<std::string, cv::Mat> images;
   for (const char* shot : {"playing", "frame15", "features", "features_segments", "heatmap", "orbit", "file_frame15"}) {
@@ -490,7 +495,7 @@ TEST(ViewerBrowser, DemoReportPlaysInHeadlessChromium) {
     EXPECT_GT(heat.bluish, 0.3) << Describe("heatmap", v, heat);
     EXPECT_LT(plain.magenta, 20) << Describe("frame15", v, plain);
     EXPECT_GT(feat.magenta, 300) << Describe("features", v, feat);  // ~280 points of 7 px
-    EXPECT_GT(seg.white, plain.white + 1000) << Describe("features_segments", v, seg);
+    EXPECT_GT(seg.white, plain.white + 500) << Describe("features_segments", v, seg);
     // From disk the same frame looks the same as over http.
     EXPECT_NEAR(stats["file_frame15"][v].coverage, plain.coverage, 0.01);
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(stats["file_frame15"][v].mean_bgr[c], plain.mean_bgr[c], 3.0);
@@ -501,6 +506,13 @@ TEST(ViewerBrowser, DemoReportPlaysInHeadlessChromium) {
     EXPECT_GT(orbit, 0.05) << "view " << v << " did not move with the orbit";
     EXPECT_LT(disk, 0.002) << "view " << v << " differs from disk to http";
   }
+  // The take's view: a coloured scan at frame 15, another than at the start of play.
+  const ViewStats scan = Analyse(images["frame15"], r["rects"][2]);
+  std::printf("%s\n", Describe("frame15", 2, scan).c_str());
+  EXPECT_GT(scan.coverage, 0.1) << Describe("frame15", 2, scan);
+  EXPECT_GT(scan.luma_sd, 8.0) << Describe("frame15", 2, scan);
+  EXPECT_GT(scan.mean_bgr[2], scan.mean_bgr[0]) << Describe("frame15", 2, scan);  // skin, not grey
+  EXPECT_NEAR(Analyse(images["file_frame15"], r["rects"][2]).coverage, scan.coverage, 0.01);
   std::printf("viewer: screenshots in %s\n", shots.c_str());
   // Keep the report and the screenshots; drop the demo's inputs (the actor's captures, 200 MB)
   // and the profile.

@@ -425,6 +425,13 @@ class View {
     this.fps = times.length > 1 ? (times.length - 1) / (times[times.length - 1] - times[0]) : 30;
     this.duration = times[times.length - 1] - times[0];
     this.frameNames = Array.isArray(clip.userData.frameNames) ? clip.userData.frameNames : [];
+    // A sequence of meshes (a take's scans) shows one node a frame by its scale: the others
+    // are hidden rather than drawn at scale 0.
+    this.frameNodes = clip.tracks.length && clip.tracks.every((k) => k.name.endsWith('.scale'))
+      ? clip.tracks.map((k) => gltf.scene.getObjectByName(THREE.PropertyBinding.parseTrackName(k.name).nodeName))
+        .filter((o) => o) : [];
+    // Scans reduced for the viewer keep a few triangles turned over: draw both sides.
+    for (const n of this.frameNodes) n.traverse((o) => { if (o.isMesh) o.material.side = THREE.DoubleSide; });
 
     this.frameCamera();
     this.buildOverlays();
@@ -523,6 +530,7 @@ class View {
   pose(t, frame) {
     this.action.time = Math.min(Math.max(t, 0), this.duration);
     this.mixer.update(0);
+    for (const o of this.frameNodes) o.visible = o.scale.x > 0;
     this.scene.updateMatrixWorld(true);
     if (this.bones && (state.toggles.features || state.toggles.segments)) {
       const p = new THREE.Vector3();
