@@ -31,6 +31,7 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
     ${root}/rig/segments_io.cc ${root}/rig/rig.cc ${root}/rig/weight_matrix.cc
     ${root}/rig/segmentation_mesh.cc ${root}/landmarks/sample_features.cc
     ${root}/retarget/motion_io.cc
+    ${root}/track/take_truth.cc ${root}/track/head_pose.cc
     ${root}/capture/colmap_io.cc
     ${root}/cli/pipeline_config.cc)
   target_compile_definitions(facerig_fuzz_readers PUBLIC

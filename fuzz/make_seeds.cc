@@ -180,6 +180,11 @@ int main(int argc, char** argv) {
     for (const auto& f : features.items) motion.ids.push_back(f.id);
     WriteMotion(Scratch("motion_ids.json"), motion);
     Seed("json", "motion_ids.json", Selector(3) + Read(Scratch("motion_ids.json")));
+    Seed("json", "take.json", Selector(4) + R"({"format":"facerig.take","version":1,"units":"mm",
+ "neutral":{"vertices":3},"frames":[{"name":"f0000","truth":"truth/f0000.ply",
+ "head_pose":{"rotation":[[1,0,0],[0,1,0],[0,0,1]],"translation":[0,0,0]},"weights":{"smile":0.5}},
+ {"name":"f0001","truth":"truth/f0001.ply","head_pose":{"rotation":[[0,-1,0],[1,0,0],[0,0,1]],
+ "translation":[1,2,3]}}]})");
 
     for (const std::string method : {"bezier2", "nearest"}) {
       FitOptions fit;
