@@ -157,14 +157,19 @@ async function advance(page) {
   const before = await viewer(page);
   const t0 = Date.now();
   let advanced = true;
+  let seen = before.counter;
   try {
-    await page.waitForFunction((f) => document.getElementById('frame-counter').dataset.frame !== f,
-      before.counter, { timeout: 30_000, polling: 50 });
+    // The frame seen when it changed: read again later, a fast loop (30 frames at 2x) drawn
+    // slowly could be back on the same frame.
+    const changed = await page.waitForFunction((f) => {
+      const now = document.getElementById('frame-counter').dataset.frame;
+      return now !== f ? now : false;
+    }, before.counter, { timeout: 30_000, polling: 50 });
+    seen = await changed.jsonValue();
   } catch (e) {
     advanced = false;
   }
-  const after = await viewer(page);
-  return { before: Number(before.counter), after: Number(after.counter), ms: Date.now() - t0, advanced };
+  return { before: Number(before.counter), after: Number(seen), ms: Date.now() - t0, advanced };
 }
 
 try {
