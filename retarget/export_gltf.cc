@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
+#include <utility>
 
 #include "core/atomic_file.h"
 #include "core/errors.h"
@@ -286,6 +287,20 @@ std::vector<float> Times(int frames, double fps) {
   return t;
 }
 
+// The animation (its frame names in extras "frameNames", as the viewer reads them) added as
+// the model's only one, the first scene the default; the file written. Returns its bytes.
+long long FinishAnimatedModel(const std::string& path, tinygltf::Model& m, tinygltf::Animation anim,
+                              const std::vector<std::string>& frame_names, bool binary) {
+  tinygltf::Value::Array names;
+  for (const auto& n : frame_names) names.emplace_back(n);
+  tinygltf::Value::Object extras;
+  extras["frameNames"] = tinygltf::Value(names);
+  anim.extras = tinygltf::Value(extras);
+  m.animations.push_back(std::move(anim));
+  m.defaultScene = 0;
+  return WriteModel(path, m, binary);
+}
+
 // Rotation and translation channels (one key per frame) of `node` from `motion` (mesh units).
 void AddRootMotion(Builder& b, tinygltf::Animation& anim, int node, int input,
                    const std::vector<MotionHeadPose>& motion, double scale) {
@@ -502,14 +517,7 @@ GltfExportStats ExportAnimationGltf(const std::string& path, const Rig& rig,
     scene.nodes = {mesh_node};
     m.scenes.push_back(scene);
   }
-  tinygltf::Value::Array fn;
-  for (const auto& n : frame_names) fn.emplace_back(n);
-  tinygltf::Value::Object aextras;
-  aextras["frameNames"] = tinygltf::Value(fn);
-  anim.extras = tinygltf::Value(aextras);
-  m.animations.push_back(anim);
-  m.defaultScene = 0;
-  st.bytes = WriteModel(path, m, binary);
+  st.bytes = FinishAnimatedModel(path, m, std::move(anim), frame_names, binary);
   return st;
 }
 
@@ -590,14 +598,7 @@ GltfExportStats ExportFrameMeshesGltf(const std::string& path, const std::vector
     anim.channels.push_back(ch);
   }
   m.scenes.push_back(scene);
-  tinygltf::Value::Array fn;
-  for (const auto& name : frame_names) fn.emplace_back(name);
-  tinygltf::Value::Object extras;
-  extras["frameNames"] = tinygltf::Value(fn);
-  anim.extras = tinygltf::Value(extras);
-  m.animations.push_back(anim);
-  m.defaultScene = 0;
-  st.bytes = WriteModel(path, m, binary);
+  st.bytes = FinishAnimatedModel(path, m, std::move(anim), frame_names, binary);
   return st;
 }
 
